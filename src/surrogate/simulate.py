@@ -1,0 +1,291 @@
+"""One grasp: build the finger, press it against the object to the target force, score it."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .fe.contact import RigidContact
+from .fe.solver import NewtonOptions, PressResult, Structure, press
+from .geometry import FingerGeometry, FinRayDesign, Frame, build_frame
+from .materials import TPU95A, Material
+from .objects import Superquadric
+from .quality import OvershotRules, grasp_quality, overshot_reason, self_intersects, winding_number
+
+__all__ = ["GraspResult", "GraspOptions", "GraspState", "simulate_grasp", "resample_polyline"]
+
+STATUSES = ("ok", "overshot", "failed")
+
+
+@dataclass(frozen=True)
+class GraspOptions:
+    """Controls of one grasp simulation.
+
+    Args:
+        gap: initial clearance between the front flank's outer surface and the object, mm (>= 0).
+        grasp_height: height of the object centre above the base, mm; L/2 when None.
+        max_delta: stroke limit of the base after first touch, mm; when None, the bases of the two
+            mirrored fingers meeting (delta = a1 + gap).
+        penalty: contact penalty stiffness per N of target force and per 1/t, so that a single
+            node's penetration stays below t / penalty.
+        smoothing: width of the smoothed penalty law as a fraction of t.
+        max_penetration: allowed penetration as a fraction of t; the penalty is raised until met.
+        safety_factor: allowed stress = yield / safety_factor.
+        n_stations: points of the resampled front flank.
+        steps: initial number of force increments.
+        tol: Newton residual tolerance relative to the target force.
+    """
+
+    gap: float = 1.0
+    grasp_height: float | None = None
+    max_delta: float | None = None
+    penalty: float = 200.0
+    smoothing: float = 1e-3
+    max_penetration: float = 0.01
+    safety_factor: float = 1.0
+    n_stations: int = 64
+    steps: int = 2
+    tol: float = 1e-9
+
+    def __post_init__(self) -> None:
+        checks = {
+            "gap": (self.gap, lambda v: v >= 0, ">= 0 mm"),
+            "penalty": (self.penalty, lambda v: v > 0, "> 0"),
+            "smoothing": (self.smoothing, lambda v: 0 < v < 0.1, "in (0, 0.1)"),
+            "max_penetration": (self.max_penetration, lambda v: 0 < v < 1, "in (0, 1)"),
+            "tol": (self.tol, lambda v: 0 < v < 1e-2, "in (0, 0.01)"),
+        }
+        for key, (value, ok, allowed) in checks.items():
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and ok(value)):
+                raise ValueError(f"{key} = {value!r}: must be {allowed}")
+        for key in ("grasp_height", "max_delta"):
+            value = getattr(self, key)
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{key} = {value!r} mm: must be > 0 or None")
+        if not (isinstance(self.n_stations, int) and self.n_stations >= 2):
+            raise ValueError(f"n_stations = {self.n_stations!r}: must be an integer >= 2")
+        if not (isinstance(self.steps, int) and self.steps >= 1):
+            raise ValueError(f"steps = {self.steps!r}: must be an integer >= 1")
+        OvershotRules(self.safety_factor)
+
+
+@dataclass(frozen=True)
+class GraspState:
+    """The full deformed state, for plots and checks (kept only on request)."""
+
+    frame: Frame
+    displacements: np.ndarray  # (n, 3) finger frame
+    object_centre: np.ndarray  # (2,) finger frame, mm
+    contact_points: np.ndarray  # (k, 2) front-flank surface points, mm
+    contact_forces: np.ndarray  # (k, 2) force on the finger, N
+    gaps: np.ndarray  # (k,) mm
+    reactions: np.ndarray  # (n, 3) base reactions
+    history: list[tuple[float, float]] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class GraspResult:
+    """Outputs of one grasp (DESIGN.md, "Grasp simulation").
+
+    Attributes:
+        status: "ok", "overshot" or "failed"; reason says why when not ok.
+        force: target closing force, N.
+        contact_force: closing force reached, N.
+        base_displacement: base travel delta after the start, mm.
+        max_deflection: largest front-flank displacement relative to the base, mm.
+        max_stress: max over elements of |N|/A + |M| c / I, MPa.
+        contact_length: deformed front-flank length in contact, mm.
+        flank: (n_stations, 2) deformed front flank at equal arc-length stations, base to tip, mm.
+        quality: w_G = 2 |w| (paper Eq. 3), 0 when over-shot or failed.
+        raw_winding: w of one finger around the object centre, kept beside a zeroed quality.
+        max_penetration: deepest penetration of the object into the flank surface, mm.
+        iterations: Newton iterations; wall_time: seconds.
+    """
+
+    status: str
+    reason: str
+    force: float
+    contact_force: float
+    base_displacement: float
+    max_deflection: float
+    max_stress: float
+    contact_length: float
+    flank: np.ndarray
+    quality: float
+    raw_winding: float
+    max_penetration: float
+    iterations: int
+    wall_time: float
+    state: GraspState | None = None
+
+
+def resample_polyline(points: np.ndarray, n: int) -> np.ndarray:
+    """(n, 2) points at equal arc-length spacing along a (k, 2) polyline, ends included."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    target = np.linspace(0.0, s[-1], n)
+    return np.column_stack([np.interp(target, s, points[:, 0]), np.interp(target, s, points[:, 1])])
+
+
+def _check_force(force: float) -> float:
+    if not isinstance(force, (int, float, np.floating, np.integer)) or not math.isfinite(force) or force <= 0:
+        raise ValueError(f"force = {force!r} N: grasp force must be a finite number > 0")
+    return float(force)
+
+
+def simulate_grasp(
+    design: FinRayDesign,
+    obj: Superquadric,
+    force: float,
+    *,
+    material: Material = TPU95A,
+    geometry: FingerGeometry | None = None,
+    keep_state: bool = False,
+    **options: object,
+) -> GraspResult:
+    """Press one fin-ray finger against a rigid superquadric with closing force F and score it.
+
+    Args:
+        design: rib thickness a and spacing h (mm).
+        obj: the object; its centre is placed at (t/2 + gap + a1, grasp_height).
+        force: target closing force F, N.
+        material: the finger's material.
+        geometry: finger dimensions; DESIGN.md's defaults when None.
+        keep_state: attach the full deformed state (GraspState) for plotting.
+        **options: fields of GraspOptions (gap, grasp_height, safety_factor, ...).
+    Returns:
+        GraspResult. A case that does not converge returns status "failed" with its reason;
+        invalid inputs raise ValueError.
+    """
+    start = time.perf_counter()
+    if not isinstance(design, FinRayDesign):
+        raise ValueError(f"design = {design!r}: expected a FinRayDesign(a, h)")
+    if not isinstance(obj, Superquadric):
+        raise ValueError(f"obj = {obj!r}: expected a Superquadric(a1, a2, e2)")
+    force = _check_force(force)
+    unknown = set(options) - set(GraspOptions.__dataclass_fields__)
+    if unknown:
+        raise ValueError(f"unknown options {sorted(unknown)}: allowed are {sorted(GraspOptions.__dataclass_fields__)}")
+    opts = GraspOptions(**options)  # type: ignore[arg-type]
+    g = geometry or FingerGeometry()
+    frame = build_frame(design, g)
+    height = g.L / 2 if opts.grasp_height is None else opts.grasp_height
+    if height >= g.L:
+        raise ValueError(f"grasp_height = {height} mm: must be below the finger length L = {g.L} mm")
+    centre = np.array([g.t / 2 + opts.gap + obj.a1, height])
+    max_delta = obj.a1 + opts.gap if opts.max_delta is None else opts.max_delta
+    front_t = _front_thickness(frame)
+
+    try:
+        st = Structure(frame, material)
+        newton = NewtonOptions(tol=opts.tol)
+        penalty = opts.penalty * force / g.t
+        for _ in range(4):
+            contact = RigidContact(obj, centre, frame.front, front_t / 2, penalty, opts.smoothing * g.t)
+            result = press(st, contact, force, steps=opts.steps, max_delta=max_delta, options=newton)
+            penetration = max(0.0, -float(np.min(result.contact.gap)))
+            if result.status != "ok" or penetration <= opts.max_penetration * g.t:
+                break
+            penalty *= 10.0
+    except (ArithmeticError, np.linalg.LinAlgError, ValueError) as err:
+        return _failed(force, f"{type(err).__name__}: {err}", opts.n_stations, start)
+
+    return _score(frame, material, result, force, centre, opts, penetration, start, keep_state)
+
+
+def _front_thickness(frame: Frame) -> np.ndarray:
+    """(k,) section thickness at each front-flank node: the mean of its front elements."""
+    ids = frame.front_elements
+    t_el = frame.thickness[ids]
+    t_node = np.empty(len(frame.front))
+    t_node[0], t_node[-1] = t_el[0], t_el[-1]
+    t_node[1:-1] = 0.5 * (t_el[:-1] + t_el[1:])
+    return t_node
+
+
+def _score(
+    frame: Frame,
+    material: Material,
+    result: PressResult,
+    force: float,
+    centre: np.ndarray,
+    opts: GraspOptions,
+    penetration: float,
+    start: float,
+    keep_state: bool,
+) -> GraspResult:
+    u = result.displacements
+    deformed = frame.nodes + u[:, :2]
+    flank_nodes = deformed[frame.front]
+    object_centre = centre - np.array([result.delta, 0.0])
+    raw = winding_number(flank_nodes, object_centre)
+    max_stress = float(np.max(result.stress))
+    seg = np.linalg.norm(np.diff(flank_nodes, axis=0), axis=1)
+    tributary = 0.5 * (np.r_[0.0, seg] + np.r_[seg, 0.0])
+    contact_length = float(np.sum(tributary[result.contact.active]))
+
+    status, reason = "ok", ""
+    if result.status == "failed":
+        status, reason = "failed", result.reason
+    elif result.status == "unreachable":
+        status, reason = "overshot", f"target force unreachable ({result.reason})"
+    else:
+        reason = overshot_reason(
+            max_stress,
+            material.yield_strength,
+            self_intersects(deformed, frame.elements, frame.front_elements),
+            OvershotRules(opts.safety_factor),
+        )
+        status = "overshot" if reason else "ok"
+    state = None
+    if keep_state:
+        state = GraspState(
+            frame=frame,
+            displacements=u,
+            object_centre=object_centre,
+            contact_points=result.contact.point,
+            contact_forces=result.contact.force,
+            gaps=result.contact.gap,
+            reactions=result.reactions,
+            history=result.history,
+        )
+    return GraspResult(
+        status=status,
+        reason=reason,
+        force=force,
+        contact_force=result.force_reached,
+        base_displacement=result.delta,
+        max_deflection=float(np.max(np.linalg.norm(u[frame.front, :2], axis=1))),
+        max_stress=max_stress,
+        contact_length=contact_length,
+        flank=resample_polyline(flank_nodes, opts.n_stations),
+        quality=grasp_quality(raw) if status == "ok" else 0.0,
+        raw_winding=raw,
+        max_penetration=penetration,
+        iterations=result.iterations,
+        wall_time=time.perf_counter() - start,
+        state=state,
+    )
+
+
+def _failed(force: float, reason: str, n_stations: int, start: float) -> GraspResult:
+    nan = float("nan")
+    return GraspResult(
+        status="failed",
+        reason=reason,
+        force=force,
+        contact_force=nan,
+        base_displacement=nan,
+        max_deflection=nan,
+        max_stress=nan,
+        contact_length=nan,
+        flank=np.full((n_stations, 2), nan),
+        quality=0.0,
+        raw_winding=nan,
+        max_penetration=nan,
+        iterations=0,
+        wall_time=time.perf_counter() - start,
+    )
