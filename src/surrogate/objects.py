@@ -14,10 +14,11 @@ from functools import cached_property
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ._superellipse import closest_points, polar_points
+
 __all__ = ["Superquadric", "ContourDistance"]
 
-_N_COARSE = 1024  # polyline vertices that seed the exact closest-point search
-_N_POLISH = 6  # Gauss-Newton steps on the contour's polar angle
+_N_COARSE = 1024  # polyline vertices that bracket the exact closest-point search
 
 
 def _check_positive(name: str, value: float) -> float:
@@ -41,12 +42,14 @@ class ContourDistance:
         closest: (n, 2) closest contour points in the object frame, mm.
         normal: (n, 2) unit outward contour normals at the closest points.
         curvature: (n,) contour curvature at the closest points, 1/mm (positive: convex).
+        phi: (n,) polar angles of the closest points, rad (to warm-start a later call).
     """
 
     distance: np.ndarray
     closest: np.ndarray
     normal: np.ndarray
     curvature: np.ndarray
+    phi: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -111,55 +114,45 @@ class Superquadric:
         return 4.0 * self.a1 * self.a2 * math.gamma(1 + e / 2) ** 2 / math.gamma(1 + e)
 
     # ---- exact signed distance ---------------------------------------------------------------
-    def signed_distance(self, points: np.ndarray) -> ContourDistance:
+    def signed_distance(
+        self, points: np.ndarray, polish_within: float | None = None, start: np.ndarray | None = None
+    ) -> ContourDistance:
         """Exact signed distance from grasp-plane points to the contour.
 
-        A polyline of the contour seeds each point's closest polar angle; Gauss-Newton steps on
-        the smooth polar form then make it exact to round-off.
+        A polyline of the contour brackets each point's closest polar angle; a safeguarded Newton
+        iteration on the smooth polar form then makes it exact to round-off.
 
         Args:
             points: (n, 2) points in the object frame, mm.
+            polish_within: when given, points farther than this (mm) keep the polyline's answer,
+                accurate to its sagitta (about 1e-3 of the size): a saving where only the near
+                points matter, as in contact.
+            start: (n,) closest polar angles from a nearby earlier call (NaN where unknown): a
+                few Newton steps from them replace the bracketing where they converge.
         Returns:
-            ContourDistance with (n,) distances (positive outside), closest points and normals.
+            ContourDistance with (n,) distances (positive outside), closest points, normals,
+            curvatures and polar angles.
         """
         p = _as_points(points, allowed=(2,))
-        _, idx = self._tree.query(p)
-        phi = self._coarse_phi[idx]
-        step_cap = 4.0 * math.pi / _N_COARSE
-        for _ in range(_N_POLISH):
-            c, dc = self._point_and_tangent(phi)
-            step = -np.einsum("ij,ij->i", c - p, dc) / np.maximum(np.einsum("ij,ij->i", dc, dc), 1e-300)
-            phi = phi + np.clip(step, -step_cap, step_cap)
-        c, dc = self._point_and_tangent(phi)
-        diff = p - c
-        dist = np.hypot(diff[:, 0], diff[:, 1])
-        tangent = dc / np.linalg.norm(dc, axis=1, keepdims=True)
-        normal = np.column_stack([tangent[:, 1], -tangent[:, 0]])  # CCW contour: right-hand = outward
-        sign = np.where(np.einsum("ij,ij->i", diff, normal) < 0.0, -1.0, 1.0)
-        # Curvature from a central difference of the tangent: exact enough for a Newton tangent.
-        h = 1e-6
-        ddc = (self._point_and_tangent(phi + h)[1] - self._point_and_tangent(phi - h)[1]) / (2 * h)
-        speed = np.linalg.norm(dc, axis=1)
-        curvature = (dc[:, 0] * ddc[:, 1] - dc[:, 1] * ddc[:, 0]) / speed**3
-        return ContourDistance(distance=sign * dist, closest=c, normal=normal, curvature=curvature)
+        coarse, idx = self._tree.query(p)
+        n = len(p)
+        polish = np.ones(n, dtype=bool) if polish_within is None else coarse <= polish_within
+        warm = np.full(n, np.nan) if start is None else np.asarray(start, dtype=float)
+        dist, closest, normal, curvature, phi = closest_points(
+            p, idx.astype(np.int64), self._coarse_phi, warm, polish, self.a1, self.a2, 2.0 / self.e2
+        )
+        # The sign comes from the inside-outside function, exact where the closest point is not.
+        sign = np.where(self.inside_outside(p) >= 1.0, 1.0, -1.0)
+        return ContourDistance(distance=sign * dist, closest=closest, normal=normal, curvature=curvature, phi=phi)
 
     # ---- internals ---------------------------------------------------------------------------
     def _radius_and_slope(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        q = 2.0 / self.e2
-        cx, sy = np.cos(phi) / self.a1, np.sin(phi) / self.a2
-        ax, ay = np.abs(cx), np.abs(sy)
-        s = ax**q + ay**q
-        # ds/dphi; |u|^(q-1) sign(u) is the derivative of |u|^q / q, finite since q >= 1
-        ds = q * (ax ** (q - 1) * np.sign(cx) * (-np.sin(phi) / self.a1) + ay ** (q - 1) * np.sign(sy) * (np.cos(phi) / self.a2))
-        r = s ** (-1.0 / q)
-        dr = -(1.0 / q) * s ** (-1.0 / q - 1.0) * ds
-        return r, dr
+        c, dc = self._point_and_tangent(phi)
+        r = np.hypot(c[:, 0], c[:, 1])
+        return r, np.einsum("ij,ij->i", c, dc) / r
 
     def _point_and_tangent(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        r, dr = self._radius_and_slope(phi)
-        cos, sin = np.cos(phi), np.sin(phi)
-        c = np.column_stack([r * cos, r * sin])
-        dc = np.column_stack([dr * cos - r * sin, dr * sin + r * cos])
+        c, dc, _ = polar_points(np.ascontiguousarray(phi, dtype=float).reshape(-1), self.a1, self.a2, 2.0 / self.e2)
         return c, dc
 
     def _resample(self, n: int) -> np.ndarray:

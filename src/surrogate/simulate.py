@@ -177,14 +177,16 @@ def simulate_grasp(
         raise ValueError(f"grasp_height = {height} mm: must be below the finger length L = {g.L} mm")
     centre = np.array([g.t / 2 + opts.gap + obj.a1, height])
     max_delta = obj.a1 + opts.gap if opts.max_delta is None else opts.max_delta
-    front_t = _front_thickness(frame)
+    front_ids = frame.front_elements
 
     try:
         st = Structure(frame, material)
         newton = NewtonOptions(tol=opts.tol)
         penalty = opts.penalty * force / g.t
         for _ in range(4):
-            contact = RigidContact(obj, centre, frame.front, front_t / 2, penalty, opts.smoothing * g.t)
+            contact = RigidContact(
+                obj, centre, frame.elements[front_ids], front_ids, frame.thickness[front_ids] / 2, penalty, opts.smoothing * g.t
+            )
             result = press(st, contact, force, steps=opts.steps, max_delta=max_delta, options=newton)
             penetration = max(0.0, -float(np.min(result.contact.gap)))
             if result.status != "ok" or penetration <= opts.max_penetration * g.t:
@@ -194,16 +196,6 @@ def simulate_grasp(
         return _failed(force, f"{type(err).__name__}: {err}", opts.n_stations, start)
 
     return _score(frame, material, result, force, centre, opts, penetration, start, keep_state)
-
-
-def _front_thickness(frame: Frame) -> np.ndarray:
-    """(k,) section thickness at each front-flank node: the mean of its front elements."""
-    ids = frame.front_elements
-    t_el = frame.thickness[ids]
-    t_node = np.empty(len(frame.front))
-    t_node[0], t_node[-1] = t_el[0], t_el[-1]
-    t_node[1:-1] = 0.5 * (t_el[:-1] + t_el[1:])
-    return t_node
 
 
 def _score(
@@ -223,9 +215,7 @@ def _score(
     object_centre = centre - np.array([result.delta, 0.0])
     raw = winding_number(flank_nodes, object_centre)
     max_stress = float(np.max(result.stress))
-    seg = np.linalg.norm(np.diff(flank_nodes, axis=0), axis=1)
-    tributary = 0.5 * (np.r_[0.0, seg] + np.r_[seg, 0.0])
-    contact_length = float(np.sum(tributary[result.contact.active]))
+    contact_length = _contact_length(result.contact.point, result.contact.active)
 
     status, reason = "ok", ""
     if result.status == "failed":
@@ -269,6 +259,13 @@ def _score(
         wall_time=time.perf_counter() - start,
         state=state,
     )
+
+
+def _contact_length(points: np.ndarray, active: np.ndarray) -> float:
+    """Deformed flank length carried by the contact points in contact, mm (tributary lengths)."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    tributary = 0.5 * (np.r_[0.0, seg] + np.r_[seg, 0.0])
+    return float(np.sum(tributary[active]))
 
 
 def _failed(force: float, reason: str, n_stations: int, start: float) -> GraspResult:

@@ -1,4 +1,4 @@
-"""Assembly of element and nodal matrices into banded storage over the free dofs, and its solve.
+"""Assembly of element matrices into banded storage over the free dofs, and its solve.
 
 Nodes are renumbered by reverse Cuthill-McKee so that a fin-ray frame of a few hundred nodes has a
 half bandwidth of a few dozen dofs: a banded LU then costs far less than a dense or general sparse one.
@@ -7,7 +7,7 @@ half bandwidth of a few dozen dofs: a banded LU then costs far less than a dense
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import solve_banded
+from scipy.linalg import LinAlgError, lapack
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
@@ -51,46 +51,39 @@ class BandedAssembler:
         self.bw = int(np.max(np.abs(rows - cols)[keep])) if keep.any() else 0
         self._element_keep = keep.reshape(-1)
         self._element_index = self._band_index(rows.reshape(-1)[self._element_keep], cols.reshape(-1)[self._element_keep])
-        node_eq = eq  # (n, 3)
-        nrows = node_eq[:, :, None].repeat(DOF, axis=2)
-        ncols = node_eq[:, None, :].repeat(DOF, axis=1)
-        self._node_rows, self._node_cols = nrows, ncols
 
     def _band_index(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-        return (self.bw + rows - cols) * self.n_eq + cols
+        # LAPACK gbsv layout: row 2 bw + i - j holds A[i, j]; the top bw rows are LU workspace.
+        return (2 * self.bw + rows - cols) * self.n_eq + cols
 
     @property
     def band_shape(self) -> tuple[int, int]:
-        return (2 * self.bw + 1, self.n_eq)
+        return (3 * self.bw + 1, self.n_eq)
 
-    def matrix(self, ke: np.ndarray, node_ids: np.ndarray | None = None, kn: np.ndarray | None = None) -> np.ndarray:
-        """Band storage of sum(ke) over elements plus nodal blocks kn on node_ids.
+    def matrix(self, ke: np.ndarray) -> np.ndarray:
+        """Band storage of the sum of (m, 6, 6) element matrices over the free dofs.
 
-        Args:
-            ke: (m, 6, 6) element matrices in global dofs.
-            node_ids: (k,) nodes that carry an extra 3x3 block (contact), or None.
-            kn: (k, 3, 3) those blocks.
         Returns:
-            (2 bw + 1, n_eq) array for scipy.linalg.solve_banded((bw, bw), ...).
+            (3 bw + 1, n_eq) array in LAPACK's gbsv layout, for `solve`.
         """
         size = self.band_shape[0] * self.n_eq
         values = ke.reshape(-1)[self._element_keep]
-        index = self._element_index
-        if node_ids is not None and len(node_ids):
-            r = self._node_rows[node_ids].reshape(-1)
-            c = self._node_cols[node_ids].reshape(-1)
-            keep = (r >= 0) & (c >= 0)
-            index = np.concatenate([index, self._band_index(r[keep], c[keep])])
-            values = np.concatenate([values, kn.reshape(-1)[keep]])
-        return np.bincount(index, weights=values, minlength=size).reshape(self.band_shape)
+        return np.bincount(self._element_index, weights=values, minlength=size).reshape(self.band_shape)
 
-    def vector(self, fe: np.ndarray) -> np.ndarray:
-        """(3 n,) global vector summed from (m, 6) element vectors."""
-        return np.bincount(self.element_dofs.reshape(-1), weights=fe.reshape(-1), minlength=DOF * self.n_nodes)
+    def vector(self, fe: np.ndarray, element_ids: np.ndarray | None = None) -> np.ndarray:
+        """(3 n,) global vector summed from (m, 6) element vectors, or (k, 6) on element_ids."""
+        dofs = self.element_dofs if element_ids is None else self.element_dofs[element_ids]
+        return np.bincount(dofs.reshape(-1), weights=fe.reshape(-1), minlength=DOF * self.n_nodes)
 
     def solve(self, band: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-        """Solve K x = rhs for (n_eq,) or (n_eq, k) right-hand sides in equation order."""
-        return solve_banded((self.bw, self.bw), band, rhs, overwrite_ab=True, check_finite=False)
+        """Solve K x = rhs for (n_eq,) or (n_eq, k) right-hand sides in equation order.
+
+        `band` is overwritten by its LU factors. Raises LinAlgError when K is singular.
+        """
+        _, _, x, info = lapack.dgbsv(self.bw, self.bw, band, rhs, overwrite_ab=1, overwrite_b=0)
+        if info > 0:
+            raise LinAlgError(f"singular stiffness matrix (zero pivot at equation {info})")
+        return x
 
     def to_equations(self, global_vector: np.ndarray) -> np.ndarray:
         """(n_eq, ...) entries of a (3 n, ...) global vector, in equation order."""

@@ -99,23 +99,25 @@ def element_state(nodes: np.ndarray, elements: np.ndarray, sec: Sections, u: np.
 
     m = len(elements)
     zero = np.zeros(m)
-    r = np.column_stack([-c, -s, zero, c, s, zero])
-    z = np.column_stack([s, -c, zero, -s, c, zero])
+    r = np.column_stack([-c, -s, zero, c, s, zero])  # d(Ln)/d(dofs)
+    z = np.column_stack([s, -c, zero, -s, c, zero])  # Ln * d(beta)/d(dofs)
     zl = z / Ln[:, None]
-    b1 = -zl.copy()
-    b1[:, 2] += 1.0
-    b2 = -zl.copy()
+    b1 = -zl
+    b1[:, 2] += 1.0  # d(theta1_local)/d(dofs)
+    b2 = -zl
     b2[:, 5] += 1.0
-
     force = N[:, None] * r + M1[:, None] * b1 + M2[:, None] * b2
-    ka = sec.EA / sec.L0
-    stiffness = (
-        ka[:, None, None] * _outer(r, r)
-        + (4.0 * k)[:, None, None] * (_outer(b1, b1) + _outer(b2, b2))
-        + (2.0 * k)[:, None, None] * (_outer(b1, b2) + _outer(b2, b1))
-        + (N / Ln)[:, None, None] * _outer(z, z)
-        + ((M1 + M2) / Ln**2)[:, None, None] * (_outer(r, z) + _outer(z, r))
-    )
+
+    # K = B^T D B (material) + N/Ln z z^T + (M1 + M2)/Ln^2 (r z^T + z r^T) (geometric), as one
+    # product W^T D W with W = [r, b1, b2, z] stacked: a single batched matmul.
+    W = np.stack([r, b1, b2, z], axis=1)  # (m, 4, 6)
+    D = np.zeros((m, 4, 4))
+    D[:, 0, 0] = sec.EA / sec.L0
+    D[:, 1, 1] = D[:, 2, 2] = 4.0 * k
+    D[:, 1, 2] = D[:, 2, 1] = 2.0 * k
+    D[:, 0, 3] = D[:, 3, 0] = (M1 + M2) / Ln**2
+    D[:, 3, 3] = N / Ln
+    stiffness = np.matmul(W.transpose(0, 2, 1), np.matmul(D, W))
     return ElementState(force=force, stiffness=stiffness, N=N, M1=M1, M2=M2)
 
 
@@ -123,10 +125,6 @@ def element_stress(state: ElementState, sec: Sections) -> np.ndarray:
     """(m,) peak fibre stress |N|/A + |M| c / I over both element ends, MPa."""
     moment = np.maximum(np.abs(state.M1), np.abs(state.M2))
     return np.abs(state.N) / sec.area + moment * sec.c_over_I
-
-
-def _outer(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return a[:, :, None] * b[:, None, :]
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:

@@ -35,6 +35,7 @@ class NewtonOptions:
         min_fraction: smallest increment, as a fraction of the total load, before giving up.
         max_rotation_step: cap on a nodal rotation change in one iteration, rad.
         stall_iter: after this many iterations, cut back as soon as the residual stops falling.
+        line_search: at most this many secant steps along one Newton direction.
     """
 
     tol: float = 1e-9
@@ -42,6 +43,7 @@ class NewtonOptions:
     min_fraction: float = 1.0 / 512
     max_rotation_step: float = 0.5
     stall_iter: int = 8
+    line_search: int = 3
 
 
 @dataclass(frozen=True)
@@ -211,6 +213,16 @@ def solve_frame(
     return FrameResult(u.reshape(n, DOF), reactions, converged, iterations, st.stress(es))
 
 
+def _with_contact(st: Structure, es: ElementState, contact: RigidContact, cs: ContactState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Residual force (3 n,), band matrix and delta-coupling (n_eq,) of elements plus contact."""
+    ids = contact.element_ids
+    residual = st.internal_force(es) - st.asm.vector(cs.element_force, ids)
+    ke = es.stiffness.copy()
+    ke[ids] += cs.element_stiffness
+    coupling = st.asm.to_equations(st.asm.vector(cs.element_coupling, ids))
+    return residual, st.asm.matrix(ke), coupling
+
+
 def _penetration_step(cs: ContactState, contact: RigidContact, du: np.ndarray, d_delta: float, cap: float) -> float:
     """Step fraction that keeps every node's linearised gap above -cap (mm).
 
@@ -218,10 +230,8 @@ def _penetration_step(cs: ContactState, contact: RigidContact, du: np.ndarray, d
     than any final state could hold (one node carrying the whole force penetrates F/k); the huge
     penalty forces that follow throw Newton off. Nodes already deeper than the cap are left alone.
     """
-    ids = contact.nodes
-    d_nodes = du.reshape(-1, DOF)[ids]
-    # The offset's rotation term is left out: translation and closing dominate the gap change.
-    dg = np.einsum("ij,ij->i", cs.normal, d_nodes[:, :2]) + cs.normal[:, 0] * d_delta
+    d_points = contact.points(np.zeros((len(du) // DOF, 2)), du.reshape(-1, DOF))
+    dg = np.einsum("ij,ij->i", cs.normal, d_points) + cs.normal[:, 0] * d_delta
     room = cs.gap + cap
     limited = (dg < 0) & (room > 0) & (cs.gap + dg < -cap)
     if not np.any(limited):
@@ -229,32 +239,16 @@ def _penetration_step(cs: ContactState, contact: RigidContact, du: np.ndarray, d
     return float(max(0.05, np.min(room[limited] / -dg[limited])))
 
 
-def closing_stiffness(st: Structure, contact: RigidContact, u: np.ndarray, delta: float) -> float:
-    """dF/d(delta) at an equilibrium state (N/mm): the slope of the force-closing curve.
-
-    It falls to zero at a limit point (collapse, snap-through), past which force control cannot go.
-    """
-    n = st.n_nodes
-    es = st.elements_at(u.reshape(n, DOF))
-    cs = contact.state(st.frame.nodes, u.reshape(n, DOF), delta)
-    band = st.asm.matrix(es.stiffness, contact.nodes, cs.stiffness)
-    coupling = np.zeros((n, DOF))
-    np.add.at(coupling, contact.nodes, cs.coupling)
-    b = st.asm.to_equations(coupling.reshape(-1))
-    y = st.asm.solve(band, b)
-    return cs.total_slope - float(b @ y)
-
-
-def first_touch(st: Structure, contact: RigidContact, max_iter: int = 60) -> tuple[float, int]:
-    """Closing delta (mm) at which the undeformed finger first touches the object, and the node.
+def first_touch(st: Structure, contact: RigidContact, max_iter: int = 60) -> float:
+    """Closing delta (mm) at which the undeformed finger first touches the object.
 
     Moving the object by the smallest gap cannot make any point penetrate, so the iteration
     delta += min(gap) approaches the first touch from below.
     """
     u = np.zeros((st.n_nodes, DOF))
-    points = contact.surface_points(st.frame.nodes, u)
+    X = st.frame.nodes
     delta = 0.0
-    gap = contact.shape.signed_distance(points - contact.object_centre(delta)).distance
+    gap = contact.gaps(X, u, delta)
     if np.min(gap) < 0:
         raise ValueError(f"the object overlaps the undeformed finger by {-np.min(gap):.3g} mm: increase the gap")
     for _ in range(max_iter):
@@ -262,8 +256,85 @@ def first_touch(st: Structure, contact: RigidContact, max_iter: int = 60) -> tup
         if step < 1e-10:
             break
         delta += step
-        gap = contact.shape.signed_distance(points - contact.object_centre(delta)).distance
-    return delta, int(np.argmin(gap))
+        gap = contact.gaps(X, u, delta)
+    return delta
+
+
+@dataclass
+class _Point:
+    """One Newton iterate of the bordered system and everything evaluated at it."""
+
+    u: np.ndarray  # (3 n,)
+    delta: float
+    es: ElementState
+    cs: ContactState
+    residual: np.ndarray  # (n_eq,) out-of-balance force
+    c_res: float  # closing force minus its target, N
+    band: np.ndarray
+    coupling: np.ndarray  # (n_eq,) d(residual)/d(delta)
+
+    def converged(self, tol: float) -> bool:
+        return float(np.linalg.norm(self.residual)) <= tol and abs(self.c_res) <= tol
+
+
+class _Press:
+    """Newton on [residual(u, delta) = 0, closing_force(u, delta) = target] for one structure."""
+
+    def __init__(self, st: Structure, contact: RigidContact, opts: NewtonOptions) -> None:
+        self.st, self.contact, self.opts = st, contact, opts
+        self.evaluations = 0
+
+    def at(self, u: np.ndarray, delta: float, target: float, near: _Point | None = None) -> _Point:
+        st, n = self.st, self.st.n_nodes
+        self.evaluations += 1
+        es = st.elements_at(u.reshape(n, DOF))
+        cs = self.contact.state(st.frame.nodes, u.reshape(n, DOF), delta, None if near is None else near.cs)
+        f, band, b = _with_contact(st, es, self.contact, cs)
+        return _Point(u, delta, es, cs, st.asm.to_equations(f), cs.total - target, band, b)
+
+    def direction(self, p: _Point) -> tuple[np.ndarray, float, float] | None:
+        """Newton step (du (3 n,), d_delta) and dF/d(delta) at p, or None when singular."""
+        asm = self.st.asm
+        y = asm.solve(p.band.copy(), np.column_stack([-p.residual, p.coupling]))
+        slope = p.cs.total_slope - float(p.coupling @ y[:, 1])  # dF/d(delta) with equilibrium kept
+        if not np.all(np.isfinite(y)) or not slope > 1e-12 * max(p.cs.total_slope, 1e-300):
+            return None
+        d_delta = (-p.c_res - float(p.coupling @ y[:, 0])) / slope
+        return asm.to_global(y[:, 0] - y[:, 1] * d_delta), d_delta, slope
+
+    def step(self, p: _Point, target: float, penetration_cap: float) -> _Point | None:
+        """One damped Newton iteration from p.
+
+        The system is the Hessian of the potential U_int + U_contact - target * delta, so the
+        directional derivative of that potential along the step, d . [residual, c_res], must
+        fall towards zero: when the full step overshoots, a few secant steps on it pull back.
+        """
+        found = self.direction(p)
+        if found is None:
+            return None
+        du, dd, _ = found
+        scale = min(self.st.limit_step(du, self.opts), _penetration_step(p.cs, self.contact, du, dd, penetration_cap))
+        free = self.st.asm.free_dofs
+        g0 = float(du[free] @ p.residual + dd * p.c_res)
+        s = scale
+        q = self.at(p.u + s * du, p.delta + s * dd, target, near=p)
+        if not g0 < 0:
+            return q
+        for _ in range(self.opts.line_search):
+            g1 = float(du[free] @ q.residual + dd * q.c_res)
+            if abs(g1) <= 0.5 * abs(g0):
+                break
+            s_new = s * g0 / (g0 - g1) if g1 != g0 else s
+            s_new = min(max(s_new, 0.1 * s), s) if g1 > 0 else min(max(s_new, s), 4 * s, scale)
+            if abs(s_new - s) < 1e-3 * s:
+                break
+            s = s_new
+            q = self.at(p.u + s * du, p.delta + s * dd, target, near=p)
+        return q
+
+    def closing_stiffness(self, u: np.ndarray, delta: float) -> float:
+        found = self.direction(self.at(u, delta, 0.0))
+        return found[2] if found is not None else 0.0
 
 
 def press(
@@ -277,109 +348,117 @@ def press(
 ) -> PressResult:
     """Close the base along +x until the closing force on the object equals `force`.
 
+    The force is raised in increments (grown after easy ones, halved after failed ones); each
+    starts from a secant extrapolation of the last two equilibria.
+
     Args:
         st: the finger structure (clamped at its base).
-        contact: the rigid object and the contact nodes.
+        contact: the rigid object and the flank elements it can touch.
         force: target closing force, N (> 0).
-        steps: initial number of force increments (adapted on the way).
-        max_delta: stroke limit of the base, mm; beyond it the force counts as unreachable.
+        steps: initial number of force increments.
+        max_delta: stroke limit of the base after first touch, mm; beyond it the force counts
+            as unreachable.
         options: Newton controls.
     Returns:
-        PressResult; status "unreachable" at a limit point or the stroke limit, "failed" when
-        Newton does not converge even on the smallest increment.
+        PressResult; status "unreachable" at a limit point of the force-closing curve or the
+        stroke limit, "failed" when Newton does not converge even on the smallest increment.
     """
     opts = options or NewtonOptions()
     n = st.n_nodes
-    asm = st.asm
-    X = st.frame.nodes
-    delta0, _ = first_touch(st, contact)
+    solver = _Press(st, contact, opts)
+    tol = opts.tol * force
+    cap = 2.0 * force / contact.penalty  # deepest penetration any final state can hold
+    touch = first_touch(st, contact)
+    # Start a little short of touching, where the smoothed contact carries almost nothing: a flat
+    # face meeting the flank puts many points at zero gap at once.
+    delta0 = touch
+    zero = np.zeros(DOF * n)
+    while solver.at(zero, delta0, 0.0).cs.total > 1e-3 * force / steps:
+        delta0 -= 2.0 * contact.smoothing
 
-    u = np.zeros(DOF * n)
-    delta = delta0
-    level, dlevel = 0.0, force / steps
-    iterations = 0
-    history = [(delta0, 0.0)]
+    path = [solver.at(zero, delta0, 0.0)]  # converged states, force levels in `levels`
+    levels = [0.0]
+    dlevel = force / steps
     status, reason = "ok", ""
-    previous: tuple[np.ndarray, float, float, ContactState] | None = None
-    while level < force * (1 - 1e-12):
+    while levels[-1] < force * (1 - 1e-12):
+        level = levels[-1]
         target = min(force, level + dlevel)
-        trial_u, trial_d = u.copy(), delta
-        if previous is not None:
-            # Secant predictor along the converged path: far better than the tangent once the
-            # contact zone grows and the force-delta curve stiffens.
-            u_prev, d_prev, f_prev, cs_prev = previous
-            ratio = (target - level) / (level - f_prev)
-            du, dd = ratio * (u - u_prev), ratio * (delta - d_prev)
-            scale = _penetration_step(cs_prev, contact, du, dd, 2.0 * force / contact.penalty)
-            trial_u += scale * du
-            trial_d += scale * dd
-        ok = False
-        best = math.inf
+        last = path[-1]
+        u, d = last.u.copy(), last.delta
+        if len(path) > 1:
+            # Secant predictor along the path: far better than the tangent once the contact zone
+            # grows and the force-closing curve stiffens.
+            ratio = (target - level) / (level - levels[-2])
+            du, dd = ratio * (last.u - path[-2].u), ratio * (last.delta - path[-2].delta)
+            s = _penetration_step(last.cs, contact, du, dd, cap)
+            u, d = u + s * du, d + s * dd
+        p = solver.at(u, d, target, near=last)
+        ok, best = False, math.inf
         for it in range(opts.max_iter):
-            es = st.elements_at(trial_u.reshape(n, DOF))
-            cs = contact.state(X, trial_u.reshape(n, DOF), trial_d)
-            f = st.internal_force(es)
-            np.add.at(f.reshape(n, DOF), contact.nodes, -cs.nodal)
-            residual = asm.to_equations(f)
-            c_res = cs.total - target
-            iterations += 1
-            log.debug("F=%.4g it=%d |R|=%.3e C=%.3e delta=%.5g", target, it, np.linalg.norm(residual), c_res, trial_d)
-            norm = float(np.linalg.norm(residual)) + abs(c_res)
-            if np.linalg.norm(residual) <= opts.tol * force and abs(c_res) <= opts.tol * force:
+            log.debug("F=%.4g it=%d |R|=%.3e C=%.3e delta=%.5g", target, it, np.linalg.norm(p.residual), p.c_res, p.delta)
+            if p.converged(tol):
                 ok = True
                 break
-            best = min(best, norm)
-            if it >= opts.stall_iter and norm > 1e-3 * best ** 0.5 * force ** 0.5 and norm >= best:
+            norm = float(np.linalg.norm(p.residual)) + abs(p.c_res)
+            if it >= opts.stall_iter and norm >= best:
                 break  # not converging from here: a smaller increment is cheaper than more iterations
-            band = asm.matrix(es.stiffness, contact.nodes, cs.stiffness)
-            coupling = np.zeros((n, DOF))
-            np.add.at(coupling, contact.nodes, cs.coupling)
-            b = asm.to_equations(coupling.reshape(-1))
-            y = asm.solve(band, np.column_stack([-residual, b]))
-            slope = cs.total_slope - float(b @ y[:, 1])  # dF/d(delta) with equilibrium kept
-            if not np.all(np.isfinite(y)) or not slope > 1e-12 * cs.total_slope:
+            best = min(best, norm)
+            q = solver.step(p, target, cap)
+            if q is None:
                 break
-            d_delta = (-c_res - float(b @ y[:, 0])) / slope
-            du = asm.to_global(y[:, 0] - y[:, 1] * d_delta)
-            scale = min(st.limit_step(du, opts), _penetration_step(cs, contact, du, d_delta, 2.0 * force / contact.penalty))
-            trial_u += scale * du
-            trial_d += scale * d_delta
+            p = q
         if ok:
-            previous = (u, delta, level, cs)
-            u, delta, level = trial_u, trial_d, target
-            history.append((delta, level))
-            if delta - delta0 > max_delta:
-                status, reason = "unreachable", f"stroke limit: delta = {delta:.3g} mm > {max_delta:.3g} mm at F = {level:.3g} N"
+            path.append(p)
+            levels.append(target)
+            if p.delta - touch > max_delta:
+                status = "unreachable"
+                reason = f"stroke limit: delta = {p.delta - touch:.3g} mm > {max_delta:.3g} mm at F = {target:.3g} N"
                 break
             if it <= 5:
                 dlevel *= 1.5
+            continue
+        dlevel /= 2.0
+        if dlevel >= opts.min_fraction * force:
+            continue
+        peak = _limit_estimate(solver, path, levels)
+        if peak is not None and peak < force:
+            status, reason = "unreachable", f"limit point: the closing force peaks near {peak:.3g} N"
         else:
-            dlevel /= 2.0
-            if dlevel < opts.min_fraction * force:
-                tangent = closing_stiffness(st, contact, u, delta)
-                secant = level / max(delta - delta0, 1e-12)
-                if not tangent > 0.1 * secant:
-                    status, reason = "unreachable", f"limit point: the closing force peaks near {level:.3g} N"
-                else:
-                    status, reason = "failed", f"Newton did not converge beyond F = {level:.3g} N"
-                break
-    es = st.elements_at(u.reshape(n, DOF))
-    cs = contact.state(X, u.reshape(n, DOF), delta)
-    fint = st.internal_force(es).reshape(n, DOF)
+            status, reason = "failed", f"Newton did not converge beyond F = {level:.3g} N"
+        break
+
+    final = path[-1]
+    fint = st.internal_force(final.es).reshape(n, DOF)
+    fc = st.asm.vector(final.cs.element_force, contact.element_ids).reshape(n, DOF)
     reactions = np.zeros((n, DOF))
-    reactions[st.fixed] = fint[st.fixed]
-    fc = np.zeros((n, DOF))
-    np.add.at(fc, contact.nodes, cs.nodal)
-    reactions[st.fixed] -= fc[st.fixed]
+    reactions[st.fixed] = fint[st.fixed] - fc[st.fixed]
     return PressResult(
         status=status,
         reason=reason,
-        displacements=u.reshape(n, DOF),
-        delta=delta,
-        contact=cs,
+        displacements=final.u.reshape(n, DOF),
+        delta=final.delta,
+        contact=final.cs,
         reactions=reactions,
-        stress=st.stress(es),
-        iterations=iterations,
-        force_reached=cs.total,
-        history=history,
+        stress=st.stress(final.es),
+        iterations=solver.evaluations,
+        force_reached=final.cs.total,
+        history=[(q.delta, lv) for q, lv in zip(path, levels)],
     )
+
+
+def _limit_estimate(solver: _Press, path: list[_Point], levels: list[float]) -> float | None:
+    """Force at the limit point ahead, from the closing stiffness of the last two equilibria.
+
+    Near a fold the stiffness k = dF/d(delta) vanishes like sqrt(F_max - F), so k^2 is linear in
+    F: two states give F_max. None when the stiffness is not falling.
+    """
+    if len(path) < 3:
+        return None
+    k2 = solver.closing_stiffness(path[-1].u, path[-1].delta)
+    k1 = solver.closing_stiffness(path[-2].u, path[-2].delta)
+    f2, f1 = levels[-1], levels[-2]
+    if not k1 > k2:
+        return None
+    if k2 <= 0:
+        return f2
+    return f2 + k2**2 * (f2 - f1) / (k1**2 - k2**2)

@@ -1,0 +1,82 @@
+"""Wall time of the FE core: simulate_grasp over Sobol-sampled cases, and solve_frame on a cantilever.
+
+    python benchmarks/fe.py [--n 64] [--seed 0]
+
+Prints the median, min and max wall time of one simulate_grasp call over designs (a, h) across the
+design box, forces F in [0.5, 5] N and objects with a1, a2 in [15, 50] mm and e2 in [0.1, 1.5], with
+the fraction of cases by status; then the same for solve_frame on a 50-element cantilever.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+import numpy as np
+from scipy.stats import qmc
+
+from surrogate import FinRayDesign, Frame, Material, Superquadric, simulate_grasp, solve_frame
+
+BOX = {"a": (0.4, 1.6), "h": (4.0, 16.0), "F": (0.5, 5.0), "a1": (15.0, 50.0), "a2": (15.0, 50.0), "e2": (0.1, 1.5)}
+
+
+def sobol_cases(n: int, seed: int) -> list[dict[str, float]]:
+    lo, hi = np.array([v[0] for v in BOX.values()]), np.array([v[1] for v in BOX.values()])
+    x = qmc.scale(qmc.Sobol(d=len(BOX), scramble=True, seed=seed).random(n), lo, hi)
+    return [dict(zip(BOX, row)) for row in x]
+
+
+def bench_grasp(n: int, seed: int) -> None:
+    cases = sobol_cases(n, seed)
+    simulate_grasp(FinRayDesign(0.8, 10), Superquadric(30, 30, 1.0), 2.0)  # warm caches and imports
+    times, statuses, iters = [], [], []
+    for c in cases:
+        r = simulate_grasp(FinRayDesign(c["a"], c["h"]), Superquadric(c["a1"], c["a2"], c["e2"]), c["F"])
+        times.append(r.wall_time)
+        statuses.append(r.status)
+        iters.append(r.iterations)
+    ms = np.array(times) * 1e3
+    print(f"simulate_grasp over {n} Sobol cases (seed {seed}):")
+    print(f"  wall time per case: median {np.median(ms):.1f} ms, min {ms.min():.1f} ms, max {ms.max():.1f} ms, mean {ms.mean():.1f} ms")
+    print(f"  Newton evaluations: median {int(np.median(iters))}, max {max(iters)}")
+    for status in ("ok", "overshot", "failed"):
+        print(f"  {status:9s} {statuses.count(status) / n:6.1%}")
+    slow = np.argsort(ms)[-3:][::-1]
+    for i in slow:
+        c = cases[i]
+        print("  slowest:", {k: round(v, 3) for k, v in c.items()}, f"{ms[i]:.0f} ms", statuses[i])
+
+
+def bench_cantilever(repeats: int = 30) -> None:
+    L, t, b, ne = 100.0, 1.0, 10.0, 50
+    mat = Material("steel-like", E=1000.0, nu=0.3, yield_strength=1e9, breaking_strength=1e9)
+    nodes = np.column_stack([np.linspace(0, L, ne + 1), np.zeros(ne + 1)])
+    elements = np.column_stack([np.arange(ne), np.arange(1, ne + 1)])
+    frame = Frame(nodes, elements, np.full(ne, t), b, front=np.arange(ne + 1), base=np.array([0]))
+    EI = mat.E * b * t**3 / 12
+    loads = np.zeros((ne + 1, 3))
+    loads[-1, 1] = 2.0 * EI / L**2  # alpha = P L^2 / EI = 2
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        solve_frame(frame, mat, loads, steps=4)
+        times.append(time.perf_counter() - t0)
+    ms = np.array(times[1:]) * 1e3
+    print(f"solve_frame, 50-element cantilever, PL^2/EI = 2, 4 load steps ({repeats - 1} runs):")
+    print(f"  median {np.median(ms):.2f} ms, min {ms.min():.2f} ms, max {ms.max():.2f} ms")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=64, help="number of Sobol cases (default 64)")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    print(f"machine: {os.cpu_count()} cores; one process, one core busy")
+    bench_grasp(args.n, args.seed)
+    bench_cantilever()
+
+
+if __name__ == "__main__":
+    main()

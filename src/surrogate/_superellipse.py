@@ -1,0 +1,162 @@
+"""Compiled kernels for the superellipse |x/a1|^q + |y/a2|^q = 1 (q = 2/e2) in polar form.
+
+The contour is c(phi) = r(phi) (cos phi, sin phi) with r = s^(-1/q), s = |cos/a1|^q + |sin/a2|^q.
+Contact asks for the closest contour point of ~100 points per Newton iteration, thousands of
+times per grasp: a scalar loop compiled by numba costs microseconds where numpy's per-call
+overhead costs a millisecond.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_TINY = 1e-150
+
+
+@njit(cache=True)
+def polar_point(phi: float, a1: float, a2: float, q: float) -> tuple[float, float, float, float, float, float]:
+    """c(phi), dc/dphi and d2c/dphi2 as (cx, cy, dcx, dcy, ddcx, ddcy)."""
+    cos, sin = math.cos(phi), math.sin(phi)
+    ax = max(abs(cos) / a1, _TINY)
+    ay = max(abs(sin) / a2, _TINY)
+    # u^(q-2) first, then u^(q-1) and u^q by multiplication: q < 2 (e2 > 1) makes it blow up at
+    # the axis points, where such contours have infinite curvature.
+    px, py = ax ** (q - 2.0), ay ** (q - 2.0)
+    A, B = px * ax * ax, py * ay * ay
+    sc = 1.0 if cos >= 0.0 else -1.0
+    ss = 1.0 if sin >= 0.0 else -1.0
+    dA = -q * px * ax * sc * sin / a1
+    dB = q * py * ay * ss * cos / a2
+    ddA = q * (q - 1.0) * px * sin * sin / (a1 * a1) - q * A
+    ddB = q * (q - 1.0) * py * cos * cos / (a2 * a2) - q * B
+    S, dS, ddS = A + B, dA + dB, ddA + ddB
+    r = S ** (-1.0 / q)
+    dr = -(1.0 / q) * r / S * dS
+    ddr = -(1.0 / q) * (r / S) * (ddS - (1.0 / q + 1.0) * dS * dS / S)
+    return (
+        r * cos,
+        r * sin,
+        dr * cos - r * sin,
+        dr * sin + r * cos,
+        (ddr - r) * cos - 2.0 * dr * sin,
+        (ddr - r) * sin + 2.0 * dr * cos,
+    )
+
+
+@njit(cache=True)
+def polar_points(phi: np.ndarray, a1: float, a2: float, q: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(n, 2) arrays c, dc/dphi, d2c/dphi2 at the angles phi (n,)."""
+    n = phi.shape[0]
+    c, dc, ddc = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
+    for i in range(n):
+        c[i, 0], c[i, 1], dc[i, 0], dc[i, 1], ddc[i, 0], ddc[i, 1] = polar_point(phi[i], a1, a2, q)
+    return c, dc, ddc
+
+
+@njit(cache=True)
+def _slope(phi: float, px: float, py: float, a1: float, a2: float, q: float) -> tuple[float, float]:
+    """d/dphi and d2/dphi2 of |c(phi) - p|^2 / 2."""
+    cx, cy, dx, dy, ddx, ddy = polar_point(phi, a1, a2, q)
+    ex, ey = cx - px, cy - py
+    return ex * dx + ey * dy, dx * dx + dy * dy + ex * ddx + ey * ddy
+
+
+@njit(cache=True)
+def _bracketed_newton(px: float, py: float, lo: float, hi: float, phi: float, a1: float, a2: float, q: float, max_iter: int) -> tuple[float, bool]:
+    """Safeguarded Newton for the closest angle in [lo, hi]; (phi, True) when the bracket holds it."""
+    f_lo, _ = _slope(lo, px, py, a1, a2, q)
+    f_hi, _ = _slope(hi, px, py, a1, a2, q)
+    if not (f_lo <= 0.0 <= f_hi):
+        return phi, False
+    ftol = 1e-14 * max(a1, a2) ** 2  # |f| is about |c - p| |c'|, mm^2 per rad
+    last = hi - lo
+    for _ in range(max_iter):
+        f, curve = _slope(phi, px, py, a1, a2, q)
+        if abs(f) <= ftol or hi - lo < 1e-15:
+            return phi, True
+        if f < 0.0:
+            lo = phi
+        else:
+            hi = phi
+        step = -f / curve if curve > 0.0 else math.inf
+        trial = phi + step
+        # Bisect where Newton leaves the bracket, fails to halve its previous move, or stalls
+        # (a huge curvature next to an e2 > 1 axis point shrinks the step to nothing).
+        if not (lo < trial < hi) or 2.0 * abs(step) > last or abs(step) < 1e-15:
+            trial = 0.5 * (lo + hi)
+        last = abs(trial - phi)
+        phi = trial
+    return phi, True
+
+
+@njit(cache=True)
+def closest_points(
+    p: np.ndarray,
+    vertex: np.ndarray,
+    grid: np.ndarray,
+    start: np.ndarray,
+    polish: np.ndarray,
+    a1: float,
+    a2: float,
+    q: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Closest contour points of p (n, 2).
+
+    Args:
+        p: (n, 2) points in the object frame, mm.
+        vertex: (n,) nearest vertex of the polyline `grid` (its polar angles, increasing in [0, 2 pi)).
+        start: (n,) earlier closest angles, NaN where unknown; tried first within one vertex spacing.
+        polish: (n,) where False the vertex angle is kept.
+    Returns:
+        (distance (n,) unsigned, closest (n, 2), normal (n, 2) outward, curvature (n,), phi (n,)).
+    """
+    n, m = p.shape[0], grid.shape[0]
+    two_pi = 2.0 * math.pi
+    spacing = two_pi / m
+    phi = np.empty(n)
+    for i in range(n):
+        k = vertex[i]
+        phi[i] = grid[k]
+        if not polish[i]:
+            continue
+        px, py = p[i, 0], p[i, 1]
+        if math.isfinite(start[i]):
+            found, ok = _bracketed_newton(px, py, start[i] - spacing, start[i] + spacing, start[i], a1, a2, q, 60)
+            if ok:
+                phi[i] = found
+                continue
+        lo = grid[k - 1] if k > 0 else grid[m - 1] - two_pi
+        hi = grid[k + 1] if k < m - 1 else grid[0] + two_pi
+        found, ok = _bracketed_newton(px, py, lo, hi, grid[k], a1, a2, q, 60)
+        if ok:
+            phi[i] = found
+
+    dist, curvature = np.empty(n), np.empty(n)
+    closest, normal = np.empty((n, 2)), np.empty((n, 2))
+    corners = np.array([[a1, 0.0], [0.0, a2], [-a1, 0.0], [0.0, -a2]])
+    for i in range(n):
+        cx, cy, dx, dy, ddx, ddy = polar_point(phi[i], a1, a2, q)
+        speed = math.hypot(dx, dy)
+        kappa = (dx * ddy - dy * ddx) / speed**3
+        nx, ny = dy / speed, -dx / speed  # counter-clockwise contour: right-hand normal points out
+        ex, ey = p[i, 0] - cx, p[i, 1] - cy
+        d = math.hypot(ex, ey)
+        if q < 2.0:
+            # e2 > 1: the axis points are corners (e2 = 2) or of infinite curvature, where
+            # Newton cannot settle; they compete as closest points explicitly.
+            for j in range(4):
+                fx, fy = p[i, 0] - corners[j, 0], p[i, 1] - corners[j, 1]
+                dj = math.hypot(fx, fy)
+                if dj < d:
+                    cx, cy, ex, ey, d, kappa = corners[j, 0], corners[j, 1], fx, fy, dj, 1e12
+        closest[i, 0], closest[i, 1] = cx, cy
+        dist[i], curvature[i] = d, kappa
+        if d > 1e-9 * max(a1, a2):
+            # Off the contour, (p - c) / |p - c| is the exact normal (up to the side), corners included.
+            side = 1.0 if ex * nx + ey * ny >= 0.0 else -1.0
+            nx, ny = side * ex / d, side * ey / d
+        normal[i, 0], normal[i, 1] = nx, ny
+    return dist, closest, normal, curvature, phi
