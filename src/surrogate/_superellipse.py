@@ -93,23 +93,40 @@ def _bracketed_newton(px: float, py: float, lo: float, hi: float, phi: float, a1
 
 
 @njit(cache=True)
+def _bracket(px: float, py: float, grid: np.ndarray, k: int, a1: float, a2: float, q: float) -> tuple[float, float]:
+    """Neighbouring grid angles (lo, hi) across which d/dphi |c - p|^2 turns from - to +.
+
+    Walks downhill along the polyline from vertex k; the distance along a convex contour seen from
+    outside has one minimum, so the walk ends at the closest point's bracket.
+    """
+    m = grid.shape[0]
+    two_pi = 2.0 * math.pi
+    f, _ = _slope(grid[k % m], px, py, a1, a2, q)
+    step = 1 if f < 0.0 else -1
+    for _ in range(m):
+        k2 = k + step
+        f2, _ = _slope(grid[k2 % m] + two_pi * (k2 // m), px, py, a1, a2, q)
+        if (f2 >= 0.0) if step > 0 else (f2 <= 0.0):
+            lo, hi = (k, k2) if step > 0 else (k2, k)
+            return grid[lo % m] + two_pi * (lo // m), grid[hi % m] + two_pi * (hi // m)
+        k = k2
+    return math.nan, math.nan
+
+
+@njit(cache=True)
 def closest_points(
-    p: np.ndarray,
-    vertex: np.ndarray,
-    grid: np.ndarray,
-    start: np.ndarray,
-    polish: np.ndarray,
-    a1: float,
-    a2: float,
-    q: float,
+    p: np.ndarray, inside: np.ndarray, grid: np.ndarray, vertices: np.ndarray, start: np.ndarray, a1: float, a2: float, q: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Closest contour points of p (n, 2).
 
     Args:
         p: (n, 2) points in the object frame, mm.
-        vertex: (n,) nearest vertex of the polyline `grid` (its polar angles, increasing in [0, 2 pi)).
-        start: (n,) earlier closest angles, NaN where unknown; tried first within one vertex spacing.
-        polish: (n,) where False the vertex angle is kept.
+        inside: (n,) bool, points inside the contour: seen from inside, the distance along the
+            contour can have several local minima, so these start from the nearest vertex.
+        grid: (m,) polar angles of a polyline of the contour, increasing in [0, 2 pi).
+        vertices: (m, 2) the polyline's points.
+        start: (n,) earlier closest angles (NaN where unknown), tried first within one grid step;
+            otherwise an outside point starts at its own polar angle.
     Returns:
         (distance (n,) unsigned, closest (n, 2), normal (n, 2) outward, curvature (n,), phi (n,)).
     """
@@ -118,21 +135,24 @@ def closest_points(
     spacing = two_pi / m
     phi = np.empty(n)
     for i in range(n):
-        k = vertex[i]
-        phi[i] = grid[k]
-        if not polish[i]:
-            continue
         px, py = p[i, 0], p[i, 1]
         if math.isfinite(start[i]):
             found, ok = _bracketed_newton(px, py, start[i] - spacing, start[i] + spacing, start[i], a1, a2, q, 60)
             if ok:
                 phi[i] = found
                 continue
-        lo = grid[k - 1] if k > 0 else grid[m - 1] - two_pi
-        hi = grid[k + 1] if k < m - 1 else grid[0] + two_pi
-        found, ok = _bracketed_newton(px, py, lo, hi, grid[k], a1, a2, q, 60)
-        if ok:
-            phi[i] = found
+        if inside[i]:
+            k, best = 0, math.inf
+            for j in range(m):
+                dj = (vertices[j, 0] - px) ** 2 + (vertices[j, 1] - py) ** 2
+                if dj < best:
+                    k, best = j, dj
+        else:
+            k = min(np.searchsorted(grid, math.atan2(py, px) % two_pi), m - 1)
+        lo, hi = _bracket(px, py, grid, k, a1, a2, q)
+        phi[i] = grid[k]
+        if math.isfinite(lo):
+            phi[i], _ = _bracketed_newton(px, py, lo, hi, 0.5 * (lo + hi), a1, a2, q, 60)
 
     dist, curvature = np.empty(n), np.empty(n)
     closest, normal = np.empty((n, 2)), np.empty((n, 2))

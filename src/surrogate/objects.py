@@ -12,13 +12,11 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.spatial import cKDTree
-
 from ._superellipse import closest_points, polar_points
 
 __all__ = ["Superquadric", "ContourDistance"]
 
-_N_COARSE = 1024  # polyline vertices that bracket the exact closest-point search
+_N_GRID = 1024  # polyline vertices that bracket the exact closest-point search
 
 
 def _check_positive(name: str, value: float) -> float:
@@ -114,35 +112,27 @@ class Superquadric:
         return 4.0 * self.a1 * self.a2 * math.gamma(1 + e / 2) ** 2 / math.gamma(1 + e)
 
     # ---- exact signed distance ---------------------------------------------------------------
-    def signed_distance(
-        self, points: np.ndarray, polish_within: float | None = None, start: np.ndarray | None = None
-    ) -> ContourDistance:
+    def signed_distance(self, points: np.ndarray, start: np.ndarray | None = None) -> ContourDistance:
         """Exact signed distance from grasp-plane points to the contour.
 
-        A polyline of the contour brackets each point's closest polar angle; a safeguarded Newton
-        iteration on the smooth polar form then makes it exact to round-off.
+        A walk along a polyline of the contour brackets each point's closest polar angle; a
+        safeguarded Newton iteration on the smooth polar form then makes it exact to round-off.
 
         Args:
             points: (n, 2) points in the object frame, mm.
-            polish_within: when given, points farther than this (mm) keep the polyline's answer,
-                accurate to its sagitta (about 1e-3 of the size): a saving where only the near
-                points matter, as in contact.
-            start: (n,) closest polar angles from a nearby earlier call (NaN where unknown): a
-                few Newton steps from them replace the bracketing where they converge.
+            start: (n,) closest polar angles from a nearby earlier call (NaN where unknown); they
+                replace the walk where they still bracket the answer.
         Returns:
             ContourDistance with (n,) distances (positive outside), closest points, normals,
             curvatures and polar angles.
         """
         p = _as_points(points, allowed=(2,))
-        coarse, idx = self._tree.query(p)
-        n = len(p)
-        polish = np.ones(n, dtype=bool) if polish_within is None else coarse <= polish_within
-        warm = np.full(n, np.nan) if start is None else np.asarray(start, dtype=float)
+        warm = np.full(len(p), np.nan) if start is None else np.asarray(start, dtype=float)
+        inside = self.inside_outside(p) < 1.0
         dist, closest, normal, curvature, phi = closest_points(
-            p, idx.astype(np.int64), self._coarse_phi, warm, polish, self.a1, self.a2, 2.0 / self.e2
+            p, inside, self._grid, self._vertices, warm, self.a1, self.a2, 2.0 / self.e2
         )
-        # The sign comes from the inside-outside function, exact where the closest point is not.
-        sign = np.where(self.inside_outside(p) >= 1.0, 1.0, -1.0)
+        sign = np.where(inside, -1.0, 1.0)
         return ContourDistance(distance=sign * dist, closest=closest, normal=normal, curvature=curvature, phi=phi)
 
     # ---- internals ---------------------------------------------------------------------------
@@ -166,12 +156,12 @@ class Superquadric:
         return np.interp(np.linspace(0.0, s[-1], n, endpoint=False), s, fine)
 
     @cached_property
-    def _coarse_phi(self) -> np.ndarray:
-        return self._phi_by_arclength(_N_COARSE)
+    def _grid(self) -> np.ndarray:
+        return self._phi_by_arclength(_N_GRID)
 
     @cached_property
-    def _tree(self) -> cKDTree:
-        return cKDTree(self._point_and_tangent(self._coarse_phi)[0])
+    def _vertices(self) -> np.ndarray:
+        return self._point_and_tangent(self._grid)[0]
 
 
 def _as_points(points: np.ndarray, allowed: tuple[int, ...]) -> np.ndarray:

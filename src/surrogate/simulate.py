@@ -48,7 +48,7 @@ class GraspOptions:
     safety_factor: float = 1.0
     n_stations: int = 64
     steps: int = 2
-    tol: float = 1e-9
+    tol: float = 1e-8
 
     def __post_init__(self) -> None:
         checks = {

@@ -7,9 +7,11 @@ linear (axial N, end moments M1, M2), which makes it exact for large rotations a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 __all__ = ["Sections", "ElementState", "element_state"]
 
@@ -82,43 +84,67 @@ def element_state(nodes: np.ndarray, elements: np.ndarray, sec: Sections, u: np.
     Returns:
         ElementState with global (m, 6) forces and (m, 6, 6) tangents.
     """
-    i, j = elements[:, 0], elements[:, 1]
-    dx = nodes[j, 0] - nodes[i, 0] + u[j, 0] - u[i, 0]
-    dy = nodes[j, 1] - nodes[i, 1] + u[j, 1] - u[i, 1]
-    Ln = np.hypot(dx, dy)
-    c, s = dx / Ln, dy / Ln
-    # Rigid rotation of the chord, taken relative to its start so that it stays in (-pi, pi].
-    alpha = np.arctan2(sec.cos0 * s - sec.sin0 * c, sec.cos0 * c + sec.sin0 * s)
-    t1 = _wrap(u[i, 2] - alpha)
-    t2 = _wrap(u[j, 2] - alpha)
-    stretch = (Ln * Ln - sec.L0 * sec.L0) / (Ln + sec.L0)  # Ln - L0 without cancellation
-    k = sec.EI / sec.L0
-    N = sec.EA * stretch / sec.L0
-    M1 = k * (4.0 * t1 + 2.0 * t2)
-    M2 = k * (2.0 * t1 + 4.0 * t2)
-
-    m = len(elements)
-    zero = np.zeros(m)
-    r = np.column_stack([-c, -s, zero, c, s, zero])  # d(Ln)/d(dofs)
-    z = np.column_stack([s, -c, zero, -s, c, zero])  # Ln * d(beta)/d(dofs)
-    zl = z / Ln[:, None]
-    b1 = -zl
-    b1[:, 2] += 1.0  # d(theta1_local)/d(dofs)
-    b2 = -zl
-    b2[:, 5] += 1.0
-    force = N[:, None] * r + M1[:, None] * b1 + M2[:, None] * b2
-
-    # K = B^T D B (material) + N/Ln z z^T + (M1 + M2)/Ln^2 (r z^T + z r^T) (geometric), as one
-    # product W^T D W with W = [r, b1, b2, z] stacked: a single batched matmul.
-    W = np.stack([r, b1, b2, z], axis=1)  # (m, 4, 6)
-    D = np.zeros((m, 4, 4))
-    D[:, 0, 0] = sec.EA / sec.L0
-    D[:, 1, 1] = D[:, 2, 2] = 4.0 * k
-    D[:, 1, 2] = D[:, 2, 1] = 2.0 * k
-    D[:, 0, 3] = D[:, 3, 0] = (M1 + M2) / Ln**2
-    D[:, 3, 3] = N / Ln
-    stiffness = np.matmul(W.transpose(0, 2, 1), np.matmul(D, W))
+    force, stiffness, N, M1, M2 = _corotational(nodes, elements, sec.EA, sec.EI, sec.L0, sec.cos0, sec.sin0, u)
     return ElementState(force=force, stiffness=stiffness, N=N, M1=M1, M2=M2)
+
+
+@njit(cache=True)
+def _corotational(
+    nodes: np.ndarray,
+    elements: np.ndarray,
+    EA: np.ndarray,
+    EI: np.ndarray,
+    L0: np.ndarray,
+    cos0: np.ndarray,
+    sin0: np.ndarray,
+    u: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    m = elements.shape[0]
+    force = np.empty((m, 6))
+    stiffness = np.empty((m, 6, 6))
+    N, M1, M2 = np.empty(m), np.empty(m), np.empty(m)
+    W = np.zeros((4, 6))
+    D = np.zeros((4, 4))
+    for e in range(m):
+        i, j = elements[e, 0], elements[e, 1]
+        dx = nodes[j, 0] - nodes[i, 0] + u[j, 0] - u[i, 0]
+        dy = nodes[j, 1] - nodes[i, 1] + u[j, 1] - u[i, 1]
+        Ln = math.hypot(dx, dy)
+        c, s = dx / Ln, dy / Ln
+        # Rigid rotation of the chord, relative to its start so that it stays in (-pi, pi].
+        alpha = math.atan2(cos0[e] * s - sin0[e] * c, cos0[e] * c + sin0[e] * s)
+        t1 = _wrap(u[i, 2] - alpha)
+        t2 = _wrap(u[j, 2] - alpha)
+        stretch = (Ln * Ln - L0[e] * L0[e]) / (Ln + L0[e])  # Ln - L0 without cancellation
+        k = EI[e] / L0[e]
+        N[e] = EA[e] * stretch / L0[e]
+        M1[e] = k * (4.0 * t1 + 2.0 * t2)
+        M2[e] = k * (2.0 * t1 + 4.0 * t2)
+        # Rows of W: r = d(Ln)/d(dofs), b1 and b2 = d(local end rotations)/d(dofs), z = Ln d(beta)/d(dofs).
+        W[0, 0], W[0, 1], W[0, 3], W[0, 4] = -c, -s, c, s
+        W[3, 0], W[3, 1], W[3, 3], W[3, 4] = s, -c, -s, c
+        for a in range(6):
+            W[1, a] = -W[3, a] / Ln
+            W[2, a] = -W[3, a] / Ln
+        W[1, 2] = 1.0
+        W[2, 5] = 1.0
+        for a in range(6):
+            force[e, a] = N[e] * W[0, a] + M1[e] * W[1, a] + M2[e] * W[2, a]
+        # K = B^T D B (material) + N/Ln z z^T + (M1 + M2)/Ln^2 (r z^T + z r^T) (geometric) = W^T D W.
+        D[0, 0] = EA[e] / L0[e]
+        D[1, 1] = D[2, 2] = 4.0 * k
+        D[1, 2] = D[2, 1] = 2.0 * k
+        D[0, 3] = D[3, 0] = (M1[e] + M2[e]) / (Ln * Ln)
+        D[3, 3] = N[e] / Ln
+        for a in range(6):
+            for b in range(a, 6):
+                acc = 0.0
+                for p in range(4):
+                    for q in range(4):
+                        acc += W[p, a] * D[p, q] * W[q, b]
+                stiffness[e, a, b] = acc
+                stiffness[e, b, a] = acc
+    return force, stiffness, N, M1, M2
 
 
 def element_stress(state: ElementState, sec: Sections) -> np.ndarray:
@@ -127,5 +153,6 @@ def element_stress(state: ElementState, sec: Sections) -> np.ndarray:
     return np.abs(state.N) / sec.area + moment * sec.c_over_I
 
 
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return (angle + np.pi) % (2.0 * np.pi) - np.pi
+@njit(cache=True)
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi

@@ -154,10 +154,8 @@ class RigidContact:
         owner, w = self.owner, self.weight
         radius = self.radius[owner]
         point = self.points(X, u)
-        # Beyond 40 smoothing widths the force is exactly zero: no need for exact distances there.
-        reach = float(np.max(radius)) + 40.0 * self.smoothing + 0.5
         start = None if near is None else near.phi
-        dist = self.shape.signed_distance(point - self.object_centre(delta), polish_within=reach, start=start)
+        dist = self.shape.signed_distance(point - self.object_centre(delta), start=start)
         gap = dist.distance - radius
         n = dist.normal
         pressure, k = penalty_law(gap, self.penalty, self.smoothing)

@@ -320,9 +320,10 @@ class _Press:
         q = self.at(p.u + s * du, p.delta + s * dd, target, near=p)
         if not g0 < 0:
             return q
+        r0 = float(np.linalg.norm(p.residual)) + abs(p.c_res)
         for _ in range(self.opts.line_search):
             g1 = float(du[free] @ q.residual + dd * q.c_res)
-            if abs(g1) <= 0.5 * abs(g0):
+            if abs(g1) <= 0.8 * abs(g0) or float(np.linalg.norm(q.residual)) + abs(q.c_res) < 0.5 * r0:
                 break
             s_new = s * g0 / (g0 - g1) if g1 != g0 else s
             s_new = min(max(s_new, 0.1 * s), s) if g1 > 0 else min(max(s_new, s), 4 * s, scale)
