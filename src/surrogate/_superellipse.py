@@ -93,6 +93,23 @@ def _bracketed_newton(px: float, py: float, lo: float, hi: float, phi: float, a1
 
 
 @njit(cache=True)
+def _warm_newton(px: float, py: float, phi: float, spacing: float, a1: float, a2: float, q: float) -> tuple[float, bool]:
+    """Plain Newton from a nearby earlier answer; (phi, True) when it settles within one spacing."""
+    ftol = 1e-14 * max(a1, a2) ** 2
+    start = phi
+    for _ in range(6):
+        f, curve = _slope(phi, px, py, a1, a2, q)
+        if abs(f) <= ftol:
+            return phi, abs(phi - start) <= spacing and curve > 0.0
+        if not curve > 0.0:
+            return phi, False
+        phi -= f / curve
+        if abs(phi - start) > spacing:
+            return phi, False
+    return phi, False
+
+
+@njit(cache=True)
 def _bracket(px: float, py: float, grid: np.ndarray, k: int, a1: float, a2: float, q: float) -> tuple[float, float]:
     """Neighbouring grid angles (lo, hi) across which d/dphi |c - p|^2 turns from - to +.
 
@@ -115,18 +132,29 @@ def _bracket(px: float, py: float, grid: np.ndarray, k: int, a1: float, a2: floa
 
 @njit(cache=True)
 def closest_points(
-    p: np.ndarray, inside: np.ndarray, grid: np.ndarray, vertices: np.ndarray, start: np.ndarray, a1: float, a2: float, q: float
+    p: np.ndarray,
+    vertex: np.ndarray,
+    grid: np.ndarray,
+    start: np.ndarray,
+    exact: np.ndarray,
+    prev_closest: np.ndarray,
+    prev_normal: np.ndarray,
+    prev_curvature: np.ndarray,
+    a1: float,
+    a2: float,
+    q: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Closest contour points of p (n, 2).
 
     Args:
         p: (n, 2) points in the object frame, mm.
-        inside: (n,) bool, points inside the contour: seen from inside, the distance along the
-            contour can have several local minima, so these start from the nearest vertex.
-        grid: (m,) polar angles of a polyline of the contour, increasing in [0, 2 pi).
-        vertices: (m, 2) the polyline's points.
-        start: (n,) earlier closest angles (NaN where unknown), tried first within one grid step;
-            otherwise an outside point starts at its own polar angle.
+        vertex: (n,) nearest polyline vertex of each point (-1 where start is known instead).
+        grid: (m,) polar angles of the polyline's vertices, increasing in [0, 2 pi).
+        start: (n,) earlier closest angles (NaN where unknown), tried first within one grid step.
+        exact: (n,) bool; where False and start is known, the earlier closest point is kept:
+            it lies on the contour, so the distance to it is an upper bound (for far points).
+        prev_closest, prev_normal, prev_curvature: the earlier answers at `start` (read where
+            exact is False).
     Returns:
         (distance (n,) unsigned, closest (n, 2), normal (n, 2) outward, curvature (n,), phi (n,)).
     """
@@ -137,18 +165,19 @@ def closest_points(
     for i in range(n):
         px, py = p[i, 0], p[i, 1]
         if math.isfinite(start[i]):
-            found, ok = _bracketed_newton(px, py, start[i] - spacing, start[i] + spacing, start[i], a1, a2, q, 60)
+            phi[i] = start[i]
+            if not exact[i]:
+                continue
+            found, ok = _warm_newton(px, py, start[i], spacing, a1, a2, q)
+            if not ok:
+                found, ok = _bracketed_newton(px, py, start[i] - spacing, start[i] + spacing, start[i], a1, a2, q, 60)
             if ok:
                 phi[i] = found
                 continue
-        if inside[i]:
-            k, best = 0, math.inf
-            for j in range(m):
-                dj = (vertices[j, 0] - px) ** 2 + (vertices[j, 1] - py) ** 2
-                if dj < best:
-                    k, best = j, dj
+            k = min(np.searchsorted(grid, start[i] % two_pi), m - 1)
         else:
-            k = min(np.searchsorted(grid, math.atan2(py, px) % two_pi), m - 1)
+            k = vertex[i]
+        # From the nearest vertex (or the stale start) walk downhill to the bracket.
         lo, hi = _bracket(px, py, grid, k, a1, a2, q)
         phi[i] = grid[k]
         if math.isfinite(lo):
@@ -158,6 +187,13 @@ def closest_points(
     closest, normal = np.empty((n, 2)), np.empty((n, 2))
     corners = np.array([[a1, 0.0], [0.0, a2], [-a1, 0.0], [0.0, -a2]])
     for i in range(n):
+        if not exact[i] and math.isfinite(start[i]):
+            cx, cy = prev_closest[i, 0], prev_closest[i, 1]
+            closest[i, 0], closest[i, 1] = cx, cy
+            dist[i] = math.hypot(p[i, 0] - cx, p[i, 1] - cy)
+            normal[i, 0], normal[i, 1] = prev_normal[i, 0], prev_normal[i, 1]
+            curvature[i] = prev_curvature[i]
+            continue
         cx, cy, dx, dy, ddx, ddy = polar_point(phi[i], a1, a2, q)
         speed = math.hypot(dx, dy)
         kappa = (dx * ddy - dy * ddx) / speed**3

@@ -65,7 +65,7 @@ class FingerGeometry:
 
     L: float = 100.0
     W: float = 30.0
-    t: float = 2.0
+    t: float = 1.5
     b: float = 20.0
     tip_margin: float = 5.0
     element_size: float = 2.5

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from scipy.spatial import cKDTree
 from ._superellipse import closest_points, polar_points
 
 __all__ = ["Superquadric", "ContourDistance"]
@@ -111,28 +112,53 @@ class Superquadric:
         e = self.e2
         return 4.0 * self.a1 * self.a2 * math.gamma(1 + e / 2) ** 2 / math.gamma(1 + e)
 
+    @cached_property
+    def min_curvature_radius(self) -> float:
+        """Smallest radius of curvature of the contour, mm: 0 where e2 > 1 (pointed axis points)."""
+        if self.e2 > 1.0:
+            return 0.0
+        c, dc, ddc = polar_points(self._phi_by_arclength(_N_GRID), self.a1, self.a2, 2.0 / self.e2)
+        speed = np.hypot(dc[:, 0], dc[:, 1])
+        curvature = (dc[:, 0] * ddc[:, 1] - dc[:, 1] * ddc[:, 0]) / speed**3
+        return float(1.0 / np.max(curvature))
+
     # ---- exact signed distance ---------------------------------------------------------------
-    def signed_distance(self, points: np.ndarray, start: np.ndarray | None = None) -> ContourDistance:
+    def signed_distance(
+        self, points: np.ndarray, start: ContourDistance | None = None, exact: np.ndarray | None = None
+    ) -> ContourDistance:
         """Exact signed distance from grasp-plane points to the contour.
 
-        A walk along a polyline of the contour brackets each point's closest polar angle; a
-        safeguarded Newton iteration on the smooth polar form then makes it exact to round-off.
+        The nearest vertex of a polyline of the contour (or an earlier answer) seeds a short
+        downhill walk to the bracket of each point's closest polar angle; a safeguarded Newton
+        iteration on the smooth polar form then makes it exact to round-off.
 
         Args:
             points: (n, 2) points in the object frame, mm.
-            start: (n,) closest polar angles from a nearby earlier call (NaN where unknown); they
-                replace the walk where they still bracket the answer.
+            start: the answer of an earlier call for nearby points (same n): its closest angles
+                replace the search where they still bracket the answer.
+            exact: (n,) bool, default all; where False (and start is given) the earlier closest
+                point is kept, so the distance is an upper bound: for points known to be far.
         Returns:
             ContourDistance with (n,) distances (positive outside), closest points, normals,
             curvatures and polar angles.
         """
         p = _as_points(points, allowed=(2,))
-        warm = np.full(len(p), np.nan) if start is None else np.asarray(start, dtype=float)
-        inside = self.inside_outside(p) < 1.0
+        n = len(p)
+        if start is None:
+            warm = np.full(n, np.nan)
+            vertex = self._tree.query(p)[1].astype(np.int64)
+            prev = (np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n))
+        else:
+            if len(start.phi) != n:
+                raise ValueError(f"start holds {len(start.phi)} points: expected {n}, one per point")
+            warm = start.phi
+            vertex = np.full(n, -1, dtype=np.int64)
+            prev = (start.closest, start.normal, start.curvature)
+        keep = np.ones(n, dtype=bool) if exact is None else np.asarray(exact, dtype=bool)
         dist, closest, normal, curvature, phi = closest_points(
-            p, inside, self._grid, self._vertices, warm, self.a1, self.a2, 2.0 / self.e2
+            p, vertex, self._grid, warm, keep, *prev, self.a1, self.a2, 2.0 / self.e2
         )
-        sign = np.where(inside, -1.0, 1.0)
+        sign = np.where(self.inside_outside(p) < 1.0, -1.0, 1.0)
         return ContourDistance(distance=sign * dist, closest=closest, normal=normal, curvature=curvature, phi=phi)
 
     # ---- internals ---------------------------------------------------------------------------
@@ -149,19 +175,24 @@ class Superquadric:
         return self._point_and_tangent(self._phi_by_arclength(n))[0]
 
     def _phi_by_arclength(self, n: int) -> np.ndarray:
-        fine = np.linspace(0.0, 2 * math.pi, 16 * max(n, 256) + 1)
+        fine, s = self._arclength
+        return np.interp(np.linspace(0.0, s[-1], n, endpoint=False), s, fine)
+
+    @cached_property
+    def _arclength(self) -> tuple[np.ndarray, np.ndarray]:
+        """Polar angles of a fine polyline and the arc length at each, mm."""
+        fine = np.linspace(0.0, 2 * math.pi, 8 * _N_GRID + 1)
         c, _ = self._point_and_tangent(fine)
         seg = np.hypot(*np.diff(c, axis=0).T)
-        s = np.concatenate([[0.0], np.cumsum(seg)])
-        return np.interp(np.linspace(0.0, s[-1], n, endpoint=False), s, fine)
+        return fine, np.concatenate([[0.0], np.cumsum(seg)])
 
     @cached_property
     def _grid(self) -> np.ndarray:
         return self._phi_by_arclength(_N_GRID)
 
     @cached_property
-    def _vertices(self) -> np.ndarray:
-        return self._point_and_tangent(self._grid)[0]
+    def _tree(self) -> cKDTree:
+        return cKDTree(self._point_and_tangent(self._grid)[0])
 
 
 def _as_points(points: np.ndarray, allowed: tuple[int, ...]) -> np.ndarray:

@@ -32,6 +32,10 @@ class GraspOptions:
         penalty: contact penalty stiffness per N of target force and per 1/t, so that a single
             node's penetration stays below t / penalty.
         smoothing: width of the smoothed penalty law as a fraction of t.
+        contact_spacing: largest distance between contact points along the flank, as a fraction
+            of t. None chooses it from the object's sharpest point (radius rho, grown by t/2 by
+            the flank's half thickness) so that the surface between points sags by at most
+            1e-3 t: spacing = sqrt(8 (rho + t/2) 1e-3 t), within [0.05 t, 0.5 t].
         max_penetration: allowed penetration as a fraction of t; the penalty is raised until met.
         safety_factor: allowed stress = yield / safety_factor.
         n_stations: points of the resampled front flank.
@@ -43,7 +47,8 @@ class GraspOptions:
     grasp_height: float | None = None
     max_delta: float | None = None
     penalty: float = 200.0
-    smoothing: float = 1e-3
+    smoothing: float = 3e-3
+    contact_spacing: float | None = None
     max_penetration: float = 0.01
     safety_factor: float = 1.0
     n_stations: int = 64
@@ -61,7 +66,7 @@ class GraspOptions:
         for key, (value, ok, allowed) in checks.items():
             if not (isinstance(value, (int, float)) and math.isfinite(value) and ok(value)):
                 raise ValueError(f"{key} = {value!r}: must be {allowed}")
-        for key in ("grasp_height", "max_delta"):
+        for key in ("grasp_height", "max_delta", "contact_spacing"):
             value = getattr(self, key)
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{key} = {value!r} mm: must be > 0 or None")
@@ -177,16 +182,14 @@ def simulate_grasp(
         raise ValueError(f"grasp_height = {height} mm: must be below the finger length L = {g.L} mm")
     centre = np.array([g.t / 2 + opts.gap + obj.a1, height])
     max_delta = obj.a1 + opts.gap if opts.max_delta is None else opts.max_delta
-    front_ids = frame.front_elements
 
+    spacing = contact_spacing(obj, g.t) if opts.contact_spacing is None else opts.contact_spacing * g.t
     try:
         st = Structure(frame, material)
         newton = NewtonOptions(tol=opts.tol)
         penalty = opts.penalty * force / g.t
         for _ in range(4):
-            contact = RigidContact(
-                obj, centre, frame.elements[front_ids], front_ids, frame.thickness[front_ids] / 2, penalty, opts.smoothing * g.t
-            )
+            contact = RigidContact.on_flank(frame, obj, centre, penalty, opts.smoothing * g.t, spacing)
             result = press(st, contact, force, steps=opts.steps, max_delta=max_delta, options=newton)
             penetration = max(0.0, -float(np.min(result.contact.gap)))
             if result.status != "ok" or penetration <= opts.max_penetration * g.t:
@@ -259,6 +262,16 @@ def _score(
         wall_time=time.perf_counter() - start,
         state=state,
     )
+
+
+def contact_spacing(obj: Superquadric, t: float, sag: float = 1e-3) -> float:
+    """Contact-point spacing (mm) that resolves the object's sharpest point for flank thickness t.
+
+    The flank surface touches the object where its axis touches the object grown by t/2, whose
+    sharpest radius is rho_min + t/2; a chord of length s on it sags by s^2 / (8 radius).
+    """
+    s = math.sqrt(8.0 * (obj.min_curvature_radius + t / 2) * sag * t)
+    return min(max(s, 0.05 * t), 0.5 * t)
 
 
 def _contact_length(points: np.ndarray, active: np.ndarray) -> float:

@@ -4,7 +4,9 @@ The flank's outer surface lies t/2 from its axis, so the surface touches the obj
 the axis touches the object grown by t/2 (a Minkowski sum). We therefore measure the gap of points
 on the flank axis as signed distance to the contour minus t/2: that distance is smooth outside the
 object even where the contour has a sharp point (e2 > 1), so Newton sees no kinks. Contact points
-are the nodes and `n_sub - 1` equally spaced points inside each flank element (linear chord).
+are the nodes and equally spaced points inside each flank element, on the element's
+deformed (cubic Hermite) axis, so the surface is smooth across nodes and a force between nodes
+loads the element consistently (see `_hermite`).
 
 The object sits at `centre - delta e_x` in the finger frame: closing the base by delta moves the
 object towards the finger.
@@ -16,7 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..objects import Superquadric
+from ..geometry import Frame
+from ..objects import ContourDistance, Superquadric
+from ._hermite import axis_points, penalty_loads
 
 __all__ = ["RigidContact", "ContactState", "penalty_law"]
 
@@ -50,7 +54,8 @@ class ContactState:
 
     Attributes:
         point: (p, 2) contact points on the flank axis, finger frame, mm.
-        gap: (p,) signed gaps of the flank surface, mm (negative = penetration).
+        gap: (p,) signed gaps of the flank surface, mm (negative = penetration); exact within
+            40 smoothing widths of contact, an upper bound beyond.
         normal: (p, 2) outward object normals at the closest contour points.
         active: (p,) bool, points in contact (gap below the smoothing width).
         force: (p, 2) contact force on the finger at each point, N.
@@ -59,7 +64,10 @@ class ContactState:
         element_coupling: (k, 6) d(residual)/d(delta) on the element dofs.
         total: closing force = x-force the finger exerts on the object, N.
         total_slope: d(total)/d(delta) at fixed u, N/mm.
-        phi: (p,) polar angles of the closest contour points (warm start for the next state).
+        distance: the closest contour points behind the gaps (warm start for the next state).
+        clearance: (p,) lower bound of each point's distance to the contour, mm.
+        jacobian: (p, 2, 6) d(point)/d(element dofs).
+        delta: the closing it was evaluated at, mm.
     """
 
     point: np.ndarray
@@ -72,7 +80,10 @@ class ContactState:
     element_coupling: np.ndarray
     total: float
     total_slope: float
-    phi: np.ndarray
+    distance: ContourDistance
+    clearance: np.ndarray
+    jacobian: np.ndarray
+    delta: float
 
 
 @dataclass(frozen=True)
@@ -88,7 +99,9 @@ class RigidContact:
         radius: (k,) distance from the beam axis to the contact surface, mm (t/2).
         penalty: penalty stiffness k, N/mm.
         smoothing: width g0 of the smoothed penalty law, mm (see `penalty_law`).
-        n_sub: contact points per element (its first node and n_sub - 1 interior points).
+        per_element: (k,) contact points per element: its first node (along the chain) and
+            per_element - 1 equally spaced interior points; the tip node closes the chain.
+            Their spacing must resolve the sharpest feature of the object grown by t/2.
     """
 
     shape: Superquadric
@@ -98,20 +111,33 @@ class RigidContact:
     radius: np.ndarray
     penalty: float
     smoothing: float
-    n_sub: int = 2
+    per_element: np.ndarray
 
     def __post_init__(self) -> None:
         e = np.asarray(self.elements)
         k = len(e)
+        counts = np.asarray(self.per_element, dtype=np.int64)
+        if counts.shape != (k,) or np.any(counts < 1):
+            raise ValueError(f"per_element of shape {counts.shape}: expected ({k},) counts >= 1")
         # An element runs with the chain when its far node j is shared with the next element.
         forward = np.ones(k, dtype=bool)
         if k > 1:
             forward[:-1] = (e[:-1, 1] == e[1:, 0]) | (e[:-1, 1] == e[1:, 1])
             forward[-1] = (e[-1, 0] == e[-2, 0]) | (e[-1, 0] == e[-2, 1])
-        xi = np.r_[np.tile(np.arange(self.n_sub) / self.n_sub, k), 1.0]  # the tip closes the chain
-        owner = np.r_[np.repeat(np.arange(k), self.n_sub), k - 1]
+        owner = np.r_[np.repeat(np.arange(k), counts), k - 1]
+        first = np.repeat(np.cumsum(counts) - counts, counts)
+        xi = np.r_[(np.arange(counts.sum()) - first) / counts[owner[:-1]], 1.0]  # the tip closes the chain
         object.__setattr__(self, "_owner", owner)
         object.__setattr__(self, "_wj", np.where(forward[owner], xi, 1.0 - xi))
+
+    @classmethod
+    def on_flank(
+        cls, frame: Frame, shape: Superquadric, centre: np.ndarray, penalty: float, smoothing: float, spacing: float
+    ) -> RigidContact:
+        """Contact of `shape` with the frame's front flank, points at most `spacing` mm apart."""
+        ids = frame.front_elements
+        counts = np.maximum(1, np.ceil(frame.lengths[ids] / spacing - 1e-9)).astype(np.int64)
+        return cls(shape, np.asarray(centre, dtype=float), frame.elements[ids], ids, frame.thickness[ids] / 2, penalty, smoothing, counts)
 
     @property
     def owner(self) -> np.ndarray:
@@ -125,62 +151,47 @@ class RigidContact:
 
     def points(self, X: np.ndarray, u: np.ndarray) -> np.ndarray:
         """(p, 2) contact points on the deformed flank axis for (n, 2) nodes X and (n, 3) u."""
-        x = X + u[:, :2]
-        e = self.elements[self.owner]
-        w = self.weight[:, None]
-        return (1.0 - w) * x[e[:, 0]] + w * x[e[:, 1]]
-
-    def _lump(self, values: np.ndarray) -> np.ndarray:
-        """Sum per-point values (p, ...) into their elements (k, ...); the tip goes to the last."""
-        k = len(self.elements)
-        out = values[:-1].reshape((k, self.n_sub) + values.shape[1:]).sum(axis=1)
-        out[-1] += values[-1]
-        return out
+        return axis_points(X, u, self.elements, self.owner, self.weight)[0]
 
     def object_centre(self, delta: float) -> np.ndarray:
         """(2,) object centre in the finger frame after closing by delta mm."""
         return np.asarray(self.centre, dtype=float) - np.array([delta, 0.0])
 
-    def gaps(self, X: np.ndarray, u: np.ndarray, delta: float) -> np.ndarray:
-        """(p,) surface gaps, mm, without forces (for first-touch searches)."""
-        radius = self.radius[self.owner]
-        return self.shape.signed_distance(self.points(X, u) - self.object_centre(delta)).distance - radius
+    def gaps(self, X: np.ndarray, u: np.ndarray, delta: float, near: ContourDistance | None = None) -> ContourDistance:
+        """Closest contour points of the contact points, without forces (for first-touch searches).
+
+        Returns the ContourDistance; its `distance` minus the radius is the surface gap.
+        """
+        return self.shape.signed_distance(self.points(X, u) - self.object_centre(delta), start=near)
 
     def state(self, X: np.ndarray, u: np.ndarray, delta: float, near: ContactState | None = None) -> ContactState:
         """Gaps, forces and their derivatives at displacements u (n, 3) and closing delta (mm).
 
         `near`, a state at nearby (u, delta), warm-starts the closest-point search.
         """
-        owner, w = self.owner, self.weight
+        owner = self.owner
         radius = self.radius[owner]
-        point = self.points(X, u)
-        start = None if near is None else near.phi
-        dist = self.shape.signed_distance(point - self.object_centre(delta), start=start)
+        point, J, aux = axis_points(X, u, self.elements, owner, self.weight)
+        start, exact = None, None
+        if near is not None:
+            # The distance is 1-Lipschitz: a point that was far and moved little is still far, and
+            # beyond 40 smoothing widths it carries no force, so its distance need not be exact.
+            moved = np.hypot(*(point - near.point).T) + abs(delta - near.delta)
+            exact = near.clearance - moved <= radius + 40.0 * self.smoothing + 0.1
+            start = near.distance
+        dist = self.shape.signed_distance(point - self.object_centre(delta), start=start, exact=exact)
+        # A lower bound of each point's distance to the contour: exact where computed, else
+        # carried over from the nearby state less how far the point moved.
+        clearance = np.abs(dist.distance) if exact is None else np.where(exact, np.abs(dist.distance), near.clearance - moved)
         gap = dist.distance - radius
         n = dist.normal
-        pressure, k = penalty_law(gap, self.penalty, self.smoothing)
-        force = pressure[:, None] * n  # along the outward normal: pushes the finger away
-        t = np.column_stack([-n[:, 1], n[:, 0]])
         # Level sets of the distance have curvature kappa / (1 + kappa d): the normal turns by
         # that much per mm the point slides, which softens the contact tangentially.
         d = np.maximum(dist.distance, 1e-9)
         turn = dist.curvature / np.maximum(1.0 + dist.curvature * d, 1e-9)
-        slide = pressure * turn
-        k_point = k[:, None, None] * _outer(n, n) - slide[:, None, None] * _outer(t, t)  # (p, 2, 2)
-        c_point = (k * n[:, 0])[:, None] * n - (slide * t[:, 0])[:, None] * t  # (p, 2)
-
-        # Lump onto element dofs [ux_i, uy_i, th_i, ux_j, uy_j, th_j] with weights (1 - w, w).
-        wi, wj = 1.0 - w, w
-        ef = np.zeros((len(self.elements), 6))
-        ef[:, 0:2] = self._lump(wi[:, None] * force)
-        ef[:, 3:5] = self._lump(wj[:, None] * force)
-        ek = np.zeros((len(self.elements), 6, 6))
-        for a, wa in ((0, wi), (3, wj)):
-            for b, wb in ((0, wi), (3, wj)):
-                ek[:, a : a + 2, b : b + 2] = self._lump((wa * wb)[:, None, None] * k_point)
-        ec = np.zeros((len(self.elements), 6))
-        ec[:, 0:2] = self._lump(wi[:, None] * c_point)
-        ec[:, 3:5] = self._lump(wj[:, None] * c_point)
+        force, ef, ek, ec, total, total_slope = penalty_loads(
+            owner, len(self.elements), J, aux, gap, n, turn, self.penalty, self.smoothing
+        )
         return ContactState(
             point=point,
             gap=gap,
@@ -190,11 +201,10 @@ class RigidContact:
             element_force=ef,
             element_stiffness=ek,
             element_coupling=ec,
-            total=float(-np.sum(pressure * n[:, 0])),
-            total_slope=float(np.sum(k * n[:, 0] ** 2 - slide * t[:, 0] ** 2)),
-            phi=dist.phi,
+            total=total,
+            total_slope=total_slope,
+            distance=dist,
+            clearance=clearance,
+            jacobian=J,
+            delta=delta,
         )
-
-
-def _outer(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return a[:, :, None] * b[:, None, :]

@@ -115,6 +115,11 @@ class Structure:
         self.asm = BandedAssembler(len(frame.nodes), frame.elements, self.fixed)
 
     @property
+    def force_floor(self) -> float:
+        """Round-off floor of a residual force, N: axial forces EA * strain lose digits below it."""
+        return 100.0 * np.finfo(float).eps * float(np.max(self.sections.EA))
+
+    @property
     def n_nodes(self) -> int:
         return len(self.frame.nodes)
 
@@ -175,7 +180,7 @@ def solve_frame(
     st = Structure(frame, material, fixed)
     asm = st.asm
     f_ext = asm.to_equations(loads.reshape(-1))
-    scale = max(float(np.linalg.norm(f_ext)), 1e-12)
+    tolerance = max(opts.tol * float(np.linalg.norm(f_ext)), st.force_floor)
 
     u = np.zeros(DOF * n)
     lam, dlam = 0.0, 1.0 / steps
@@ -189,7 +194,7 @@ def solve_frame(
             es = st.elements_at(trial.reshape(n, DOF))
             residual = asm.to_equations(st.internal_force(es)) - target * f_ext
             iterations += 1
-            if np.linalg.norm(residual) <= opts.tol * scale:
+            if np.linalg.norm(residual) <= tolerance:
                 ok = True
                 break
             du = asm.solve(asm.matrix(es.stiffness), -residual)
@@ -230,7 +235,8 @@ def _penetration_step(cs: ContactState, contact: RigidContact, du: np.ndarray, d
     than any final state could hold (one node carrying the whole force penetrates F/k); the huge
     penalty forces that follow throw Newton off. Nodes already deeper than the cap are left alone.
     """
-    d_points = contact.points(np.zeros((len(du) // DOF, 2)), du.reshape(-1, DOF))
+    dofs = (DOF * contact.elements[contact.owner][:, :, None] + np.arange(DOF)).reshape(-1, 2 * DOF)
+    d_points = np.einsum("pij,pj->pi", cs.jacobian, du[dofs])
     dg = np.einsum("ij,ij->i", cs.normal, d_points) + cs.normal[:, 0] * d_delta
     room = cs.gap + cap
     limited = (dg < 0) & (room > 0) & (cs.gap + dg < -cap)
@@ -247,8 +253,10 @@ def first_touch(st: Structure, contact: RigidContact, max_iter: int = 60) -> flo
     """
     u = np.zeros((st.n_nodes, DOF))
     X = st.frame.nodes
+    radius = contact.radius[contact.owner]
     delta = 0.0
-    gap = contact.gaps(X, u, delta)
+    found = contact.gaps(X, u, delta)
+    gap = found.distance - radius
     if np.min(gap) < 0:
         raise ValueError(f"the object overlaps the undeformed finger by {-np.min(gap):.3g} mm: increase the gap")
     for _ in range(max_iter):
@@ -256,7 +264,8 @@ def first_touch(st: Structure, contact: RigidContact, max_iter: int = 60) -> flo
         if step < 1e-10:
             break
         delta += step
-        gap = contact.gaps(X, u, delta)
+        found = contact.gaps(X, u, delta, near=found)
+        gap = found.distance - radius
     return delta
 
 
@@ -333,8 +342,9 @@ class _Press:
             q = self.at(p.u + s * du, p.delta + s * dd, target, near=p)
         return q
 
-    def closing_stiffness(self, u: np.ndarray, delta: float) -> float:
-        found = self.direction(self.at(u, delta, 0.0))
+    def closing_stiffness(self, p: _Point) -> float:
+        """dF/d(delta) at an equilibrium p, N/mm."""
+        found = self.direction(p)
         return found[2] if found is not None else 0.0
 
 
@@ -367,17 +377,17 @@ def press(
     opts = options or NewtonOptions()
     n = st.n_nodes
     solver = _Press(st, contact, opts)
-    tol = opts.tol * force
+    tol = max(opts.tol * force, st.force_floor)
     cap = 2.0 * force / contact.penalty  # deepest penetration any final state can hold
     touch = first_touch(st, contact)
     # Start a little short of touching, where the smoothed contact carries almost nothing: a flat
     # face meeting the flank puts many points at zero gap at once.
-    delta0 = touch
     zero = np.zeros(DOF * n)
-    while solver.at(zero, delta0, 0.0).cs.total > 1e-3 * force / steps:
-        delta0 -= 2.0 * contact.smoothing
+    start = solver.at(zero, touch, 0.0)
+    while start.cs.total > 1e-3 * force / steps:
+        start = solver.at(zero, start.delta - 2.0 * contact.smoothing, 0.0, near=start)
 
-    path = [solver.at(zero, delta0, 0.0)]  # converged states, force levels in `levels`
+    path = [start]  # converged states, force levels in `levels`
     levels = [0.0]
     dlevel = force / steps
     status, reason = "ok", ""
@@ -455,8 +465,8 @@ def _limit_estimate(solver: _Press, path: list[_Point], levels: list[float]) -> 
     """
     if len(path) < 3:
         return None
-    k2 = solver.closing_stiffness(path[-1].u, path[-1].delta)
-    k1 = solver.closing_stiffness(path[-2].u, path[-2].delta)
+    k2 = solver.closing_stiffness(path[-1])
+    k1 = solver.closing_stiffness(path[-2])
     f2, f1 = levels[-1], levels[-2]
     if not k1 > k2:
         return None

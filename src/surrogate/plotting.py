@@ -1,0 +1,75 @@
+"""Pictures of one grasp: undeformed and deformed finger, the object and the contact forces."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only: no display on servers or in CI
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .objects import Superquadric  # noqa: E402
+from .simulate import GraspResult  # noqa: E402
+
+__all__ = ["plot_grasp"]
+
+
+def plot_grasp(result: GraspResult, obj: Superquadric, path: str | Path, *, title: str = "") -> Path:
+    """Draw a simulated grasp (it needs `keep_state=True`) and save it as an image.
+
+    The finger is drawn in the finger frame (base fixed at y = 0), the mirrored second finger is
+    left out. Arrows show the contact forces on the finger, scaled to the object size.
+
+    Args:
+        result: a GraspResult with its state.
+        obj: the object that was grasped.
+        path: output file (.png, .pdf or .svg).
+        title: first line of the title; the status and quality follow.
+    Returns:
+        The path written.
+    """
+    if result.state is None:
+        raise ValueError("result.state = None: simulate with keep_state=True to plot a grasp")
+    st = result.state
+    frame, u = st.frame, st.displacements
+    fig, ax = plt.subplots(figsize=(6.0, 6.5))
+    for xy, style, label in (
+        (frame.nodes, dict(color="0.7", lw=0.8), "undeformed"),
+        (frame.nodes + u[:, :2], dict(color="tab:blue", lw=1.2), "deformed"),
+    ):
+        segments = xy[frame.elements]
+        for k, seg in enumerate(segments):
+            ax.plot(seg[:, 0], seg[:, 1], **style, label=label if k == 0 else None)
+    contour = obj.contour(400) + st.object_centre
+    ax.fill(contour[:, 0], contour[:, 1], color="tab:orange", alpha=0.35, lw=0)
+    ax.plot(*np.vstack([contour, contour[:1]]).T, color="tab:orange", lw=1.2, label="object")
+    ax.plot(*st.object_centre, "+", color="tab:orange")
+    forces = st.contact_forces
+    magnitude = np.linalg.norm(forces, axis=1)
+    shown = magnitude > 1e-3 * max(result.force, 1e-12)
+    if np.any(shown):
+        scale = 0.3 * max(obj.a1, obj.a2) / float(magnitude.max())
+        # Drawn at the contact surface, pointing along the force on the finger.
+        tips = st.contact_points[shown]
+        ax.quiver(
+            tips[:, 0], tips[:, 1], forces[shown, 0] * scale, forces[shown, 1] * scale,
+            angles="xy", scale_units="xy", scale=1.0, color="tab:red", width=0.004, label="contact force",
+        )
+    ax.axhline(0.0, color="k", lw=2)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm), closing direction")
+    ax.set_ylabel("y (mm), along the finger")
+    status = result.status if not result.reason else f"{result.status}: {result.reason}"
+    head = f"{title}\n" if title else ""
+    ax.set_title(
+        f"{head}w_G = {result.quality:.4f} (raw w = {result.raw_winding:.4f}), F = {result.contact_force:.3g} N\n{status}",
+        fontsize=9,
+    )
+    ax.legend(loc="lower left", fontsize=8)
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    return out
