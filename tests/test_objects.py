@@ -97,7 +97,7 @@ def test_warm_start_gives_the_same_answer(rng):
     sq = Superquadric(30.0, 20.0, 0.4)
     p = rng.uniform(-45, 45, size=(200, 2))
     cold = sq.signed_distance(p)
-    warm = sq.signed_distance(p + 0.01, start=cold.phi)
+    warm = sq.signed_distance(p + 0.01, start=cold)
     again = sq.signed_distance(p + 0.01)
     assert np.allclose(warm.distance, again.distance, atol=1e-9)
 

@@ -41,6 +41,7 @@ class GraspOptions:
         n_stations: points of the resampled front flank.
         steps: initial number of force increments.
         tol: Newton residual tolerance relative to the target force.
+        max_iter: Newton iterations per force increment before it is cut back.
     """
 
     gap: float = 1.0
@@ -54,6 +55,7 @@ class GraspOptions:
     n_stations: int = 64
     steps: int = 2
     tol: float = 1e-8
+    max_iter: int = 30
 
     def __post_init__(self) -> None:
         checks = {
@@ -72,6 +74,8 @@ class GraspOptions:
                 raise ValueError(f"{key} = {value!r} mm: must be > 0 or None")
         if not (isinstance(self.n_stations, int) and self.n_stations >= 2):
             raise ValueError(f"n_stations = {self.n_stations!r}: must be an integer >= 2")
+        if not (isinstance(self.max_iter, int) and self.max_iter >= 1):
+            raise ValueError(f"max_iter = {self.max_iter!r}: must be an integer >= 1")
         if not (isinstance(self.steps, int) and self.steps >= 1):
             raise ValueError(f"steps = {self.steps!r}: must be an integer >= 1")
         OvershotRules(self.safety_factor)
@@ -186,7 +190,7 @@ def simulate_grasp(
     spacing = contact_spacing(obj, g.t) if opts.contact_spacing is None else opts.contact_spacing * g.t
     try:
         st = Structure(frame, material)
-        newton = NewtonOptions(tol=opts.tol)
+        newton = NewtonOptions(tol=opts.tol, max_iter=opts.max_iter)
         penalty = opts.penalty * force / g.t
         for _ in range(4):
             contact = RigidContact.on_flank(frame, obj, centre, penalty, opts.smoothing * g.t, spacing)

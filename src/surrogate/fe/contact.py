@@ -57,7 +57,8 @@ class ContactState:
         gap: (p,) signed gaps of the flank surface, mm (negative = penetration); exact within
             40 smoothing widths of contact, an upper bound beyond.
         normal: (p, 2) outward object normals at the closest contour points.
-        active: (p,) bool, points in contact (gap below the smoothing width).
+        active: (p,) bool, points in contact: gap below 5 smoothing widths, where the smoothed
+            law still carries a share of the force.
         force: (p, 2) contact force on the finger at each point, N.
         element_force: (k, 6) those forces lumped on the element dofs.
         element_stiffness: (k, 6, 6) their tangent, to add to the element stiffness.
@@ -196,7 +197,7 @@ class RigidContact:
             point=point,
             gap=gap,
             normal=n,
-            active=gap < self.smoothing,
+            active=gap < 5.0 * self.smoothing,
             force=force,
             element_force=ef,
             element_stiffness=ek,

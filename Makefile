@@ -1,0 +1,27 @@
+# Every target creates the environment first when it is missing (or older than pyproject.toml).
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: env test demo bench clean
+
+env: $(STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+demo: $(STAMP)
+	$(BIN)/surrogate solve --a 0.8 --h 10 --force 3 --a1 37.5 --a2 37.5 --e2 1 --plot reports/demo_grasp.png
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/fe.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache .hypothesis

@@ -1,0 +1,126 @@
+"""simulate_grasp against exact requirements: equilibrium, force, penetration, mesh convergence,
+the fin-ray effect and the shape of the design map."""
+
+import numpy as np
+import pytest
+
+from surrogate import FingerGeometry, FinRayDesign, Superquadric, simulate_grasp, winding_number
+
+CASES = {
+    "can": (Superquadric(37.5, 37.5, 1.0), FinRayDesign(1.0, 13.0), 3.0),
+    "box": (Superquadric(20.0, 40.0, 0.2), FinRayDesign(0.8, 6.0), 3.0),
+    "pointed": (Superquadric(45.0, 25.0, 1.5), FinRayDesign(0.6, 4.0), 1.0),
+}
+
+
+@pytest.fixture(scope="module")
+def grasps():
+    return {name: simulate_grasp(d, obj, F, keep_state=True) for name, (obj, d, F) in CASES.items()}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_target_force_penetration_and_outputs(grasps, name):
+    r = grasps[name]
+    obj, design, F = CASES[name]
+    t = FingerGeometry().t
+    assert r.status == "ok", r.reason
+    assert r.contact_force == pytest.approx(F, rel=5e-3)
+    assert r.max_penetration < 0.01 * t
+    assert r.flank.shape == (64, 2)
+    assert r.flank[0] == pytest.approx([0.0, 0.0])  # base to tip, finger frame
+    assert r.contact_length > 0 and r.max_deflection > 0 and r.base_displacement > 0
+    assert r.quality == pytest.approx(2 * abs(r.raw_winding))
+    assert r.iterations > 0 and r.wall_time > 0
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_base_reactions_balance_the_contact_forces(grasps, name):
+    st = grasps[name].state
+    x = st.frame.nodes + st.displacements[:, :2]
+    R = st.reactions
+    f, p = st.contact_forces, st.contact_points
+    force = R[:, :2].sum(axis=0) + f.sum(axis=0)
+    moment = np.sum(x[:, 0] * R[:, 1] - x[:, 1] * R[:, 0] + R[:, 2]) + np.sum(p[:, 0] * f[:, 1] - p[:, 1] * f[:, 0])
+    scale = np.abs(f).sum()
+    assert np.linalg.norm(force) <= 1e-6 * scale
+    assert abs(moment) <= 1e-6 * scale * 100.0  # N*mm over a 100 mm finger
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_halving_the_elements_moves_the_flank_by_under_half_a_percent(grasps, name):
+    obj, design, F = CASES[name]
+    g = FingerGeometry()
+    fine = simulate_grasp(design, obj, F, geometry=FingerGeometry(element_size=g.element_size / 2))
+    coarse = grasps[name]
+    assert fine.status == "ok"
+    assert np.max(np.linalg.norm(coarse.flank - fine.flank, axis=1)) < 5e-3 * fine.max_deflection
+    assert coarse.quality == pytest.approx(fine.quality, rel=5e-3)
+
+
+def test_the_flank_wraps_around_the_object_more_as_the_force_grows(can):
+    design = FinRayDesign(1.0, 13.0)
+    results = [simulate_grasp(design, can, F, keep_state=True) for F in (0.5, 1.5, 3.0)]
+    assert [r.status for r in results] == ["ok"] * 3
+    qualities = [r.quality for r in results]
+    assert qualities[0] < qualities[1] < qualities[2]
+    # Fin-ray effect: above and below the contact the flank bends back towards the object, so
+    # the pushed-in flank is concave around it (its tip ahead of its most pushed-back point).
+    flank = results[-1].flank
+    deepest = np.argmin(flank[:, 0])
+    assert 5 < deepest < 58
+    assert flank[-1, 0] > flank[deepest, 0] + 1.0
+    # and the straight flank just touching the object winds less than any of them
+    g = FingerGeometry()
+    straight = np.column_stack([np.zeros(2), [0.0, g.L]])
+    touching = 2 * abs(winding_number(straight, np.array([g.t / 2 + can.a1, g.L / 2])))
+    assert touching < qualities[0]
+
+
+def test_can_at_3N_design_map_has_overshot_and_a_spread_of_feasible_designs(can):
+    a_values, h_values = np.linspace(0.4, 1.6, 4), np.linspace(4.0, 16.0, 4)
+    results = [simulate_grasp(FinRayDesign(a, h), can, 3.0) for a in a_values for h in h_values]
+    statuses = [r.status for r in results]
+    assert "overshot" in statuses and "failed" not in statuses
+    feasible = np.array([r.quality for r in results if r.status == "ok"])
+    assert feasible.max() >= 1.2 * feasible.min()
+    for r in results:
+        if r.status == "overshot":
+            assert r.quality == 0.0 and r.reason and np.isfinite(r.raw_winding)
+
+
+def test_stress_over_the_allowed_limit_is_overshot(can):
+    r = simulate_grasp(FinRayDesign(1.0, 13.0), can, 3.0, safety_factor=10.0)
+    assert r.status == "overshot" and "stress" in r.reason
+    assert r.quality == 0.0 and r.raw_winding != 0.0
+
+
+def test_a_case_that_cannot_converge_is_failed_not_raised(can):
+    r = simulate_grasp(FinRayDesign(1.0, 13.0), can, 3.0, max_iter=1)
+    assert r.status == "failed"
+    assert "converge" in r.reason
+    assert r.quality == 0.0
+
+
+@pytest.mark.parametrize(
+    "kwargs, word",
+    [
+        (dict(force=0.0), "force = 0.0 N"),
+        (dict(force=float("nan")), "force = nan"),
+        (dict(force=-2.0), "force = -2.0"),
+        (dict(gap=-1.0), "gap"),
+        (dict(grasp_height=150.0), "grasp_height"),
+        (dict(bogus=1), "unknown options"),
+        (dict(safety_factor=0.5), "safety_factor"),
+    ],
+)
+def test_bad_input_raises(can, kwargs, word):
+    args = dict(design=FinRayDesign(1.0, 13.0), obj=can, force=3.0) | kwargs
+    with pytest.raises(ValueError, match=word):
+        simulate_grasp(**args)
+
+
+def test_wrong_types_raise(can):
+    with pytest.raises(ValueError, match="FinRayDesign"):
+        simulate_grasp((1.0, 13.0), can, 3.0)
+    with pytest.raises(ValueError, match="Superquadric"):
+        simulate_grasp(FinRayDesign(1.0, 13.0), (37.5, 37.5, 1.0), 3.0)
