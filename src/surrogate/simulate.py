@@ -42,6 +42,8 @@ class GraspOptions:
         steps: initial number of force increments.
         tol: Newton residual tolerance relative to the target force.
         max_iter: Newton iterations per force increment before it is cut back.
+        path_smoothing: the loading path is traced with a contact law this many times smoother
+            (and a 1e-5 tolerance), then the final state is re-converged with the real one.
     """
 
     gap: float = 1.0
@@ -56,6 +58,7 @@ class GraspOptions:
     steps: int = 2
     tol: float = 1e-8
     max_iter: int = 30
+    path_smoothing: float = 3.0
 
     def __post_init__(self) -> None:
         checks = {
@@ -64,6 +67,7 @@ class GraspOptions:
             "smoothing": (self.smoothing, lambda v: 0 < v < 0.1, "in (0, 0.1)"),
             "max_penetration": (self.max_penetration, lambda v: 0 < v < 1, "in (0, 1)"),
             "tol": (self.tol, lambda v: 0 < v < 1e-2, "in (0, 0.01)"),
+            "path_smoothing": (self.path_smoothing, lambda v: 1 <= v <= 1000, "in [1, 1000]"),
         }
         for key, (value, ok, allowed) in checks.items():
             if not (isinstance(value, (int, float)) and math.isfinite(value) and ok(value)):
@@ -194,7 +198,9 @@ def simulate_grasp(
         penalty = opts.penalty * force / g.t
         for _ in range(4):
             contact = RigidContact.on_flank(frame, obj, centre, penalty, opts.smoothing * g.t, spacing)
-            result = press(st, contact, force, steps=opts.steps, max_delta=max_delta, options=newton)
+            result = press(
+                st, contact, force, steps=opts.steps, max_delta=max_delta, options=newton, path_smoothing=opts.path_smoothing
+            )
             penetration = max(0.0, -float(np.min(result.contact.gap)))
             if result.status != "ok" or penetration <= opts.max_penetration * g.t:
                 break

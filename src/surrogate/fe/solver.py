@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -348,6 +348,25 @@ class _Press:
         return found[2] if found is not None else 0.0
 
 
+def _newton(solver: _Press, p: _Point, target: float, tol: float, cap: float) -> tuple[_Point, bool, int]:
+    """Newton iterations from p until converged, stalled or out of iterations: (point, ok, its)."""
+    opts = solver.opts
+    best = math.inf
+    for it in range(opts.max_iter):
+        log.debug("F=%.4g it=%d |R|=%.3e C=%.3e delta=%.5g", target, it, np.linalg.norm(p.residual), p.c_res, p.delta)
+        if p.converged(tol):
+            return p, True, it
+        norm = float(np.linalg.norm(p.residual)) + abs(p.c_res)
+        if it >= opts.stall_iter and norm >= best:
+            break  # not converging from here: a smaller increment is cheaper than more iterations
+        best = min(best, norm)
+        q = solver.step(p, target, cap)
+        if q is None:
+            break
+        p = q
+    return p, False, opts.max_iter
+
+
 def press(
     st: Structure,
     contact: RigidContact,
@@ -356,11 +375,16 @@ def press(
     steps: int = 3,
     max_delta: float = math.inf,
     options: NewtonOptions | None = None,
+    path_smoothing: float = 3.0,
+    path_tol: float = 1e-5,
 ) -> PressResult:
     """Close the base along +x until the closing force on the object equals `force`.
 
     The force is raised in increments (grown after easy ones, halved after failed ones); each
-    starts from a secant extrapolation of the last two equilibria.
+    starts from a secant extrapolation of the last two equilibria. The path only leads to the
+    answer, so it is traced with a contact law `path_smoothing` times smoother and a looser
+    tolerance, which spares most Newton iterations; the final state is then re-converged with
+    the real contact law and tolerance.
 
     Args:
         st: the finger structure (clamped at its base).
@@ -369,15 +393,19 @@ def press(
         steps: initial number of force increments.
         max_delta: stroke limit of the base after first touch, mm; beyond it the force counts
             as unreachable.
-        options: Newton controls.
+        options: Newton controls (tol is the final tolerance, relative to `force`).
+        path_smoothing: factor >= 1 on the contact smoothing along the path.
+        path_tol: residual tolerance along the path, relative to `force`.
     Returns:
         PressResult; status "unreachable" at a limit point of the force-closing curve or the
         stroke limit, "failed" when Newton does not converge even on the smallest increment.
     """
     opts = options or NewtonOptions()
     n = st.n_nodes
-    solver = _Press(st, contact, opts)
+    loose = replace(contact, smoothing=contact.smoothing * path_smoothing) if path_smoothing > 1 else contact
+    solver = _Press(st, loose, opts)
     tol = max(opts.tol * force, st.force_floor)
+    tol_path = max(path_tol * force, tol)
     cap = 2.0 * force / contact.penalty  # deepest penetration any final state can hold
     touch = first_touch(st, contact)
     # Start a little short of touching, where the smoothed contact carries almost nothing: a flat
@@ -385,7 +413,7 @@ def press(
     zero = np.zeros(DOF * n)
     start = solver.at(zero, touch, 0.0)
     while start.cs.total > 1e-3 * force / steps:
-        start = solver.at(zero, start.delta - 2.0 * contact.smoothing, 0.0, near=start)
+        start = solver.at(zero, start.delta - 2.0 * loose.smoothing, 0.0, near=start)
 
     path = [start]  # converged states, force levels in `levels`
     levels = [0.0]
@@ -401,23 +429,9 @@ def press(
             # grows and the force-closing curve stiffens.
             ratio = (target - level) / (level - levels[-2])
             du, dd = ratio * (last.u - path[-2].u), ratio * (last.delta - path[-2].delta)
-            s = _penetration_step(last.cs, contact, du, dd, cap)
+            s = _penetration_step(last.cs, loose, du, dd, cap)
             u, d = u + s * du, d + s * dd
-        p = solver.at(u, d, target, near=last)
-        ok, best = False, math.inf
-        for it in range(opts.max_iter):
-            log.debug("F=%.4g it=%d |R|=%.3e C=%.3e delta=%.5g", target, it, np.linalg.norm(p.residual), p.c_res, p.delta)
-            if p.converged(tol):
-                ok = True
-                break
-            norm = float(np.linalg.norm(p.residual)) + abs(p.c_res)
-            if it >= opts.stall_iter and norm >= best:
-                break  # not converging from here: a smaller increment is cheaper than more iterations
-            best = min(best, norm)
-            q = solver.step(p, target, cap)
-            if q is None:
-                break
-            p = q
+        p, ok, it = _newton(solver, solver.at(u, d, target, near=last), target, tol_path, cap)
         if ok:
             path.append(p)
             levels.append(target)
@@ -438,7 +452,24 @@ def press(
             status, reason = "failed", f"Newton did not converge beyond F = {level:.3g} N"
         break
 
-    final = path[-1]
+    final, evaluations = path[-1], solver.evaluations
+    if status == "ok" and loose is not contact:
+        # Re-converge the last state with the real contact law, tightening the smoothing in
+        # steps of sqrt(10) so that each start lies inside Newton's reach. (States that stop
+        # short of the force, past a limit point, stay on the smoother path.)
+        factor = path_smoothing
+        while factor > 1.0:
+            factor = max(1.0, factor / math.sqrt(10.0))
+            tighter = replace(contact, smoothing=contact.smoothing * factor)
+            tight = _Press(st, tighter, opts)
+            d = final.delta + _standoff_shift(final.cs, tighter)
+            final, ok, _ = _newton(tight, tight.at(final.u, d, levels[-1], near=final), levels[-1], tol, cap)
+            evaluations += tight.evaluations
+            if not ok:
+                # Rare: trace the whole path again with the real law.
+                again = press(st, contact, force, steps=steps, max_delta=max_delta, options=opts, path_smoothing=1.0)
+                return replace(again, iterations=again.iterations + evaluations)
+
     fint = st.internal_force(final.es).reshape(n, DOF)
     fc = st.asm.vector(final.cs.element_force, contact.element_ids).reshape(n, DOF)
     reactions = np.zeros((n, DOF))
@@ -451,10 +482,28 @@ def press(
         contact=final.cs,
         reactions=reactions,
         stress=st.stress(final.es),
-        iterations=solver.evaluations,
+        iterations=evaluations,
         force_reached=final.cs.total,
         history=[(q.delta, lv) for q, lv in zip(path, levels)],
     )
+
+
+def _standoff_shift(cs: ContactState, tighter: RigidContact) -> float:
+    """Closing (mm) that keeps the contact forces of `cs` under a tighter smoothed law.
+
+    A smoothed penalty carries a point's force f at the gap g = -g0 softplus^-1(f / (k g0)); a
+    smaller g0 wants the surface closer, by the force-weighted mean of the change in gap.
+    """
+    f = np.hypot(cs.force[:, 0], cs.force[:, 1])
+    loaded = f > 1e-12 * max(float(f.sum()), 1e-300)
+    if not np.any(loaded):
+        return 0.0
+    k, g0 = tighter.penalty, tighter.smoothing
+    y = f[loaded] / (k * g0)
+    x = np.where(y > 30.0, y, np.log(np.expm1(np.minimum(y, 30.0))))  # softplus^-1, overflow-free
+    change = cs.gap[loaded] - (-g0 * x)
+    nx = np.maximum(np.abs(cs.normal[loaded, 0]), 0.1)
+    return float(np.sum(f[loaded] * change / nx) / np.sum(f[loaded]))
 
 
 def _limit_estimate(solver: _Press, path: list[_Point], levels: list[float]) -> float | None:
