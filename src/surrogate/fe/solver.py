@@ -340,6 +340,7 @@ class _Press:
                 break
             s = s_new
             q = self.at(p.u + s * du, p.delta + s * dd, target, near=p)
+        log.debug("  step: cap %.3g, taken %.3g", scale, s)
         return q
 
     def closing_stiffness(self, p: _Point) -> float:
