@@ -1,11 +1,25 @@
-"""Shared fixtures: the default can-like object and a few designs."""
+"""Shared fixtures: the default can-like object, composed configs, a small generated dataset."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
 
 from surrogate import FinRayDesign, Superquadric
+
+ROOT = Path(__file__).resolve().parents[1]
+CONF = ROOT / "conf"
+
+
+def compose_config(*overrides: str) -> dict:
+    """The real config, composed as the command line would, as a plain dict."""
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose("config", overrides=list(overrides))
+    return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
 
 
 @pytest.fixture(scope="session")
@@ -21,3 +35,14 @@ def rng() -> np.random.Generator:
 @pytest.fixture(scope="session")
 def stiff_design() -> FinRayDesign:
     return FinRayDesign(1.0, 10.0)
+
+
+@pytest.fixture(scope="session")
+def small_dataset(tmp_path_factory) -> Path:
+    """A 64-case dataset of the `small` experiment, made once per session with one worker."""
+    from surrogate.generate import generate
+
+    out = tmp_path_factory.mktemp("data") / "small"
+    cfg = compose_config("+experiment=small", f"generate.out={out}", "generate.n_samples=64", "generate.n_jobs=1", "generate.chunk_size=16")
+    generate(cfg, progress=False)
+    return out

@@ -1,0 +1,29 @@
+# The FE dataset factory: `python -m surrogate.generate +experiment=tpu95a [generate.KEY=VALUE ...]`
+plan: sobol          # sobol | lhs (over the whole box below) | grid (the paper's regular grid)
+n_samples: 1024      # sobol / lhs only
+seed: 0
+out: data/fe/default # a folder: parquet chunks + manifest.json
+n_jobs: 2            # worker processes (local) or Dask workers (LocalCluster)
+scheduler: local     # local (process pool) | dask
+address: ""          # Dask scheduler, e.g. tcp://10.0.0.5:8786; empty = a LocalCluster
+chunk_size: 64       # cases per parquet chunk (the unit of work and of resume)
+
+# The design space and the task ranges, [low, high]
+design:
+  a: [0.4, 1.6]      # rib thickness, mm
+  h: [4.0, 16.0]     # rib spacing, mm
+force: [0.5, 5.0]    # grasp force, N
+object:
+  a1: [15.0, 50.0]   # half-size along the closing direction, mm
+  a2: [15.0, 50.0]   # half-size along the finger, mm
+  e2: [0.1, 1.5]     # superellipse exponent
+
+# plan: grid -- every (a, h, F) of these axes for every named object below
+grid:
+  a: [0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2]
+  h: [8.0, 9.0, 10.0, 11.0, 12.0, 13.0]
+  F: [1.0, 2.0, 3.0, 4.0, 5.0]
+
+# Named objects: used by plan=grid; for sobol / lhs they are added on top of the sampled ones
+# (each with designs and forces from the same plan). Entries: {name: ..., a1: ..., a2: ..., e2: ...}
+objects: []

@@ -1,0 +1,10 @@
+stages:
+  generate:
+    cmd: python -m surrogate.generate +experiment=${experiment}
+    deps:
+      - src/surrogate
+      - conf
+    params:
+      - experiment
+    outs:
+      - data/fe/${experiment}

@@ -1,0 +1,141 @@
+"""The FE dataset D_h: its schema (every column with its unit), parquet I/O and loading.
+
+pandas and pyarrow only: the generator imports this module, so it must not pull in torch.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+__all__ = ["Column", "SCHEMA", "N_STATIONS", "arrow_schema", "write_table", "load_dataset", "flank_array", "read_manifest", "DatasetError"]
+
+N_STATIONS = 64  # flank points per row
+
+
+class DatasetError(ValueError):
+    """A dataset on disk that does not match what the caller asked for."""
+
+
+@dataclass(frozen=True)
+class Column:
+    """One dataset column: arrow type, unit and meaning."""
+
+    name: str
+    type: pa.DataType
+    unit: str
+    description: str
+
+
+_F64, _I64, _STR = pa.float64(), pa.int64(), pa.string()
+_FLANK = pa.list_(pa.float64(), N_STATIONS)
+
+SCHEMA: tuple[Column, ...] = (
+    Column("sample_id", _I64, "", "stable id of the case in its sampling plan"),
+    Column("a", _F64, "mm", "rib thickness"),
+    Column("h", _F64, "mm", "rib spacing"),
+    Column("F", _F64, "N", "target grasp (closing) force"),
+    Column("a1", _F64, "mm", "object half-size along the closing direction"),
+    Column("a2", _F64, "mm", "object half-size along the finger"),
+    Column("e2", _F64, "", "object superellipse exponent"),
+    Column("object", _STR, "", "name of a library object, empty when sampled"),
+    Column("physics_hash", _STR, "", "hash of material, geometry and grasp options"),
+    Column("status", _STR, "", "ok | overshot | failed"),
+    Column("reason", _STR, "", "why not ok"),
+    Column("contact_force", _F64, "N", "closing force reached"),
+    Column("base_displacement", _F64, "mm", "base travel delta"),
+    Column("max_deflection", _F64, "mm", "largest front-flank displacement relative to the base"),
+    Column("max_stress", _F64, "MPa", "max |N|/A + |M|c/I over the elements"),
+    Column("contact_length", _F64, "mm", "deformed flank length in contact"),
+    Column("quality", _F64, "", "w_G = 2|w|, 0 when over-shot or failed"),
+    Column("raw_winding", _F64, "", "winding number w of one finger"),
+    Column("max_penetration", _F64, "mm", "deepest penetration of the object into the flank"),
+    Column("iterations", _I64, "", "Newton evaluations"),
+    Column("wall_time", _F64, "s", "FE wall time of the case (a measurement: not reproducible)"),
+    Column("flank_x", _FLANK, "mm", "deformed front flank x at 64 equal arc-length stations, base to tip"),
+    Column("flank_y", _FLANK, "mm", "deformed front flank y at the same stations"),
+)
+
+INPUTS = ("a", "h", "F", "a1", "a2", "e2")
+
+
+def arrow_schema() -> pa.Schema:
+    return pa.schema([pa.field(c.name, c.type) for c in SCHEMA])
+
+
+def write_table(rows: list[dict], path: Path) -> None:
+    """Write rows (dicts with every schema column; flanks as (64,) arrays) atomically to parquet.
+
+    The file appears complete or not at all: it is written beside its final name and renamed.
+    """
+    schema = arrow_schema()
+    columns = {}
+    for col in SCHEMA:
+        values = [r[col.name] for r in rows]
+        if col.type == _FLANK:
+            values = [np.asarray(v, dtype=float).tolist() for v in values]
+        columns[col.name] = pa.array(values, type=col.type)
+    table = pa.table(columns, schema=schema)
+    tmp = path.with_name(path.name + ".tmp")
+    pq.write_table(table, tmp)
+    tmp.replace(path)
+
+
+def read_manifest(folder: str | Path) -> dict:
+    path = Path(folder) / "manifest.json"
+    if not path.exists():
+        raise DatasetError(f"{path}: no manifest; is {folder} a dataset made by `python -m surrogate.generate`?")
+    return json.loads(path.read_text())
+
+
+def load_dataset(folder: str | Path, *, physics_hash: str | None = None, require_complete: bool = True) -> pd.DataFrame:
+    """Load a generated dataset as a DataFrame sorted by sample_id, with a `flank` column.
+
+    Args:
+        folder: the generator's output folder (parquet chunks and manifest.json).
+        physics_hash: when given, the dataset must have been made with this material/geometry.
+        require_complete: refuse a dataset whose generation has not finished.
+    Returns:
+        DataFrame with the SCHEMA columns and `flank`, one (64, 2) float array per row.
+    Raises:
+        DatasetError (a ValueError): missing folder, manifest or column, wrong dtype, another
+        material or geometry, or an unfinished dataset.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise DatasetError(f"{folder}: no such dataset folder")
+    manifest = read_manifest(folder)
+    if physics_hash is not None and manifest.get("physics_hash") != physics_hash:
+        raise DatasetError(
+            f"{folder}: made with physics hash {manifest.get('physics_hash')} (material {manifest.get('material', {}).get('name')}), "
+            f"expected {physics_hash}: another material, geometry or grasp options"
+        )
+    if require_complete and not manifest.get("complete", False):
+        raise DatasetError(f"{folder}: generation not finished ({manifest.get('counts', {})}); rerun the generator to resume it")
+    files = sorted(folder.glob("chunk_*.parquet"))
+    if not files:
+        raise DatasetError(f"{folder}: no parquet chunks")
+    expected = arrow_schema()
+    tables = []
+    for f in files:
+        table = pq.read_table(f)
+        for field in expected:
+            if field.name not in table.column_names:
+                raise DatasetError(f"{f}: column {field.name!r} is missing")
+            if not table.schema.field(field.name).type.equals(field.type):
+                raise DatasetError(f"{f}: column {field.name!r} has type {table.schema.field(field.name).type}, expected {field.type}")
+        tables.append(table.select(expected.names))
+    df = pa.concat_tables(tables).to_pandas()
+    df["flank"] = [np.column_stack([x, y]) for x, y in zip(df.pop("flank_x"), df.pop("flank_y"))]
+    return df.sort_values("sample_id", kind="stable").reset_index(drop=True)
+
+
+def flank_array(df: pd.DataFrame) -> np.ndarray:
+    """(n, 64, 2) array of the flanks of a loaded dataset, mm."""
+    return np.stack(df["flank"].to_numpy()) if len(df) else np.zeros((0, N_STATIONS, 2))

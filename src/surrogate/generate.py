@@ -1,0 +1,403 @@
+"""The FE dataset factory: sampling plans, parallel runs, atomic parquet chunks and resume.
+
+    python -m surrogate.generate +experiment=tpu95a [generate.n_jobs=2 generate.scheduler=dask ...]
+
+Cases are numbered in plan order (stable sample ids) and grouped in fixed chunks; each chunk is
+computed by a worker and written atomically as chunk_NNNNN.parquet. The FE is deterministic, so
+rows do not depend on the scheduler, the number of workers or interruptions; a rerun skips the
+chunks on disk, so a killed job resumes where it stopped and a finished one does nothing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import math
+import os
+import sys
+import time
+import warnings
+from collections import Counter
+from collections.abc import Iterable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy.stats import qmc
+from tqdm.auto import tqdm
+
+from . import __version__
+from .data import N_STATIONS, write_table
+from .geometry import FingerGeometry, FinRayDesign
+from .materials import Material
+from .objects import Superquadric
+from .simulate import simulate_grasp
+
+log = logging.getLogger(__name__)
+
+__all__ = ["Settings", "plan_samples", "physics_from_config", "run_chunk", "generate", "Summary"]
+
+PLANS = ("sobol", "lhs", "grid")
+SCHEDULERS = ("local", "dask")
+_RESULT_FIELDS = (
+    "status", "reason", "contact_force", "base_displacement", "max_deflection", "max_stress",
+    "contact_length", "quality", "raw_winding", "max_penetration", "iterations", "wall_time",
+)
+
+
+# ---- configuration ----------------------------------------------------------------------------
+def _range(cfg: dict, key: str, lower: float = 0.0, inclusive_upper: float | None = None) -> tuple[float, float]:
+    value = cfg
+    for part in key.split("."):
+        value = value[part]
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{key} = {value!r}: expected [low, high]") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lower < lo <= hi):
+        raise ValueError(f"{key} = [{lo}, {hi}]: need {lower} < low <= high, both finite")
+    if inclusive_upper is not None and hi > inclusive_upper:
+        raise ValueError(f"{key} = [{lo}, {hi}]: high must be <= {inclusive_upper}")
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The validated `generate` config group (see conf/generate/default.yaml)."""
+
+    plan: str
+    n_samples: int
+    seed: int
+    out: Path
+    n_jobs: int
+    scheduler: str
+    address: str
+    chunk_size: int
+    a: tuple[float, float]
+    h: tuple[float, float]
+    force: tuple[float, float]
+    a1: tuple[float, float]
+    a2: tuple[float, float]
+    e2: tuple[float, float]
+    grid: dict[str, tuple[float, ...]]
+    objects: tuple[dict[str, Any], ...]
+
+    @classmethod
+    def from_config(cls, gen: dict) -> Settings:
+        """Check every key, naming the first bad one; nothing runs before this passes."""
+        g = {"generate": gen}
+        plan = str(gen.get("plan"))
+        if plan not in PLANS:
+            raise ValueError(f"generate.plan = {plan!r}: must be one of {', '.join(PLANS)}")
+        scheduler = str(gen.get("scheduler"))
+        if scheduler not in SCHEDULERS:
+            raise ValueError(f"generate.scheduler = {scheduler!r}: must be one of {', '.join(SCHEDULERS)}")
+        for key in ("n_samples", "n_jobs", "chunk_size"):
+            value = gen.get(key)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ValueError(f"generate.{key} = {value!r}: must be an integer >= 1")
+        if not isinstance(gen.get("seed"), int):
+            raise ValueError(f"generate.seed = {gen.get('seed')!r}: must be an integer")
+        if not str(gen.get("out", "")):
+            raise ValueError("generate.out = '': must name an output folder")
+        a, h = _range(g, "generate.design.a"), _range(g, "generate.design.h")
+        if a[1] >= h[0]:
+            raise ValueError(f"generate.design.a = {list(a)}: rib thickness must stay below the rib spacing h >= {h[0]}")
+        objects = tuple(dict(o) for o in (gen.get("objects") or []))
+        for i, o in enumerate(objects):
+            missing = {"name", "a1", "a2", "e2"} - set(o)
+            if missing:
+                raise ValueError(f"generate.objects[{i}] = {o}: missing {sorted(missing)}")
+            try:
+                Superquadric(o["a1"], o["a2"], o["e2"])
+            except ValueError as err:
+                raise ValueError(f"generate.objects[{i}] ({o['name']}): {err}") from None
+        grid = {k: tuple(float(v) for v in gen.get("grid", {}).get(k, ())) for k in ("a", "h", "F")}
+        if plan == "grid":
+            if not objects:
+                raise ValueError("generate.objects = []: plan grid needs named objects to grasp")
+            for k, values in grid.items():
+                if not values or any(not (math.isfinite(v) and v > 0) for v in values):
+                    raise ValueError(f"generate.grid.{k} = {list(values)}: need a list of positive values")
+        return cls(
+            plan=plan,
+            n_samples=int(gen["n_samples"]),
+            seed=int(gen["seed"]),
+            out=Path(str(gen["out"])),
+            n_jobs=int(gen["n_jobs"]),
+            scheduler=scheduler,
+            address=str(gen.get("address") or ""),
+            chunk_size=int(gen["chunk_size"]),
+            a=a,
+            h=h,
+            force=_range(g, "generate.force"),
+            a1=_range(g, "generate.object.a1"),
+            a2=_range(g, "generate.object.a2"),
+            e2=_range(g, "generate.object.e2", inclusive_upper=2.0),
+            grid=grid,
+            objects=objects,
+        )
+
+    def plan_hash(self) -> str:
+        """Hash of everything that decides the rows (not where or how fast they are made)."""
+        keep = {k: v for k, v in asdict(self).items() if k not in ("out", "n_jobs", "scheduler", "address")}
+        return _hash(keep)
+
+
+def physics_from_config(cfg: dict) -> tuple[Material, FingerGeometry, dict[str, Any], str]:
+    """Material, geometry, grasp options and their hash from the root config."""
+    material = Material(**cfg["material"])
+    geometry = FingerGeometry(**cfg["geometry"])
+    grasp = dict(cfg.get("grasp") or {})
+    return material, geometry, grasp, _hash({"material": asdict(material), "geometry": asdict(geometry), "grasp": grasp})
+
+
+def _hash(obj: Any) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+# ---- sampling plans -----------------------------------------------------------------------------
+def plan_samples(s: Settings) -> pd.DataFrame:
+    """The cases of a plan, one row per sample_id (0..n-1): a, h, F, a1, a2, e2, object."""
+    if s.plan == "grid":
+        rows = [
+            (a, h, F, o["a1"], o["a2"], o["e2"], o["name"])
+            for o in s.objects
+            for a in s.grid["a"]
+            for h in s.grid["h"]
+            for F in s.grid["F"]
+            if a < h
+        ]
+        df = pd.DataFrame(rows, columns=["a", "h", "F", "a1", "a2", "e2", "object"])
+    else:
+        ranges = [s.a, s.h, s.force] + ([] if s.objects else [s.a1, s.a2, s.e2])
+        lo, hi = np.array([r[0] for r in ranges]), np.array([r[1] for r in ranges])
+        if s.plan == "sobol":
+            with warnings.catch_warnings():  # balance is best at powers of 2, but any n is valid
+                warnings.simplefilter("ignore", UserWarning)
+                unit = qmc.Sobol(d=len(ranges), scramble=True, seed=s.seed).random(s.n_samples)
+        else:
+            unit = qmc.LatinHypercube(d=len(ranges), seed=s.seed).random(s.n_samples)
+        x = lo + unit * (hi - lo)
+        df = pd.DataFrame(x[:, :3], columns=["a", "h", "F"])
+        if s.objects:
+            pick = [s.objects[i % len(s.objects)] for i in range(s.n_samples)]
+            for k in ("a1", "a2", "e2"):
+                df[k] = [float(o[k]) for o in pick]
+            df["object"] = [str(o["name"]) for o in pick]
+        else:
+            df["a1"], df["a2"], df["e2"] = x[:, 3], x[:, 4], x[:, 5]
+            df["object"] = ""
+    df.insert(0, "sample_id", np.arange(len(df), dtype=np.int64))
+    return df
+
+
+# ---- one chunk of work (runs in a worker) -----------------------------------------------------
+def run_chunk(cases: list[dict], material: Material, geometry: FingerGeometry, grasp: dict, physics_hash: str) -> list[dict]:
+    """Simulate the cases of one chunk; a case that raises is recorded as failed, not fatal."""
+    rows = []
+    for case in cases:
+        row = dict(case, physics_hash=physics_hash)
+        try:
+            r = simulate_grasp(
+                FinRayDesign(case["a"], case["h"]), Superquadric(case["a1"], case["a2"], case["e2"]), case["F"],
+                material=material, geometry=geometry, **grasp,
+            )
+            row.update({k: getattr(r, k) for k in _RESULT_FIELDS})
+            row["flank_x"], row["flank_y"] = r.flank[:, 0], r.flank[:, 1]
+        except Exception as err:  # noqa: BLE001 - one bad case must never stop a batch
+            nan = float("nan")
+            row.update({k: nan for k in _RESULT_FIELDS})
+            row.update(status="failed", reason=f"{type(err).__name__}: {err}", quality=0.0, iterations=0)
+            row["flank_x"] = row["flank_y"] = np.full(N_STATIONS, nan)
+        rows.append(row)
+    return rows
+
+
+# ---- the job ------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Summary:
+    out: Path
+    n_samples: int
+    computed: int  # cases computed in this run (0 for a finished dataset)
+    counts: dict[str, int]
+    wall_time: float
+
+
+def _chunk_path(out: Path, k: int) -> Path:
+    return out / f"chunk_{k:05d}.parquet"
+
+
+def _counts(out: Path) -> dict[str, int]:
+    import pyarrow.parquet as pq
+
+    counts: Counter[str] = Counter()
+    for f in sorted(out.glob("chunk_*.parquet")):
+        counts.update(pq.read_table(f, columns=["status"]).column("status").to_pylist())
+    return {k: counts.get(k, 0) for k in ("ok", "overshot", "failed")}
+
+
+def _write_manifest(out: Path, manifest: dict) -> None:
+    tmp = out / "manifest.json.tmp"
+    tmp.write_text(json.dumps(manifest, indent=2, default=str))
+    tmp.replace(out / "manifest.json")
+
+
+def _run_local(s: Settings, tasks: list[tuple[int, list[dict]]], args: tuple) -> Iterable[tuple[int, list[dict]]]:
+    if s.n_jobs == 1:
+        for k, cases in tasks:
+            yield k, run_chunk(cases, *args)
+        return
+    with ProcessPoolExecutor(max_workers=s.n_jobs) as pool:
+        futures = {pool.submit(run_chunk, cases, *args): k for k, cases in tasks}
+        for fut in as_completed(futures):
+            yield futures[fut], fut.result()
+
+
+def _dask_client(s: Settings) -> Any:
+    from distributed import Client, LocalCluster
+
+    if s.address:
+        try:
+            return Client(s.address, timeout="3s")
+        except (OSError, TimeoutError) as err:
+            raise ValueError(f"generate.address = {s.address!r}: no Dask scheduler answered ({err})") from None
+    cluster = LocalCluster(n_workers=s.n_jobs, threads_per_worker=1, processes=True, dashboard_address=None)
+    return Client(cluster)
+
+
+def _run_dask(client: Any, tasks: list[tuple[int, list[dict]]], args: tuple) -> Iterable[tuple[int, list[dict]]]:
+    from distributed import as_completed as dask_completed
+
+    futures = {client.submit(run_chunk, cases, *args, pure=False): k for k, cases in tasks}
+    for fut in dask_completed(futures):
+        yield futures[fut], fut.result()
+
+
+def generate(cfg: dict, *, progress: bool = True) -> Summary:
+    """Make (or finish) the dataset that `cfg` describes.
+
+    Args:
+        cfg: the resolved root config as a plain dict (material, geometry, grasp, generate).
+        progress: show a progress bar with rate and time left.
+    Returns:
+        Summary of the dataset on disk.
+    Raises:
+        ValueError: a bad config key, an unreachable Dask scheduler, or an output folder that
+            holds a dataset of another plan or physics; raised before any case runs.
+    """
+    start = time.perf_counter()
+    s = Settings.from_config(cfg["generate"])
+    material, geometry, grasp, physics_hash = physics_from_config(cfg)
+    from .simulate import GraspOptions
+
+    GraspOptions(**grasp)  # bad grasp options fail here, not in every case
+    samples = plan_samples(s)
+    n = len(samples)
+    chunks = [samples.iloc[i : i + s.chunk_size] for i in range(0, n, s.chunk_size)]
+
+    out = s.out
+    out.mkdir(parents=True, exist_ok=True)
+    manifest_path = out / "manifest.json"
+    plan_hash = s.plan_hash()
+    if manifest_path.exists():
+        previous = json.loads(manifest_path.read_text())
+        if previous.get("plan_hash") != plan_hash or previous.get("physics_hash") != physics_hash:
+            raise ValueError(
+                f"generate.out = {str(out)!r} holds a dataset of another plan or physics "
+                f"(plan {previous.get('plan_hash')} vs {plan_hash}, physics {previous.get('physics_hash')} vs {physics_hash}): "
+                "choose another folder or remove it"
+            )
+    for stale in out.glob("*.tmp"):
+        stale.unlink()  # a write that a kill interrupted; its chunk is simply redone
+    todo = [(k, c) for k, c in enumerate(chunks) if not _chunk_path(out, k).exists()]
+    manifest = {
+        "physics_hash": physics_hash,
+        "plan_hash": plan_hash,
+        "package_version": __version__,
+        "material": asdict(material),
+        "geometry": asdict(geometry),
+        "grasp": grasp,
+        "config": cfg,
+        "n_samples": n,
+        "n_chunks": len(chunks),
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    }
+    old = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
+    manifest["created"] = old.get("created", manifest["created"])
+    if not todo:
+        counts = _counts(out)
+        if not old.get("complete", False):  # killed after its last chunk, before the manifest
+            _write_manifest(out, manifest | {"counts": counts, "complete": True, "updated": _now()})
+        log.info("%s: all %d cases already done (%s); nothing to do", out, n, _fmt(counts))
+        return Summary(out, n, 0, counts, time.perf_counter() - start)
+
+    client = _dask_client(s) if s.scheduler == "dask" else None  # fails fast on a bad address
+    _write_manifest(out, manifest | {"counts": _counts(out), "complete": False, "updated": _now()})
+    args = (material, geometry, grasp, physics_hash)
+    tasks = [(k, c.to_dict("records")) for k, c in todo]
+    counts: Counter[str] = Counter()
+    bar = tqdm(total=sum(len(c) for _, c in tasks), unit="case", desc=f"FE cases -> {out}", disable=not progress, smoothing=0.1)
+    try:
+        results = _run_dask(client, tasks, args) if client is not None else _run_local(s, tasks, args)
+        for k, rows in results:
+            write_table(rows, _chunk_path(out, k))
+            counts.update(r["status"] for r in rows)
+            bar.update(len(rows))
+            bar.set_postfix({key: counts.get(key, 0) for key in ("ok", "overshot", "failed")}, refresh=False)
+    finally:
+        bar.close()
+        if client is not None:
+            cluster = getattr(client, "cluster", None)
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    total = _counts(out)
+    elapsed = time.perf_counter() - start
+    _write_manifest(out, manifest | {"counts": total, "complete": True, "updated": _now(), "last_run_s": round(elapsed, 2)})
+    computed = sum(counts.values())
+    log.info("%s: %d cases in %.1f s (%.1f cases/s); dataset: %s", out, computed, elapsed, computed / elapsed, _fmt(total))
+    return Summary(out, n, computed, total, elapsed)
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+def _fmt(counts: dict[str, int]) -> str:
+    return ", ".join(f"{counts.get(k, 0)} {k}" for k in ("ok", "overshot", "failed"))
+
+
+def main() -> None:
+    """Hydra entry point: `python -m surrogate.generate +experiment=NAME [overrides]`."""
+    import hydra
+    from omegaconf import DictConfig, OmegaConf
+
+    @hydra.main(version_base="1.3", config_path=str(_conf_dir()), config_name="config")
+    def _app(cfg: DictConfig) -> None:
+        try:
+            generate(OmegaConf.to_container(cfg, resolve=True))  # type: ignore[arg-type]
+        except ValueError as err:
+            sys.stderr.write(f"surrogate.generate: error: {err}\n")
+            raise SystemExit(2) from None
+
+    _app()
+
+
+def _conf_dir() -> Path:
+    """The Hydra config folder: $SURROGATE_CONF, else ./conf, else the repository's conf/."""
+    if os.environ.get("SURROGATE_CONF"):
+        return Path(os.environ["SURROGATE_CONF"]).resolve()
+    here = Path.cwd() / "conf"
+    if (here / "config.yaml").exists():
+        return here.resolve()
+    return Path(__file__).resolve().parents[2] / "conf"
+
+
+if __name__ == "__main__":
+    main()
