@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: env test demo bench clean
+.PHONY: env test demo data bench clean
 
 env: $(STAMP)
 
@@ -20,8 +20,13 @@ test: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/surrogate solve --a 0.8 --h 10 --force 3 --a1 37.5 --a2 37.5 --e2 1 --plot reports/demo_grasp.png
 
+# The FE dataset of the tpu95a experiment, through its DVC stage (resumes if interrupted).
+data: $(STAMP)
+	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/dvc repro generate
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/fe.py
+	$(BIN)/python benchmarks/generate.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis
