@@ -4,7 +4,12 @@ defaults:
   - material: tpu95a
   - geometry: default
   - generate: default
+  - data: default
+  - model: mlp
+  - trainer: cpu
   - _self_
+
+name: default  # names the fixed output folders models/NAME and reports/NAME
 
 # Options of simulate_grasp shared by every case (they are part of the dataset's physics hash).
 grasp:
@@ -12,8 +17,30 @@ grasp:
   grasp_height: null  # mm above the base; null = L / 2
   safety_factor: 1.0  # allowed stress = yield strength / safety factor
 
+train:
+  seed: 0
+  model_dir: models/${name}
+  report_dir: reports/${name}
+  checkpoint_dir: checkpoints/${name}
+  progress: true
+  optim:
+    lr: 3.0e-3
+    weight_decay: 1.0e-5
+  loss_weights: {flank: 1.0, quality: 1.0, overshot_logit: 0.5, max_stress: 0.2, contact_force: 0.2}
+
+baselines:
+  knn_k: 5
+  gp_max_points: 1500  # an exact GP is cubic in the points: fit it on a subsample
+
+mlflow:
+  tracking_uri: sqlite:///mlflow.db  # relative to the working directory (the repository root)
+  experiment: finray-surrogate
+  registered_model: finray-surrogate
+
 hydra:
   job:
     chdir: false
   run:
     dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}

@@ -73,3 +73,53 @@ def plot_grasp(result: GraspResult, obj: Superquadric, path: str | Path, *, titl
     fig.savefig(out, dpi=130, bbox_inches="tight")
     plt.close(fig)
     return out
+
+
+def parity_plots(pred: dict, true: tuple, path: str | Path) -> Path:
+    """Predicted against FE values on the test rows: w_G, max stress, closing force, flank."""
+    x, disp, scalars, masks = (t.numpy() for t in true)
+    mf, mq, mv = masks[:, 2] > 0, masks[:, 0] > 0, masks[:, 1] > 0
+    panels = [
+        ("w_G (feasible)", scalars[mq, 0], pred["quality"][mq]),
+        ("max stress (MPa)", scalars[mf, 2], pred["max_stress"][mf]),
+        ("closing force reached (N)", scalars[mv, 3], pred["contact_force"][mv]),
+        ("flank displacement (mm)", disp[mf].ravel(), pred["disp"][mf].ravel()),
+    ]
+    fig, axes = plt.subplots(1, 4, figsize=(16, 4))
+    for ax, (label, t, p) in zip(axes, panels):
+        ax.plot(t, p, ".", ms=2, alpha=0.5)
+        lo, hi = (float(np.min(t)), float(np.max(t))) if len(t) else (0.0, 1.0)
+        ax.plot([lo, hi], [lo, hi], "k--", lw=0.8)
+        ax.set_xlabel(f"FE {label}")
+        ax.set_ylabel("surrogate")
+        ax.set_title(label, fontsize=9)
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def flank_examples(pred: dict, true: tuple, straight: np.ndarray, path: str | Path, n: int = 6) -> Path:
+    """Predicted and FE deformed flanks of n test cases (finger frame)."""
+    x, disp, scalars, masks = (t.numpy() for t in true)
+    rows = np.flatnonzero(masks[:, 2] > 0)
+    rows = rows[np.linspace(0, len(rows) - 1, min(n, len(rows))).astype(int)] if len(rows) else rows
+    fig, axes = plt.subplots(1, max(len(rows), 1), figsize=(2.6 * max(len(rows), 1), 4.5), squeeze=False)
+    for ax, r in zip(axes[0], rows):
+        fe, sg = straight + disp[r], straight + pred["disp"][r]
+        ax.plot(straight[:, 0], straight[:, 1], color="0.7", lw=0.8)
+        ax.plot(fe[:, 0], fe[:, 1], color="k", lw=1.5, label="FE")
+        ax.plot(sg[:, 0], sg[:, 1], "--", color="tab:red", lw=1.2, label="surrogate")
+        a, h, F, a1, a2, e2 = x[r]
+        ax.set_title(f"a={a:.2f} h={h:.1f} F={F:.1f}\nobj {a1:.0f}x{a2:.0f} e2={e2:.2f}", fontsize=7)
+        ax.set_aspect("equal")
+        ax.tick_params(labelsize=6)
+    axes[0][0].legend(fontsize=7)
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out

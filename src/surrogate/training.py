@@ -1,0 +1,404 @@
+"""Training: data to tensors, leak-free splits, fit, test, baselines, MLflow, the model on disk.
+
+`run(cfg)` is what `python train.py +experiment=NAME` calls. Models and reports go to fixed
+paths (models/NAME/, reports/NAME/), MLflow gets the run, and the model is registered.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import lightning as L
+import numpy as np
+import pandas as pd
+import torch
+from torch.utils.data import DataLoader, TensorDataset
+
+from .data import load_dataset, read_manifest
+from .model import INPUTS, SCALARS, Surrogate, SurrogateModule
+
+log = logging.getLogger(__name__)
+
+__all__ = ["run", "to_tensors", "split", "save_model", "load_model", "ModelFileError", "CHECKPOINT_FORMAT"]
+
+CHECKPOINT_FORMAT = "finray-surrogate/1"  # bump when the tensors or inputs change meaning
+
+
+class ModelFileError(ValueError):
+    """A model file that is not ours, of another schema, or made from another dataset."""
+
+
+# ---- data -----------------------------------------------------------------------------------
+def to_tensors(df: pd.DataFrame, finger_length: float) -> tuple[torch.Tensor, ...]:
+    """(x (N, 6), disp (N, S, 2) mm, scalars (N, 4), masks (N, 4)) from a loaded dataset.
+
+    disp is the flank minus the straight flank (0, s L). Targets exist where they mean something:
+    w_G for feasible grasps, the flank and stress where the force was reached (an over-shot case
+    that collapsed stops short of it), the over-shot label and the force reached wherever the FE
+    did not fail.
+    """
+    x = torch.tensor(df[list(INPUTS)].to_numpy(float), dtype=torch.float32)
+    flank = np.stack(df["flank"].to_numpy()) if len(df) else np.zeros((0, 64, 2))
+    S = flank.shape[1]
+    straight = np.stack([np.zeros(S), np.linspace(0, 1, S) * finger_length], axis=1)
+    disp = np.nan_to_num(flank - straight)
+    status = df["status"].to_numpy()
+    valid = status != "failed"
+    reached = valid & np.isclose(df["contact_force"].to_numpy(float), df["F"].to_numpy(float), rtol=5e-3)
+    overshot = (status == "overshot").astype(float)
+    scalars = np.column_stack([df["quality"], overshot, df["max_stress"], df["contact_force"]]).astype(float)
+    masks = np.column_stack([status == "ok", valid, reached, valid]).astype(float)
+    return (x, torch.tensor(disp, dtype=torch.float32), torch.tensor(np.nan_to_num(scalars), dtype=torch.float32),
+            torch.tensor(masks, dtype=torch.float32))
+
+
+def _cells(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, bins: list[int]) -> np.ndarray:
+    """Flat cell index of each row on a regular grid of `bins` over [lo, hi]."""
+    idx = np.floor((values - lo) / np.maximum(hi - lo, 1e-12) * np.array(bins)).astype(int)
+    idx = np.clip(idx, 0, np.array(bins) - 1)
+    return np.ravel_multi_index(idx.T, bins)
+
+
+def split(df: pd.DataFrame, data_cfg: dict, box: dict) -> dict[str, np.ndarray]:
+    """Row indices of train / val / test without leakage.
+
+    Objects are grouped into cells of a coarse grid over (a1, a2, e2) (named objects by name);
+    whole cells go to test or val, so test objects are never seen in training. On top, a few cells
+    of a grid over the designs (a, h) are held out: their rows go to test as "held-out designs".
+    """
+    rng = np.random.default_rng(data_cfg["seed"])
+    obj = df[["a1", "a2", "e2"]].to_numpy(float)
+    lo = np.array([box["object"]["a1"][0], box["object"]["a2"][0], box["object"]["e2"][0]])
+    hi = np.array([box["object"]["a1"][1], box["object"]["a2"][1], box["object"]["e2"][1]])
+    named = df["object"].to_numpy().astype(str)
+    cell = np.where(named != "", pd.factorize(named)[0] + 10**9, _cells(obj, lo, hi, list(data_cfg["object_bins"])))
+    groups = np.unique(cell)
+    rng.shuffle(groups)
+    n_test = max(1, round(data_cfg["test_objects"] * len(groups)))
+    n_val = max(1, round(data_cfg["val_objects"] * len(groups)))
+    test_obj = np.isin(cell, groups[:n_test])
+    val_obj = np.isin(cell, groups[n_test : n_test + n_val])
+    des = df[["a", "h"]].to_numpy(float)
+    dlo = np.array([box["design"]["a"][0], box["design"]["h"][0]])
+    dhi = np.array([box["design"]["a"][1], box["design"]["h"][1]])
+    dcell = _cells(des, dlo, dhi, list(data_cfg["design_bins"]))
+    dgroups = np.unique(dcell)
+    rng.shuffle(dgroups)
+    held_design = np.isin(dcell, dgroups[: round(data_cfg["test_designs"] * len(dgroups))])
+    test = test_obj | (held_design & ~val_obj)
+    val = val_obj & ~held_design
+    train = ~(test | val | held_design)
+    return {"train": np.flatnonzero(train), "val": np.flatnonzero(val), "test": np.flatnonzero(test),
+            "test_designs": np.flatnonzero(held_design & ~test_obj & ~val_obj)}
+
+
+# ---- model files ----------------------------------------------------------------------------
+def save_model(net: Surrogate, folder: Path, meta: dict) -> Path:
+    """Write folder/surrogate.pt (tensors and plain values only) and folder/metadata.json."""
+    folder.mkdir(parents=True, exist_ok=True)
+    payload = {"format": CHECKPOINT_FORMAT, "config": net.config, "state_dict": net.state_dict(),
+               "inputs": list(INPUTS), "scalars": list(SCALARS), "manifest_hash": meta["data"]["manifest_hash"]}
+    path = folder / "surrogate.pt"
+    tmp = path.with_suffix(".pt.tmp")
+    torch.save(payload, tmp)
+    tmp.replace(path)
+    (folder / "metadata.json").write_text(json.dumps(meta, indent=2, default=str))
+    return path
+
+
+def load_model(path: str | Path, *, manifest_hash: str | None = None) -> tuple[Surrogate, dict]:
+    """Load a saved surrogate without running pickled code (torch.load weights_only=True).
+
+    Args:
+        path: a model folder (with surrogate.pt) or the .pt file.
+        manifest_hash: when given, the model must have been trained on that dataset.
+    Returns:
+        (the Surrogate in eval mode, its metadata dict).
+    Raises:
+        ModelFileError: not a surrogate file, another checkpoint format, or another dataset.
+    """
+    path = Path(path)
+    file = path / "surrogate.pt" if path.is_dir() else path
+    if not file.exists():
+        raise ModelFileError(f"{file}: no such model file; train one with `python train.py +experiment=tpu95a`")
+    try:
+        payload = torch.load(file, map_location="cpu", weights_only=True)
+    except Exception as err:  # noqa: BLE001 - anything unsafe or corrupt is refused the same way
+        raise ModelFileError(f"{file}: not a loadable surrogate ({type(err).__name__}: {err})") from None
+    if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
+        got = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
+        raise ModelFileError(f"{file}: checkpoint format {got!r}, expected {CHECKPOINT_FORMAT!r}; retrain the model")
+    if payload.get("inputs") != list(INPUTS) or payload.get("scalars") != list(SCALARS):
+        raise ModelFileError(f"{file}: inputs {payload.get('inputs')} / outputs {payload.get('scalars')} differ from this version's")
+    if manifest_hash is not None and payload.get("manifest_hash") != manifest_hash:
+        raise ModelFileError(f"{file}: trained on dataset {payload.get('manifest_hash')}, expected {manifest_hash}")
+    net = Surrogate(**payload["config"])
+    net.load_state_dict(payload["state_dict"])
+    net.eval()
+    meta_file = file.parent / "metadata.json"
+    meta = json.loads(meta_file.read_text()) if meta_file.exists() else {}
+    return net, meta
+
+
+def manifest_hash(folder: Path) -> str:
+    """Identity of a dataset: its plan and physics hashes."""
+    m = read_manifest(folder)
+    return f"{m['plan_hash']}-{m['physics_hash']}"
+
+
+# ---- metrics ----------------------------------------------------------------------------------
+def metrics(pred: dict[str, np.ndarray], true: tuple[torch.Tensor, ...], finger_length: float) -> dict[str, float]:
+    """Test metrics of predictions {'disp' (N,S,2), 'quality', 'feasible' (N,) probability, ...}.
+
+    flank_rmse_mm: RMSE over stations and both coordinates where the flank is defined;
+    flank_rmse_rel: that over the mean max deflection of the same rows; quality_mae: mean |error|
+    of w_G over feasible rows (an over-shot grasp scores 0 by definition: feasible_acc measures
+    that part); feasible_acc: accuracy of P(feasible) > 0.5 where the FE did not fail.
+    """
+    x, disp, scalars, masks = (t.numpy() for t in true)
+    m_flank, m_q, m_valid = masks[:, 2] > 0, masks[:, 0] > 0, masks[:, 1] > 0
+    err = pred["disp"][m_flank] - disp[m_flank]
+    rmse = float(np.sqrt(np.mean(err**2))) if m_flank.any() else float("nan")
+    d = float(np.mean(np.max(np.linalg.norm(disp[m_flank], axis=2), axis=1))) if m_flank.any() else float("nan")
+    feasible_true = scalars[:, 1] < 0.5
+    out = {
+        "flank_rmse_mm": rmse,
+        "flank_rmse_rel": rmse / d,
+        "quality_mae": float(np.mean(np.abs(pred["quality"][m_q] - scalars[m_q, 0]))),
+        "feasible_acc": float(np.mean((pred["feasible"][m_valid] > 0.5) == feasible_true[m_valid])),
+        "max_stress_mae_mpa": float(np.mean(np.abs(pred["max_stress"][m_flank] - scalars[m_flank, 2]))),
+        "contact_force_mae_n": float(np.mean(np.abs(pred["contact_force"][m_valid] - scalars[m_valid, 3]))),
+        "n": int(len(x)),
+    }
+    return out
+
+
+def predict_surrogate(net: Surrogate, x: torch.Tensor, batch: int = 4096) -> dict[str, np.ndarray]:
+    outs = []
+    with torch.no_grad():
+        for i in range(0, len(x), batch):
+            outs.append(net(x[i : i + batch]))
+    cat = {k: torch.cat([getattr(o, k) for o in outs]).numpy() for k in ("flank", "quality", "feasible", "max_stress", "contact_force")}
+    cat["disp"] = cat.pop("flank") - net.straight.numpy()
+    return cat
+
+
+def predict_frame(net: Surrogate, frame: pd.DataFrame) -> pd.DataFrame:
+    """The surrogate on a table of inputs (columns INPUTS): scalars with their std and the flank
+    as flank_x_00..63, flank_y_00..63 (mm). The form MLflow serves."""
+    x = torch.tensor(frame[list(INPUTS)].to_numpy(float), dtype=torch.float32)
+    with torch.no_grad():
+        p = net(x)
+    out = {k: getattr(p, k).numpy().astype(float) for k in ("quality", "quality_std", "feasible", "feasible_std",
+                                                             "max_stress", "max_stress_std", "contact_force", "contact_force_std")}
+    flank = p.flank.numpy().astype(float)
+    for i in range(flank.shape[1]):
+        out[f"flank_x_{i:02d}"] = flank[:, i, 0]
+    for i in range(flank.shape[1]):
+        out[f"flank_y_{i:02d}"] = flank[:, i, 1]
+    return pd.DataFrame(out)
+
+
+# ---- baselines --------------------------------------------------------------------------------
+def fit_baselines(train: tuple[torch.Tensor, ...], cfg: dict, seed: int) -> dict[str, Any]:
+    """k-nearest neighbours and a Gaussian process on the same normalised inputs and split."""
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+    from sklearn.neighbors import KNeighborsClassifier, KNeighborsRegressor
+    from sklearn.preprocessing import StandardScaler
+
+    x, disp, scalars, masks = (t.numpy().astype(float) for t in train)
+    scaler = StandardScaler().fit(x)
+    z = scaler.transform(x)
+    mf, mq, mv = masks[:, 2] > 0, masks[:, 0] > 0, masks[:, 1] > 0
+    flat = disp.reshape(len(x), -1)
+    k = int(cfg["knn_k"])
+    knn = {
+        "disp": KNeighborsRegressor(k, weights="distance").fit(z[mf], flat[mf]),
+        "quality": KNeighborsRegressor(k, weights="distance").fit(z[mq], scalars[mq, 0]),
+        "feasible": KNeighborsClassifier(k, weights="distance").fit(z[mv], scalars[mv, 1] < 0.5),
+        "max_stress": KNeighborsRegressor(k, weights="distance").fit(z[mf], scalars[mf, 2]),
+        "contact_force": KNeighborsRegressor(k, weights="distance").fit(z[mv], scalars[mv, 3]),
+    }
+    rng = np.random.default_rng(seed)
+
+    def gp(mask: np.ndarray, y: np.ndarray) -> GaussianProcessRegressor:
+        idx = np.flatnonzero(mask)
+        idx = rng.choice(idx, size=min(len(idx), int(cfg["gp_max_points"])), replace=False)
+        kernel = ConstantKernel(1.0) * RBF(length_scale=np.ones(z.shape[1]), length_scale_bounds=(1e-2, 1e3)) + WhiteKernel(
+            1e-3, noise_level_bounds=(1e-10, 1.0)
+        )
+        with warnings.catch_warnings():  # a hyperparameter at its bound is fine for a baseline
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            return GaussianProcessRegressor(kernel, normalize_y=True, random_state=seed).fit(z[idx], y[idx])
+
+    gps = {
+        "disp": gp(mf, flat),
+        "quality": gp(mq, scalars[:, 0]),
+        "feasible": gp(mv, (scalars[:, 1] < 0.5).astype(float)),  # regression on the label, cut at 0.5
+        "max_stress": gp(mf, scalars[:, 2]),
+        "contact_force": gp(mv, scalars[:, 3]),
+    }
+    return {"scaler": scaler, "knn": knn, "gp": gps}
+
+
+def predict_baseline(models: dict, scaler: Any, x: torch.Tensor, n_stations: int, kind: str) -> dict[str, np.ndarray]:
+    z = scaler.transform(x.numpy().astype(float))
+    out = {"disp": models["disp"].predict(z).reshape(len(z), n_stations, 2)}
+    for key in ("quality", "max_stress", "contact_force"):
+        out[key] = models[key].predict(z)
+    out["feasible"] = models["feasible"].predict_proba(z)[:, 1] if kind == "knn" else models["feasible"].predict(z)
+    return out
+
+
+# ---- the job ------------------------------------------------------------------------------------
+def ensure_dataset(cfg: dict) -> Path:
+    """The dataset folder of this experiment, generated (or resumed) first when not complete."""
+    out = Path(cfg["generate"]["out"])
+    manifest = out / "manifest.json"
+    if not (manifest.exists() and json.loads(manifest.read_text()).get("complete")):
+        from .generate import generate
+
+        log.info("dataset %s missing or unfinished: generating it first", out)
+        generate(cfg)
+    return out
+
+
+def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
+    flat: dict[str, Any] = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            flat.update(_flatten(v, key + "."))
+        else:
+            flat[key] = v if isinstance(v, (int, float, str, bool)) or v is None else json.dumps(v)
+    return flat
+
+
+def run(cfg: dict) -> dict[str, float]:
+    """Generate the data if needed, train, test, compare with the baselines, log and save.
+
+    Returns the flat metrics written to reports/NAME/metrics.json.
+    """
+    import mlflow
+    from lightning.pytorch.callbacks import ModelCheckpoint
+    from lightning.pytorch.loggers import MLFlowLogger
+
+    start = time.perf_counter()
+    name = cfg["name"]
+    t_cfg, d_cfg = cfg["train"], cfg["data"]
+    L.seed_everything(t_cfg["seed"], workers=True)
+    data_dir = ensure_dataset(cfg)
+    gen_time = time.perf_counter() - start
+    df = load_dataset(data_dir)
+    finger_length = float(cfg["geometry"]["L"])
+    tensors = to_tensors(df, finger_length)
+    parts = split(df, d_cfg, {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
+    subset = {k: tuple(t[idx] for t in tensors) for k, idx in parts.items()}
+    log.info("rows: train %d, val %d, test %d (of which held-out designs %d)",
+             *(len(parts[k]) for k in ("train", "val", "test", "test_designs")))
+
+    model_cfg = dict(cfg["model"]) | {"n_stations": int(tensors[1].shape[1]), "finger_length": finger_length}
+    module = SurrogateModule(model_cfg, dict(t_cfg["optim"]), dict(t_cfg["loss_weights"]))
+    module.net.fit_scalers(subset["train"][0], subset["train"][1], subset["train"][2], subset["train"][3])
+    loaders = {k: DataLoader(TensorDataset(*subset[k]), batch_size=d_cfg["batch_size"], shuffle=(k == "train"),
+                             generator=torch.Generator().manual_seed(t_cfg["seed"]) if k == "train" else None)
+               for k in ("train", "val")}
+
+    ml = cfg["mlflow"]
+    mlflow.set_tracking_uri(ml["tracking_uri"])
+    logger = MLFlowLogger(experiment_name=ml["experiment"], tracking_uri=ml["tracking_uri"], run_name=name, log_model=False)
+    logger.log_hyperparams(_flatten(cfg))
+    ckpt_dir = Path(t_cfg["checkpoint_dir"])
+    checkpoint = ModelCheckpoint(dirpath=ckpt_dir, filename="best", monitor="val/loss", mode="min", save_top_k=1)
+    trainer = L.Trainer(logger=logger, callbacks=[checkpoint], enable_progress_bar=t_cfg["progress"], **cfg["trainer"])
+    fit_start = time.perf_counter()
+    trainer.fit(module, loaders["train"], loaders["val"])
+    fit_time = time.perf_counter() - fit_start
+    if checkpoint.best_model_path:
+        best = torch.load(checkpoint.best_model_path, map_location="cpu", weights_only=True)["state_dict"]
+        module.load_state_dict(best)
+    net = module.net.eval()
+
+    results: dict[str, float] = {}
+    pred = predict_surrogate(net, subset["test"][0])
+    results.update({f"test/{k}": v for k, v in metrics(pred, subset["test"], finger_length).items()})
+    if len(parts["test_designs"]):
+        pd_ = predict_surrogate(net, subset["test_designs"][0])
+        results.update({f"test_designs/{k}": v for k, v in metrics(pd_, subset["test_designs"], finger_length).items()})
+    base = fit_baselines(subset["train"], cfg["baselines"], t_cfg["seed"])
+    for kind in ("knn", "gp"):
+        bp = predict_baseline(base[kind], base["scaler"], subset["test"][0], int(tensors[1].shape[1]), kind)
+        results.update({f"{kind}/{k}": v for k, v in metrics(bp, subset["test"], finger_length).items()})
+    results["time/generate_s"] = round(gen_time, 1)
+    results["time/fit_s"] = round(fit_time, 1)
+
+    report_dir = Path(t_cfg["report_dir"])
+    report_dir.mkdir(parents=True, exist_ok=True)
+    (report_dir / "metrics.json").write_text(json.dumps(results, indent=2))
+    model_dir = Path(t_cfg["model_dir"])
+    box = {"design": cfg["generate"]["design"], "force": cfg["generate"]["force"], "object": cfg["generate"]["object"]}
+    meta = {
+        "name": name,
+        "data": {"path": str(data_dir), "manifest_hash": manifest_hash(data_dir), "rows": len(df),
+                 "split": {k: int(len(v)) for k, v in parts.items()}},
+        "input_ranges": box,
+        "inputs": list(INPUTS),
+        "material": cfg["material"],
+        "geometry": cfg["geometry"],
+        "grasp": cfg.get("grasp", {}),
+        "metrics": results,
+        "mlflow_run_id": logger.run_id,
+    }
+    model_file = save_model(net, model_dir, meta)
+
+    from .plotting import flank_examples, parity_plots
+
+    plots = [parity_plots(pred, subset["test"], report_dir / "parity.png"),
+             flank_examples(pred, subset["test"], net.straight.numpy(), report_dir / "flanks.png")]
+    client = logger.experiment
+    for k, v in results.items():
+        client.log_metric(logger.run_id, k, float(v))
+    import yaml
+
+    cfg_file = report_dir / "config.yaml"
+    cfg_file.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    for f in [cfg_file, report_dir / "metrics.json", model_file, model_dir / "metadata.json", *plots]:
+        client.log_artifact(logger.run_id, str(f))
+    _register(logger.run_id, model_dir, ml, subset["test"][0][:5].numpy().astype(float))
+    log.info("done in %.0f s (dataset %.0f s, fit %.0f s): %s", time.perf_counter() - start, gen_time, fit_time,
+             {k: round(v, 4) for k, v in results.items() if k.startswith("test/")})
+    return results
+
+
+def _register(run_id: str, model_dir: Path, ml: dict, example: np.ndarray) -> None:
+    """Log the model as an MLflow pyfunc (models-from-code: nothing pickled) and register it."""
+    import mlflow
+    from mlflow.models import infer_signature
+
+    net, _ = load_model(model_dir)
+    out = predict_frame(net, pd.DataFrame(example, columns=list(INPUTS)))
+    signature = infer_signature(pd.DataFrame(example, columns=list(INPUTS)), out)
+    with mlflow.start_run(run_id=run_id):
+        mlflow.pyfunc.log_model(
+            name="model",
+            python_model=str(Path(__file__).with_name("mlflow_model.py")),
+            artifacts={"model_dir": str(model_dir)},
+            signature=signature,
+            input_example=pd.DataFrame(example, columns=list(INPUTS)),
+            registered_model_name=ml["registered_model"],
+        )
+
+
+def experiment_config(cfg: Any) -> dict:
+    """A Hydra DictConfig as a plain, resolved dict."""
+    from omegaconf import OmegaConf
+
+    return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
+

@@ -1,0 +1,167 @@
+"""Training for real on small data: the run's outputs, MLflow, safe reloading, splits, models."""
+
+import json
+import pickle
+
+import lightning as L
+import mlflow
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+from conftest import compose_config
+from torch.utils.data import DataLoader, TensorDataset
+
+from surrogate.data import load_dataset
+from surrogate.model import INPUTS, Surrogate, SurrogateModule
+from surrogate.training import ModelFileError, load_model, metrics, predict_surrogate, run, save_model, split, to_tensors
+
+
+@pytest.fixture(scope="module")
+def trained(small_dataset, tmp_path_factory):
+    """One real run of train.py's job on the 64-case dataset: 1 epoch, everything to tmp."""
+    tmp = tmp_path_factory.mktemp("run")
+    uri = f"sqlite:///{tmp / 'mlflow.db'}"
+    cfg = compose_config(
+        "+experiment=small", f"generate.out={small_dataset}", "generate.n_samples=64", "generate.chunk_size=16",
+        "trainer.max_epochs=1", "+trainer.limit_train_batches=2", f"mlflow.tracking_uri={uri}",
+        f"train.model_dir={tmp / 'models'}", f"train.report_dir={tmp / 'reports'}", f"train.checkpoint_dir={tmp / 'ckpt'}",
+        "train.progress=false",
+    )
+    results = run(cfg)
+    return cfg, results, tmp
+
+
+def test_run_writes_metrics_model_and_reports(trained):
+    cfg, results, tmp = trained
+    on_disk = json.loads((tmp / "reports" / "metrics.json").read_text())
+    assert on_disk == results
+    for prefix in ("test", "knn", "gp"):
+        for key in ("flank_rmse_mm", "flank_rmse_rel", "quality_mae", "feasible_acc"):
+            assert np.isfinite(results[f"{prefix}/{key}"])
+    assert (tmp / "models" / "surrogate.pt").exists()
+    meta = json.loads((tmp / "models" / "metadata.json").read_text())
+    assert meta["data"]["manifest_hash"] and meta["input_ranges"]["design"]["a"] == [0.4, 1.6]
+    assert (tmp / "reports" / "parity.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_mlflow_run_has_params_metrics_artifacts_and_registered_model(trained):
+    cfg, results, tmp = trained
+    client = mlflow.MlflowClient(tracking_uri=cfg["mlflow"]["tracking_uri"])
+    exp = client.get_experiment_by_name(cfg["mlflow"]["experiment"])
+    (r,) = client.search_runs([exp.experiment_id])
+    assert r.data.params["model.kind"] == "mlp" and r.data.params["name"] == "small"
+    assert "train/loss" in r.data.metrics and "val/loss" in r.data.metrics
+    assert r.data.metrics["test/flank_rmse_mm"] == pytest.approx(results["test/flank_rmse_mm"])
+    artifacts = {a.path for a in client.list_artifacts(r.info.run_id)}
+    assert {"metrics.json", "surrogate.pt", "parity.png", "config.yaml"} <= artifacts
+    versions = client.search_model_versions(f"name='{cfg['mlflow']['registered_model']}'")
+    assert versions and versions[0].run_id == r.info.run_id
+    mlflow.set_tracking_uri(cfg["mlflow"]["tracking_uri"])
+    served = mlflow.pyfunc.load_model(f"models:/{cfg['mlflow']['registered_model']}/latest")
+    x = pd.DataFrame([[0.8, 10.0, 3.0, 37.5, 37.5, 1.0]], columns=list(INPUTS))
+    out = served.predict(x)
+    net, _ = load_model(tmp / "models")
+    with torch.no_grad():
+        direct = net(torch.tensor(x.to_numpy(), dtype=torch.float32))
+    assert out["quality"].iloc[0] == pytest.approx(float(direct.quality[0]), abs=1e-6)
+
+
+def test_reloading_reproduces_the_reported_test_metrics_exactly(trained, small_dataset):
+    cfg, results, tmp = trained
+    net, meta = load_model(tmp / "models")
+    df = load_dataset(small_dataset)
+    tensors = to_tensors(df, cfg["geometry"]["L"])
+    parts = split(df, cfg["data"], {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
+    test = tuple(t[parts["test"]] for t in tensors)
+    again = metrics(predict_surrogate(net, test[0]), test, cfg["geometry"]["L"])
+    assert again["flank_rmse_mm"] == results["test/flank_rmse_mm"]
+    assert again["quality_mae"] == results["test/quality_mae"]
+
+
+def _net() -> Surrogate:
+    torch.manual_seed(0)
+    net = Surrogate(kind="mlp", width=16, depth=2, ensemble=3)
+    net.x_mean.copy_(torch.tensor([1.0, 10.0, 2.5, 30.0, 30.0, 0.8]))
+    return net.eval()
+
+
+def test_save_then_load_is_exact_and_weights_only(tmp_path):
+    net = _net()
+    save_model(net, tmp_path, {"data": {"manifest_hash": "abc"}})
+    payload = torch.load(tmp_path / "surrogate.pt", weights_only=True)  # no pickled objects inside
+    assert payload["format"].startswith("finray-surrogate")
+    loaded, _ = load_model(tmp_path, manifest_hash="abc")
+    x = torch.tensor([[0.8, 10.0, 3.0, 37.5, 37.5, 1.0], [1.2, 6.0, 1.0, 20.0, 40.0, 0.3]])
+    with torch.no_grad():
+        a, b = net(x), loaded(x)
+    assert torch.equal(a.flank, b.flank) and torch.equal(a.quality, b.quality) and torch.equal(a.feasible_std, b.feasible_std)
+
+
+class _Exploit:
+    def __reduce__(self):
+        return (print, ("pickled code ran",))
+
+
+def test_a_file_with_pickled_code_is_refused(tmp_path, capsys):
+    bad = tmp_path / "surrogate.pt"
+    with open(bad, "wb") as f:
+        pickle.dump({"format": "finray-surrogate/1", "payload": _Exploit()}, f)
+    with pytest.raises(ModelFileError, match="not a loadable surrogate"):
+        load_model(bad)
+    assert "pickled code ran" not in capsys.readouterr().out
+
+
+def test_other_format_or_dataset_gives_a_clear_error(tmp_path):
+    net = _net()
+    save_model(net, tmp_path, {"data": {"manifest_hash": "abc"}})
+    with pytest.raises(ModelFileError, match="trained on dataset abc, expected xyz"):
+        load_model(tmp_path, manifest_hash="xyz")
+    payload = torch.load(tmp_path / "surrogate.pt", weights_only=True)
+    torch.save(payload | {"format": "finray-surrogate/0"}, tmp_path / "old.pt")
+    with pytest.raises(ModelFileError, match="checkpoint format 'finray-surrogate/0'"):
+        load_model(tmp_path / "old.pt")
+    torch.save(payload | {"inputs": ["a", "h"]}, tmp_path / "other.pt")
+    with pytest.raises(ModelFileError, match="inputs"):
+        load_model(tmp_path / "other.pt")
+    with pytest.raises(ModelFileError, match="no such model file"):
+        load_model(tmp_path / "missing")
+
+
+def test_split_keeps_test_objects_and_held_out_designs_out_of_training(small_dataset):
+    cfg = compose_config("+experiment=small")
+    df = load_dataset(small_dataset)
+    parts = split(df, cfg["data"] | {"object_bins": [2, 2, 2]}, {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
+    assert len(set(parts["train"]) & set(parts["test"])) == 0 and len(set(parts["train"]) & set(parts["val"])) == 0
+    box = cfg["generate"]["object"]
+
+    def cell(i):
+        r = df.iloc[i]
+        return tuple(min(int((r[k] - box[k][0]) / (box[k][1] - box[k][0]) * 2), 1) for k in ("a1", "a2", "e2"))
+
+    train_cells = {cell(i) for i in parts["train"]}
+    test_only = set(parts["test"]) - set(parts["test_designs"])
+    assert all(cell(i) not in train_cells for i in test_only)
+
+
+@pytest.mark.parametrize("kind", ["mlp", "neural_field"])
+def test_both_heads_learn_on_small_data(small_dataset, kind):
+    cfg = compose_config("+experiment=small", f"model={kind}", "model.width=64", "model.ensemble=2")
+    df = load_dataset(small_dataset)
+    tensors = to_tensors(df, cfg["geometry"]["L"])
+    model = dict(cfg["model"]) | {"n_stations": 64, "finger_length": cfg["geometry"]["L"]}
+    module = SurrogateModule(model, {"lr": 3e-3, "weight_decay": 0.0}, dict(cfg["train"]["loss_weights"]))
+    module.net.fit_scalers(*tensors)
+    loader = DataLoader(TensorDataset(*tensors), batch_size=32, shuffle=True, generator=torch.Generator().manual_seed(0))
+    with torch.no_grad():
+        before = float(module.losses(tensors)["total"])
+    L.seed_everything(0)
+    trainer = L.Trainer(max_epochs=40, logger=False, enable_checkpointing=False, enable_progress_bar=False,
+                        enable_model_summary=False, deterministic=True)
+    trainer.fit(module, loader, DataLoader(TensorDataset(*tensors), batch_size=64))
+    module.eval()
+    with torch.no_grad():
+        after = float(module.losses(tensors)["total"])
+    assert after < 0.3 * before
+    pred = module.net(tensors[0][:4])
+    assert pred.flank.shape == (4, 64, 2) and pred.quality_std.shape == (4,) and torch.all(pred.feasible <= 1)
