@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: env test demo data bench clean
+.PHONY: env train test demo data repro bench clean
 
 env: $(STAMP)
 
@@ -13,6 +13,11 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
+
+# The main job: the FE dataset (built first when missing, about 4.5 min on 2 cores), then the
+# surrogate, tracked in MLflow (mlflow.db) and saved to models/tpu95a, reports/tpu95a.
+train: $(STAMP)
+	$(BIN)/python train.py +experiment=tpu95a
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
@@ -23,6 +28,10 @@ demo: $(STAMP)
 # The FE dataset of the tpu95a experiment, through its DVC stage (resumes if interrupted).
 data: $(STAMP)
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/dvc repro generate
+
+# Both DVC stages: generate, then train.
+repro: $(STAMP)
+	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/dvc repro
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/fe.py

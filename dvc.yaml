@@ -8,3 +8,22 @@ stages:
       - experiment
     outs:
       - data/fe/${experiment}
+  train:
+    cmd: python train.py +experiment=${experiment} train.progress=false
+    deps:
+      - data/fe/${experiment}
+      - src/surrogate
+      - conf
+      - train.py
+    params:
+      - experiment
+    outs:
+      - models/${experiment}
+    metrics:
+      - reports/${experiment}/metrics.json:
+          cache: false
+    plots:
+      - reports/${experiment}/parity.png:
+          cache: false
+      - reports/${experiment}/flanks.png:
+          cache: false

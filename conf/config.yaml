@@ -30,7 +30,8 @@ train:
 
 baselines:
   knn_k: 5
-  gp_max_points: 1500  # an exact GP is cubic in the points: fit it on a subsample
+  gp_kernel_points: 300  # an exact GP is cubic in the points: learn its kernel on a subsample ...
+  gp_max_points: 2000    # ... then condition on this many training rows
 
 mlflow:
   tracking_uri: sqlite:///mlflow.db  # relative to the working directory (the repository root)

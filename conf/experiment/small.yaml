@@ -10,4 +10,5 @@ model:
 trainer:
   max_epochs: 5
 baselines:
+  gp_kernel_points: 50
   gp_max_points: 100

@@ -1,7 +1,7 @@
 # Lightning Trainer arguments. accelerator auto: the same code on CPU and GPU.
 accelerator: auto
 devices: 1
-max_epochs: 300
+max_epochs: 150
 deterministic: true
 log_every_n_steps: 10
 gradient_clip_val: 1.0

@@ -229,14 +229,17 @@ def fit_baselines(train: tuple[torch.Tensor, ...], cfg: dict, seed: int) -> dict
     rng = np.random.default_rng(seed)
 
     def gp(mask: np.ndarray, y: np.ndarray) -> GaussianProcessRegressor:
-        idx = np.flatnonzero(mask)
-        idx = rng.choice(idx, size=min(len(idx), int(cfg["gp_max_points"])), replace=False)
+        # Exact GPs are cubic in the points: learn the kernel (ARD RBF + noise) on a few hundred,
+        # then condition on up to gp_max_points with the kernel fixed.
+        idx = rng.permutation(np.flatnonzero(mask))
+        fit_idx, all_idx = idx[: int(cfg["gp_kernel_points"])], idx[: int(cfg["gp_max_points"])]
         kernel = ConstantKernel(1.0) * RBF(length_scale=np.ones(z.shape[1]), length_scale_bounds=(1e-2, 1e3)) + WhiteKernel(
             1e-3, noise_level_bounds=(1e-10, 1.0)
         )
         with warnings.catch_warnings():  # a hyperparameter at its bound is fine for a baseline
             warnings.simplefilter("ignore", ConvergenceWarning)
-            return GaussianProcessRegressor(kernel, normalize_y=True, random_state=seed).fit(z[idx], y[idx])
+            learned = GaussianProcessRegressor(kernel, normalize_y=True, random_state=seed).fit(z[fit_idx], y[fit_idx])
+        return GaussianProcessRegressor(learned.kernel_, normalize_y=True, optimizer=None).fit(z[all_idx], y[all_idx])
 
     gps = {
         "disp": gp(mf, flat),
