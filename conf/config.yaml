@@ -7,6 +7,7 @@ defaults:
   - data: default
   - model: mlp
   - trainer: cpu
+  - evaluate: default
   - _self_
 
 name: default  # names the fixed output folders models/NAME and reports/NAME

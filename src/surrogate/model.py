@@ -150,6 +150,11 @@ class Surrogate(nn.Module):
         flank = self.straight + d * self.d_std + self.d_mean
         return flank, s * self.s_std + self.s_mean
 
+    def quality_head(self, x: torch.Tensor) -> torch.Tensor:
+        """Per-member quality-head outputs in physical units, (K, B, 4): the cheap part for search."""
+        z = (x - self.x_mean) / self.x_std
+        return torch.stack([m.scalars(z) for m in self.members]) * self.s_std + self.s_mean
+
     def forward(self, x: torch.Tensor) -> Prediction:
         """Ensemble prediction for raw inputs x (B, 6) in the units of INPUTS; differentiable in x."""
         flank, s = self.members_physical(x)

@@ -204,3 +204,31 @@ def _as_points(points: np.ndarray, allowed: tuple[int, ...]) -> np.ndarray:
     if not np.all(np.isfinite(p)):
         raise ValueError("points contain NaN or infinite values: all coordinates must be finite")
     return p
+
+
+def library_path() -> "Path":
+    """The object library shipped with the repository: data/objects/ycb.csv."""
+    from pathlib import Path
+
+    return Path(__file__).resolve().parents[2] / "data" / "objects" / "ycb.csv"
+
+
+def load_library(path: "str | None" = None) -> "dict[str, Superquadric]":
+    """Named objects as grasp-plane superquadrics, from a CSV with columns name, a1, a2, e2[, e1, a3]."""
+    import csv
+    from pathlib import Path
+
+    file = Path(path) if path is not None else library_path()
+    if not file.exists():
+        raise ValueError(f"{file}: no such object library")
+    objects: dict[str, Superquadric] = {}
+    with open(file, newline="") as f:
+        for row in csv.DictReader(f):
+            try:
+                objects[row["name"]] = Superquadric(
+                    float(row["a1"]), float(row["a2"]), float(row["e2"]),
+                    e1=float(row.get("e1") or 1.0), a3=float(row["a3"]) if row.get("a3") else None,
+                )
+            except (KeyError, ValueError) as err:
+                raise ValueError(f"{file}: row {row.get('name', '?')!r}: {err}") from None
+    return objects

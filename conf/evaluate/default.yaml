@@ -1,0 +1,13 @@
+# `python -m surrogate.evaluate +experiment=tpu95a`: regret of each selector against FE brute force
+n_queries: 6         # held-out (object, force) queries, drawn from the test split's objects
+seed: 0
+fe_grid: 41          # brute force on fe_grid x fe_grid designs: the ground truth
+n_jobs: 2
+risk: 1.0
+min_feasible: 0.9
+knn_k: 5
+lookup:              # the paper's Eq. 4 weights and threshold, over a stored regular grid
+  alpha: 1.0         # per N of force difference
+  beta: 1.0          # per mm (and per unit of e2) of object difference
+  sigma: 10.0
+  out: data/fe/${name}_lookup   # the stored grid (plan=grid over the library objects in range)

@@ -1,0 +1,199 @@
+"""How close each selector comes to the FE optimum: regret, latency and speed-up, with plots.
+
+    python -m surrogate.evaluate +experiment=tpu95a
+
+For held-out (object, force) queries, FE brute force on a fine (a, h) grid gives the optimum; each
+selector's choice is simulated too, and its regret is (q_FE(optimum) - q_FE(choice)) / q_FE(optimum).
+Writes reports/NAME/selection.json and selection_maps.png, and logs them to MLflow.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .data import load_dataset
+from .geometry import FinRayDesign
+from .objects import Superquadric, load_library
+from .select import _physics, load_selector_model, predict_design, select_fe, select_knn, select_lookup
+from .simulate import simulate_grasp
+
+log = logging.getLogger(__name__)
+
+__all__ = ["evaluate", "regret"]
+
+
+def regret(optimum: float, chosen: float) -> float:
+    """Relative regret of a choice against the FE optimum (0 = as good; 1 = worthless)."""
+    return float((optimum - chosen) / optimum) if optimum > 0 else 0.0
+
+
+def _queries(cfg: dict, df: pd.DataFrame) -> list[dict]:
+    from .training import split
+
+    parts = split(df, cfg["data"], {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
+    test_objects = set(parts["test"]) - set(parts["test_designs"])
+    rows = df.iloc[sorted(test_objects)]
+    rng = np.random.default_rng(cfg["evaluate"]["seed"])
+    picks = rng.choice(len(rows), size=min(cfg["evaluate"]["n_queries"], len(rows)), replace=False)
+    return [{"a1": float(r.a1), "a2": float(r.a2), "e2": float(r.e2), "F": float(r.F), "name": f"held-out {i}"}
+            for i, (_, r) in enumerate(rows.iloc[picks].iterrows())]
+
+
+def _lookup_store(cfg: dict) -> pd.DataFrame:
+    """The paper's stored regular grid over the library objects inside the training ranges."""
+    from .generate import generate
+
+    box = cfg["generate"]["object"]
+    objects = [{"name": n, "a1": o.a1, "a2": o.a2, "e2": o.e2} for n, o in load_library().items()
+               if box["a1"][0] <= o.a1 <= box["a1"][1] and box["a2"][0] <= o.a2 <= box["a2"][1] and box["e2"][0] <= o.e2 <= box["e2"][1]]
+    store_cfg = dict(cfg)
+    store_cfg["generate"] = dict(cfg["generate"]) | {"plan": "grid", "objects": objects, "out": cfg["evaluate"]["lookup"]["out"]}
+    generate(store_cfg)
+    return load_dataset(cfg["evaluate"]["lookup"]["out"])
+
+
+def evaluate(cfg: dict) -> dict:
+    """Run the comparison; returns the summary written to reports/NAME/selection.json."""
+    ev = cfg["evaluate"]
+    model_dir = cfg["train"]["model_dir"]
+    net, meta = load_selector_model(model_dir)
+    material, geometry, grasp = _physics(meta)
+    df = load_dataset(cfg["generate"]["out"])
+    from .training import split
+
+    parts = split(df, cfg["data"], {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
+    train_rows = df.iloc[parts["train"]]
+    store = _lookup_store(cfg)
+    queries = _queries(cfg, df)
+    results = []
+    for q in queries:
+        obj = Superquadric(q["a1"], q["a2"], q["e2"])
+        F = q["F"]
+        truth = select_fe(obj, F, meta=meta, grid=ev["fe_grid"], n_jobs=ev["n_jobs"])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            t0 = time.perf_counter()
+            choice = predict_design(obj, F, model=model_dir, risk=ev["risk"], min_feasible=ev["min_feasible"])
+            latency = time.perf_counter() - t0
+        picks = {
+            "surrogate": (choice.a, choice.h),
+            "lookup": (lambda r: (r["a"], r["h"]))(select_lookup(obj, F, store, **{k: ev["lookup"][k] for k in ("alpha", "beta", "sigma")})),
+            "knn": (lambda r: (r["a"], r["h"]))(select_knn(obj, F, train_rows, k=ev["knn_k"])),
+        }
+        entry = {"query": q, "fe_optimum": {"a": truth["a"], "h": truth["h"], "quality": truth["fe_quality"]},
+                 "fe_grid_time_s": truth["wall_time"], "surrogate_latency_s": latency, "selectors": {}}
+        for name, (a, h) in picks.items():
+            r = simulate_grasp(FinRayDesign(a, h), obj, F, material=material, geometry=geometry, **grasp)
+            entry["selectors"][name] = {"a": a, "h": h, "fe_quality": r.quality, "status": r.status,
+                                        "regret": regret(truth["fe_quality"], r.quality)}
+        entry["maps"] = {"fe": truth["map"], "a_values": truth["a_values"], "h_values": truth["h_values"]}
+        results.append(entry)
+        log.info("%s F=%.2f: optimum %.4f; %s", q["name"], F, truth["fe_quality"],
+                 {k: round(v["regret"], 4) for k, v in entry["selectors"].items()})
+    summary = _summarise(results)
+    report = Path(cfg["train"]["report_dir"])
+    report.mkdir(parents=True, exist_ok=True)
+    public = [{k: v for k, v in e.items() if k != "maps"} for e in results]
+    (report / "selection.json").write_text(json.dumps({"summary": summary, "queries": public}, indent=2))
+    plot = _plot_maps(results, net, report / "selection_maps.png")
+    _log_mlflow(cfg, summary, [report / "selection.json", plot])
+    log.info("summary: %s", summary)
+    return summary
+
+
+def _summarise(results: list[dict]) -> dict:
+    out: dict = {}
+    for name in results[0]["selectors"]:
+        r = np.array([e["selectors"][name]["regret"] for e in results])
+        out[name] = {"median_regret": float(np.median(r)), "p95_regret": float(np.percentile(r, 95)), "mean_regret": float(np.mean(r))}
+    lat = np.array([e["surrogate_latency_s"] for e in results])
+    fe = np.array([e["fe_grid_time_s"] for e in results])
+    out["surrogate"]["median_latency_ms"] = float(np.median(lat) * 1e3)
+    out["fe"] = {"median_brute_force_s": float(np.median(fe))}
+    out["speedup_vs_fe"] = float(np.median(fe) / np.median(lat))
+    lk, sg = out["lookup"]["mean_regret"], out["surrogate"]["mean_regret"]
+    out["lookup_over_surrogate_mean_regret"] = float(lk / sg) if sg > 0 else float("inf")
+    out["n_queries"] = len(results)
+    return out
+
+
+def _plot_maps(results: list[dict], net, path: Path) -> Path:  # noqa: ANN001
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import torch
+
+    n = len(results)
+    fig, axes = plt.subplots(n, 2, figsize=(9, 3.2 * n), squeeze=False)
+    markers = {"surrogate": ("*", "tab:red"), "lookup": ("s", "tab:green"), "knn": ("^", "tab:purple")}
+    for row, e in zip(axes, results):
+        av, hv = e["maps"]["a_values"], e["maps"]["h_values"]
+        A, H = np.meshgrid(av, hv, indexing="ij")
+        q = e["query"]
+        x = torch.tensor(np.column_stack([A.ravel(), H.ravel(), np.full(A.size, q["F"]), np.full(A.size, q["a1"]),
+                                          np.full(A.size, q["a2"]), np.full(A.size, q["e2"])]), dtype=torch.float32)
+        with torch.no_grad():
+            p = net(x)
+        sur = np.where(p.feasible.numpy() > 0.5, p.quality.numpy(), 0.0).reshape(A.shape)
+        fe = e["maps"]["fe"]
+        vmax = max(float(fe.max()), float(sur.max()))
+        for ax, m, title in ((row[0], sur, "surrogate"), (row[1], fe, "FE")):
+            im = ax.pcolormesh(hv, av, m, vmin=0.0, vmax=vmax, shading="auto", cmap="viridis")
+            for name, (mk, col) in markers.items():
+                s = e["selectors"][name]
+                ax.plot(s["h"], s["a"], mk, color=col, ms=9, mec="w", label=name)
+            o = e["fe_optimum"]
+            ax.plot(o["h"], o["a"], "o", mfc="none", mec="w", ms=12, label="FE optimum")
+            ax.set_title(f"{title}: a1={q['a1']:.0f} a2={q['a2']:.0f} e2={q['e2']:.2f} F={q['F']:.1f} N", fontsize=8)
+            ax.set_xlabel("h (mm)")
+            ax.set_ylabel("a (mm)")
+        fig.colorbar(im, ax=row.tolist(), label="w_G")
+    axes[0][1].legend(fontsize=7, loc="lower right")
+    fig.savefig(path, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def _log_mlflow(cfg: dict, summary: dict, files: list[Path]) -> None:
+    import mlflow
+
+    mlflow.set_tracking_uri(cfg["mlflow"]["tracking_uri"])
+    mlflow.set_experiment(cfg["mlflow"]["experiment"])
+    with mlflow.start_run(run_name=f"evaluate-{cfg['name']}"):
+        for sel, vals in summary.items():
+            if isinstance(vals, dict):
+                for k, v in vals.items():
+                    mlflow.log_metric(f"select/{sel}/{k}", float(v))
+        mlflow.log_metric("select/speedup_vs_fe", summary["speedup_vs_fe"])
+        for f in files:
+            mlflow.log_artifact(str(f))
+
+
+def main() -> None:
+    import hydra
+    from omegaconf import DictConfig, OmegaConf
+
+    from .generate import _conf_dir
+
+    @hydra.main(version_base="1.3", config_path=str(_conf_dir()), config_name="config")
+    def _app(cfg: DictConfig) -> None:
+        try:
+            evaluate(OmegaConf.to_container(cfg, resolve=True))  # type: ignore[arg-type]
+        except ValueError as err:
+            sys.stderr.write(f"surrogate.evaluate: error: {err}\n")
+            raise SystemExit(2) from None
+
+    _app()
+
+
+if __name__ == "__main__":
+    main()
