@@ -46,3 +46,20 @@ def small_dataset(tmp_path_factory) -> Path:
     cfg = compose_config("+experiment=small", f"generate.out={out}", "generate.n_samples=64", "generate.n_jobs=1", "generate.chunk_size=16")
     generate(cfg, progress=False)
     return out
+
+
+@pytest.fixture(scope="session")
+def trained(small_dataset, tmp_path_factory):
+    """One real run of train.py's job on the 64-case dataset: 1 epoch, everything to tmp."""
+    from surrogate.training import run
+
+    tmp = tmp_path_factory.mktemp("run")
+    uri = f"sqlite:///{tmp / 'mlflow.db'}"
+    cfg = compose_config(
+        "+experiment=small", f"generate.out={small_dataset}", "generate.n_samples=64", "generate.chunk_size=16",
+        "trainer.max_epochs=1", "+trainer.limit_train_batches=2", f"mlflow.tracking_uri={uri}",
+        f"train.model_dir={tmp / 'models'}", f"train.report_dir={tmp / 'reports'}", f"train.checkpoint_dir={tmp / 'ckpt'}",
+        "train.progress=false",
+    )
+    results = run(cfg)
+    return cfg, results, tmp

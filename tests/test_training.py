@@ -14,22 +14,7 @@ from torch.utils.data import DataLoader, TensorDataset
 
 from surrogate.data import load_dataset
 from surrogate.model import INPUTS, Surrogate, SurrogateModule
-from surrogate.training import ModelFileError, load_model, metrics, predict_surrogate, run, save_model, split, to_tensors
-
-
-@pytest.fixture(scope="module")
-def trained(small_dataset, tmp_path_factory):
-    """One real run of train.py's job on the 64-case dataset: 1 epoch, everything to tmp."""
-    tmp = tmp_path_factory.mktemp("run")
-    uri = f"sqlite:///{tmp / 'mlflow.db'}"
-    cfg = compose_config(
-        "+experiment=small", f"generate.out={small_dataset}", "generate.n_samples=64", "generate.chunk_size=16",
-        "trainer.max_epochs=1", "+trainer.limit_train_batches=2", f"mlflow.tracking_uri={uri}",
-        f"train.model_dir={tmp / 'models'}", f"train.report_dir={tmp / 'reports'}", f"train.checkpoint_dir={tmp / 'ckpt'}",
-        "train.progress=false",
-    )
-    results = run(cfg)
-    return cfg, results, tmp
+from surrogate.training import ModelFileError, load_model, metrics, predict_surrogate, save_model, split, to_tensors
 
 
 def test_run_writes_metrics_model_and_reports(trained):

@@ -57,6 +57,63 @@ def _solve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _design(args: argparse.Namespace) -> int:
+    import warnings
+
+    from .select import predict_design
+
+    if args.object is not None:
+        obj = args.object
+    elif None not in (args.a1, args.a2):
+        obj = {"name": "object", "a1": args.a1, "a2": args.a2, "e2": args.e2}
+    else:
+        raise ValueError("give --object NAME (see data/objects/ycb.csv) or --a1 and --a2 (mm) [--e2]")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        choice = predict_design(obj, args.force, model=args.model, risk=args.risk, min_feasible=args.min_feasible,
+                                verify=args.verify, top_k=args.top_k)
+    for w in caught:
+        sys.stderr.write(f"warning: {w.message}\n")
+    out = {
+        "object": choice.objects[0], "force": choice.forces[0], "a": choice.a, "h": choice.h,
+        "quality": choice.quality, "quality_std": choice.quality_std, "feasible_prob": choice.feasible_prob,
+        "max_stress": choice.max_stress, "contact_force": choice.contact_force, "in_distribution": choice.in_distribution,
+        "reasons": choice.reasons, "latency_ms": round(choice.latency_s * 1e3, 2),
+        "alternatives": choice.alternatives.to_dict("records"),
+    }
+    if args.verify:
+        out["fe"] = choice.fe.to_dict("records") if choice.fe is not None else []
+        out["fe_choice"] = choice.fe_choice
+    if args.plot:
+        from .plotting import plot_grasp
+
+        from .select import resolve_objects
+
+        obj_sq = resolve_objects(obj)[0][1]
+        design = FinRayDesign(choice.a, choice.h)
+        r = simulate_grasp(design, obj_sq, choice.forces[0], keep_state=True)
+        plot_grasp(r, obj_sq, args.plot, title=f"{choice.objects[0]} at {choice.forces[0]:g} N: a = {choice.a:g} mm, h = {choice.h:g} mm (FE)")
+        out["plot"] = args.plot
+    if args.json:
+        json.dump(out, sys.stdout, indent=2, default=float)
+        sys.stdout.write("\n")
+    else:
+        print(f"{out['object']} at {out['force']:g} N: print a = {choice.a:g} mm, h = {choice.h:g} mm")
+        print(f"  predicted w_G {choice.quality:.4f} +- {choice.quality_std:.4f}, P(feasible) {choice.feasible_prob:.3f}, "
+              f"max stress {choice.max_stress:.2f} MPa ({out['latency_ms']} ms)")
+        if not choice.in_distribution:
+            print("  outside the training ranges: " + "; ".join(choice.reasons))
+        print("  alternatives:")
+        print(choice.alternatives.to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+        if args.verify and choice.fe is not None:
+            print("  FE check of the alternatives:")
+            print(choice.fe[["a", "h", "status", "fe_quality", "surrogate_quality"]].to_string(index=False))
+            print(f"  FE-verified choice: {choice.fe_choice}")
+        if args.plot:
+            print(f"  plot: {args.plot}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="surrogate", description="Fin-ray finger design tools.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -72,6 +129,21 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--json", action="store_true", help="print the result as JSON, flank included")
     solve.add_argument("--plot", metavar="OUT.png", help="save a picture of the grasp")
     solve.set_defaults(run=_solve)
+
+    design = sub.add_parser("design", help="choose the finger to print for an object and a force (surrogate)")
+    design.add_argument("--object", help="a library object (data/objects/ycb.csv), e.g. chips_can")
+    design.add_argument("--a1", type=float, help="or the object's half-size along the closing direction, mm")
+    design.add_argument("--a2", type=float, help="... and along the finger, mm")
+    design.add_argument("--e2", type=float, default=1.0, help="... and its superellipse exponent")
+    design.add_argument("--force", type=float, required=True, help="grasp force, N")
+    design.add_argument("--model", help="model folder or MLflow URI (default models/tpu95a)")
+    design.add_argument("--risk", type=float, default=1.0, help="weight of the ensemble std (default 1)")
+    design.add_argument("--min-feasible", type=float, default=0.9, help="least P(not over-shot) (default 0.9)")
+    design.add_argument("--top-k", type=int, default=5, help="alternatives to list (default 5)")
+    design.add_argument("--verify", action="store_true", help="run the FE on the alternatives")
+    design.add_argument("--json", action="store_true", help="print JSON")
+    design.add_argument("--plot", metavar="OUT.png", help="simulate the chosen finger with the FE and draw it")
+    design.set_defaults(run=_design)
     return parser
 
 

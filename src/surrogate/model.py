@@ -151,9 +151,40 @@ class Surrogate(nn.Module):
         return flank, s * self.s_std + self.s_mean
 
     def quality_head(self, x: torch.Tensor) -> torch.Tensor:
-        """Per-member quality-head outputs in physical units, (K, B, 4): the cheap part for search."""
+        """Per-member quality-head outputs in physical units, (K, B, 4): the cheap part for search.
+
+        In eval mode the K members run as one batched matmul per layer (their weights stacked
+        once), which is what makes a design search take milliseconds rather than tens of them.
+        """
         z = (x - self.x_mean) / self.x_std
-        return torch.stack([m.scalars(z) for m in self.members]) * self.s_std + self.s_mean
+        if self.training:
+            out = torch.stack([m.scalars(z) for m in self.members])
+        else:
+            layers = self._stacked_scalars()
+            h = z.expand(len(self.members), *z.shape)
+            for i, (w, b) in enumerate(layers):
+                h = torch.baddbmm(b, h, w)
+                if i < len(layers) - 1:
+                    h = nn.functional.silu(h)
+            out = h
+        return out * self.s_std + self.s_mean
+
+    def _stacked_scalars(self) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        if getattr(self, "_stack_cache", None) is None:
+            linears = [[mod for mod in m.scalars if isinstance(mod, nn.Linear)] for m in self.members]
+            self._stack_cache = [
+                (torch.stack([ls[i].weight.detach().T for ls in linears]), torch.stack([ls[i].bias.detach()[None, :] for ls in linears]))
+                for i in range(len(linears[0]))
+            ]
+        return self._stack_cache
+
+    def train(self, mode: bool = True) -> "Surrogate":
+        self._stack_cache = None  # the weights may change: restack on the next eval call
+        return super().train(mode)
+
+    def load_state_dict(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        self._stack_cache = None
+        return super().load_state_dict(*args, **kwargs)
 
     def forward(self, x: torch.Tensor) -> Prediction:
         """Ensemble prediction for raw inputs x (B, 6) in the units of INPUTS; differentiable in x."""

@@ -108,8 +108,11 @@ def load_selector_model(model: str | None = None) -> tuple[Surrogate, dict]:
         import mlflow
 
         wrapped = mlflow.pyfunc.load_model(str(model)).unwrap_python_model()
+        wrapped.net.requires_grad_(False)
         return wrapped.net, wrapped.meta
-    return load_model(DEFAULT_MODEL if model is None else Path(model))
+    net, meta = load_model(DEFAULT_MODEL if model is None else Path(model))
+    net.requires_grad_(False)  # the search differentiates in the inputs only
+    return net, meta
 
 
 def _check_distribution(meta: dict, objects: list[tuple[str, Superquadric]], forces: list[float]) -> list[str]:
@@ -182,7 +185,7 @@ def predict_design(
     aggregate: str = "min",
     resolution: float = RESOLUTION,
     grid: int = 21,
-    refine_steps: int = 25,
+    refine_steps: int = 15,
 ) -> DesignChoice:
     """The fin-ray design (a, h) to print for an object (or a set of objects) and a grasp force.
 
@@ -228,7 +231,7 @@ def predict_design(
     starts = torch.topk(res["objective"], k=min(3, len(ga))).indices
     # Gradient refinement in unit coordinates, clamped to the box.
     u = torch.stack([(ga[starts] - a_lo) / (a_hi - a_lo), (gh[starts] - h_lo) / (h_hi - h_lo)], dim=1).clone().requires_grad_(True)
-    opt = torch.optim.Adam([u], lr=0.02)
+    opt = torch.optim.Adam([u], lr=0.03)
     for _ in range(refine_steps):
         opt.zero_grad()
         a = a_lo + u[:, 0] * (a_hi - a_lo)

@@ -1,0 +1,131 @@
+"""predict_design on a small trained model: choices, FE verification, sets of objects, bad input."""
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from surrogate import Superquadric
+from surrogate.cli import main
+from surrogate.select import DesignChoice, _inputs, load_selector_model, predict_design, select_lookup
+
+IN_RANGE = {"a1": 30.0, "a2": 25.0, "e2": 0.8}
+
+
+@pytest.fixture(scope="module")
+def model_dir(trained):
+    return str(trained[2] / "models")
+
+
+def test_choice_is_inside_the_space_at_print_resolution(model_dir):
+    c = predict_design(IN_RANGE, 2.0, model=model_dir, top_k=4)
+    assert isinstance(c, DesignChoice) and c.in_distribution and not c.reasons
+    assert 0.4 <= c.a <= 1.6 and 4.0 <= c.h <= 16.0
+    for v in (c.a, c.h):
+        assert abs(v / 0.05 - round(v / 0.05)) < 1e-6
+    assert c.flank.shape == (64, 2) and 0 <= c.feasible_prob <= 1 and c.quality_std >= 0
+    assert list(c.alternatives.columns[:2]) == ["a", "h"] and len(c.alternatives) == 4
+    assert (c.alternatives.iloc[0].a, c.alternatives.iloc[0].h) == pytest.approx((c.a, c.h))
+    # the search's best beats a brute-force scan of the surrogate at the printable resolution
+    net, _ = load_selector_model(model_dir)
+    a, h = np.meshgrid(np.arange(0.4, 1.6001, 0.05), np.arange(4.0, 16.0001, 0.25), indexing="ij")
+    obj = [("o", Superquadric(**IN_RANGE))]
+    with torch.no_grad():
+        from surrogate.select import _objective
+
+        scan = _objective(net, torch.tensor(a.ravel(), dtype=torch.float32), torch.tensor(h.ravel(), dtype=torch.float32), obj, [2.0], 1.0, 0.9, "min")
+        mine = _objective(net, torch.tensor([c.a]), torch.tensor([c.h]), obj, [2.0], 1.0, 0.9, "min")
+    assert float(mine["objective"][0]) >= float(scan["objective"].max()) - 2e-3
+
+
+def test_verify_runs_the_fe_on_the_choice(model_dir):
+    c = predict_design(IN_RANGE, 2.0, model=model_dir, verify=True, top_k=2)
+    assert isinstance(c.fe, pd.DataFrame) and len(c.fe) == 2
+    first = c.fe.iloc[0]
+    assert (first.a, first.h) == pytest.approx((c.a, c.h))
+    assert first.status in ("ok", "overshot", "failed") and math.isfinite(first.fe_quality)
+    if (c.fe.status == "ok").any():
+        assert c.fe_choice["fe_quality"] == pytest.approx(c.fe[c.fe.status == "ok"].fe_quality.max())
+
+
+def test_a_set_of_objects_gets_a_finger_no_worse_in_its_worst_case(model_dir):
+    objects = [IN_RANGE, {"a1": 45.0, "a2": 40.0, "e2": 0.3}]
+    net, _ = load_selector_model(model_dir)
+
+    def worst(a: float, h: float) -> float:
+        x = _inputs(torch.tensor([a]), torch.tensor([h]), [("o", Superquadric(**o)) for o in objects], [2.0, 2.0])
+        with torch.no_grad():
+            s = net.quality_head(x.reshape(-1, 6))
+        q = s[..., 0].mean(0) - s[..., 0].std(0, unbiased=False)
+        return float(q.min())
+
+    both = predict_design(objects, 2.0, model=model_dir, min_feasible=0.0)
+    singles = [predict_design(o, 2.0, model=model_dir, min_feasible=0.0) for o in objects]
+    assert worst(both.a, both.h) >= max(worst(s.a, s.h) for s in singles) - 1e-4
+    assert both.flank.shape == (2, 64, 2)
+
+
+def test_out_of_range_queries_warn_and_say_why(model_dir):
+    with pytest.warns(UserWarning, match="outside the surrogate's training ranges"):
+        c = predict_design("cracker_box", 3.0, model=model_dir)
+    assert not c.in_distribution and any("a2 = 79" in r for r in c.reasons)
+
+
+@pytest.mark.parametrize(
+    "obj, force, word",
+    [
+        (IN_RANGE, 0.0, "force = 0.0 N"),
+        (IN_RANGE, -1.0, "force = -1.0 N"),
+        (IN_RANGE, float("nan"), "force = nan"),
+        ({"a1": 30.0, "a2": 25.0, "e2": 3.0}, 2.0, "e2 = 3.0"),
+        ({"a1": 30.0, "a2": 25.0}, 2.0, "missing"),
+        ({"a1": float("nan"), "a2": 25.0, "e2": 1.0}, 2.0, "a1 = nan"),
+        ("no_such_object", 2.0, "not in the library"),
+        ([], 2.0, "at least one object"),
+        ([IN_RANGE, IN_RANGE], [1.0, 2.0, 3.0], "one force or one per object"),
+        (42, 2.0, "expected a library name"),
+    ],
+)
+def test_bad_input_raises(model_dir, obj, force, word):
+    with pytest.raises(ValueError, match=word):
+        predict_design(obj, force, model=model_dir)
+
+
+def test_bad_options_raise(model_dir):
+    with pytest.raises(ValueError, match="aggregate"):
+        predict_design(IN_RANGE, 2.0, model=model_dir, aggregate="max")
+    with pytest.raises(ValueError, match="min_feasible"):
+        predict_design(IN_RANGE, 2.0, model=model_dir, min_feasible=1.5)
+    with pytest.raises(ValueError, match="design_space"):
+        predict_design(IN_RANGE, 2.0, model=model_dir, design_space={"a": [2.0, 5.0], "h": [4.0, 16.0]})
+
+
+def test_the_model_can_come_from_the_mlflow_registry(trained):
+    import mlflow
+
+    cfg, _, tmp = trained
+    mlflow.set_tracking_uri(cfg["mlflow"]["tracking_uri"])
+    c = predict_design(IN_RANGE, 2.0, model=f"models:/{cfg['mlflow']['registered_model']}/latest")
+    d = predict_design(IN_RANGE, 2.0, model=str(tmp / "models"))
+    assert (c.a, c.h) == (d.a, d.h) and c.quality == pytest.approx(d.quality, abs=1e-6)
+
+
+def test_lookup_picks_the_stored_best_design_of_the_nearest_object():
+    stored = pd.DataFrame({
+        "a": [0.5, 0.8, 0.5, 0.8], "h": [10.0, 10.0, 10.0, 10.0], "F": [2.0] * 4,
+        "a1": [30.0, 30.0, 45.0, 45.0], "a2": [25.0, 25.0, 40.0, 40.0], "e2": [0.8, 0.8, 0.3, 0.3],
+        "quality": [0.70, 0.72, 0.75, 0.71],
+    })
+    r = select_lookup(IN_RANGE, 2.0, stored, sigma=1.0)
+    assert (r["a"], r["h"]) == (0.8, 10.0) and r["Q"] == 0.0 and r["known"]
+    far = select_lookup({"a1": 44.0, "a2": 41.0, "e2": 0.3}, 3.0, stored, sigma=1.0)
+    assert (far["a"], far["h"]) == (0.5, 10.0) and not far["known"]
+
+
+def test_cli_design_json(model_dir, capsys):
+    assert main(["design", "--a1", "30", "--a2", "25", "--e2", "0.8", "--force", "2", "--model", model_dir, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["in_distribution"] and 0.4 <= out["a"] <= 1.6 and len(out["alternatives"]) == 5
