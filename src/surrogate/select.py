@@ -184,8 +184,8 @@ def predict_design(
     top_k: int = 5,
     aggregate: str = "min",
     resolution: float = RESOLUTION,
-    grid: int = 21,
-    refine_steps: int = 15,
+    grid: int = 15,
+    refine_steps: int = 12,
 ) -> DesignChoice:
     """The fin-ray design (a, h) to print for an object (or a set of objects) and a grasp force.
 
@@ -244,13 +244,14 @@ def predict_design(
         a_ref = (a_lo + u[:, 0] * (a_hi - a_lo)).detach()
         h_ref = (h_lo + u[:, 1] * (h_hi - h_lo)).detach()
         # Candidates at the printable resolution: the corners around every refined point, and the
-        # grid rounded too (for the alternatives); all inside the box.
+        # best grid points rounded (for the alternatives); all inside the box.
         def snap(v: torch.Tensor, lo: float, hi: float, up: bool) -> torch.Tensor:
             f = torch.ceil(v / resolution - 1e-9) if up else torch.floor(v / resolution + 1e-9)
             return torch.clamp(f * resolution, math.ceil(lo / resolution - 1e-9) * resolution, math.floor(hi / resolution + 1e-9) * resolution)
 
-        ca = torch.cat([snap(a_ref, a_lo, a_hi, up) for up in (False, True) for _ in (0, 1)] + [snap(ga, a_lo, a_hi, False)])
-        ch = torch.cat([snap(h_ref, h_lo, h_hi, up) for _ in (0, 1) for up in (False, True)] + [snap(gh, h_lo, h_hi, False)])
+        top = torch.topk(res["objective"], k=min(3 * top_k, len(ga))).indices
+        ca = torch.cat([snap(a_ref, a_lo, a_hi, up) for up in (False, True) for _ in (0, 1)] + [snap(ga[top], a_lo, a_hi, False)])
+        ch = torch.cat([snap(h_ref, h_lo, h_hi, up) for _ in (0, 1) for up in (False, True)] + [snap(gh[top], h_lo, h_hi, False)])
         cand = torch.unique(torch.round(torch.stack([ca, ch], 1) / resolution).to(torch.int64), dim=0).to(torch.float32) * resolution
         r = _objective(net, cand[:, 0], cand[:, 1], objects, forces, risk, min_feasible, aggregate)
         order = torch.argsort(r["objective"], descending=True)
