@@ -27,3 +27,21 @@ stages:
           cache: false
       - reports/${experiment}/flanks.png:
           cache: false
+  evaluate:
+    cmd: python -m surrogate.evaluate +experiment=${experiment}
+    deps:
+      - models/${experiment}
+      - data/fe/${experiment}
+      - data/objects/ycb.csv
+      - src/surrogate
+      - conf
+    params:
+      - experiment
+    outs:
+      - data/fe/${experiment}_lookup
+    metrics:
+      - reports/${experiment}/selection.json:
+          cache: false
+    plots:
+      - reports/${experiment}/selection_maps.png:
+          cache: false

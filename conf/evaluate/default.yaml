@@ -2,10 +2,12 @@
 n_queries: 6         # held-out (object, force) queries, drawn from the test split's objects
 seed: 0
 fe_grid: 41          # brute force on fe_grid x fe_grid designs: the ground truth
+cache: data/fe/${name}_optimum  # the brute-force maps, kept: a query's FE optimum never changes
 n_jobs: 2
 risk: 1.0
 min_feasible: 0.9
 knn_k: 5
+verify_top_k: 5      # surrogate_verified: FE on predict_design's top k
 lookup:              # the paper's Eq. 4 weights and threshold, over a stored regular grid
   alpha: 1.0         # per N of force difference
   beta: 1.0          # per mm (and per unit of e2) of object difference

@@ -10,6 +10,16 @@ from .objects import Superquadric
 from .quality import grasp_quality, winding_number
 from .simulate import GraspResult, simulate_grasp
 
+
+def predict_design(*args, **kwargs):  # noqa: ANN002, ANN003, ANN201 - see surrogate.select.predict_design
+    """The finger to print for an object and a force (surrogate.select.predict_design).
+
+    Imported on first use: it brings in torch, which the FE core does not need.
+    """
+    from .select import predict_design as _predict_design
+
+    return _predict_design(*args, **kwargs)
+
 __version__ = "0.1.0"
 
 __all__ = [
@@ -23,6 +33,7 @@ __all__ = [
     "TPU95A",
     "build_frame",
     "grasp_quality",
+    "predict_design",
     "simulate_grasp",
     "solve_frame",
     "winding_number",

@@ -6,6 +6,7 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -62,7 +63,13 @@ def _design(args: argparse.Namespace) -> int:
 
     from .select import predict_design
 
-    if args.object is not None:
+    if args.object is not None and Path(args.object).suffix.lower() in (".npy", ".xyz", ".ply", ".stl", ".obj"):
+        from .fitting import fit_superquadric, from_mesh, load_points
+
+        is_mesh = Path(args.object).suffix.lower() in (".stl", ".obj")
+        fitted = from_mesh(args.object) if is_mesh else fit_superquadric(load_points(args.object))
+        obj = {"name": Path(args.object).stem, "a1": fitted.shape.a1, "a2": fitted.shape.a2, "e2": fitted.shape.e2}
+    elif args.object is not None:
         obj = args.object
     elif None not in (args.a1, args.a2):
         obj = {"name": "object", "a1": args.a1, "a2": args.a2, "e2": args.e2}
@@ -94,6 +101,10 @@ def _design(args: argparse.Namespace) -> int:
         r = simulate_grasp(design, obj_sq, choice.forces[0], keep_state=True)
         plot_grasp(r, obj_sq, args.plot, title=f"{choice.objects[0]} at {choice.forces[0]:g} N: a = {choice.a:g} mm, h = {choice.h:g} mm (FE)")
         out["plot"] = args.plot
+    if args.export:
+        from .export import export
+
+        out["export"] = str(export(FinRayDesign(choice.a, choice.h), args.export))
     if args.json:
         json.dump(out, sys.stdout, indent=2, default=float)
         sys.stdout.write("\n")
@@ -114,6 +125,26 @@ def _design(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export(args: argparse.Namespace) -> int:
+    from .export import export
+
+    out = export(FinRayDesign(args.a, args.h), args.out, fmt=args.format)
+    print(f"wrote {out} (a = {args.a:g} mm, h = {args.h:g} mm)")
+    return 0
+
+
+def _fit(args: argparse.Namespace) -> int:
+    from .fitting import fit_superquadric, from_mesh, load_points
+
+    fit = from_mesh(args.path, grasp_axis=args.grasp_axis) if args.mesh else fit_superquadric(load_points(args.path))
+    s = fit.shape
+    out = {"a1": s.a1, "a2": s.a2, "e2": s.e2, "e1": s.e1, "a3": s.a3, "centre": fit.centre.tolist(),
+           "rotation": fit.rotation.tolist(), "residual_mm": fit.residual, "inliers": int(fit.inliers.sum())}
+    json.dump(out, sys.stdout, indent=2)
+    sys.stdout.write("\n")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="surrogate", description="Fin-ray finger design tools.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -131,7 +162,7 @@ def build_parser() -> argparse.ArgumentParser:
     solve.set_defaults(run=_solve)
 
     design = sub.add_parser("design", help="choose the finger to print for an object and a force (surrogate)")
-    design.add_argument("--object", help="a library object (data/objects/ycb.csv), e.g. chips_can")
+    design.add_argument("--object", help="a library object (data/objects/ycb.csv), e.g. chips_can, or a point/mesh file")
     design.add_argument("--a1", type=float, help="or the object's half-size along the closing direction, mm")
     design.add_argument("--a2", type=float, help="... and along the finger, mm")
     design.add_argument("--e2", type=float, default=1.0, help="... and its superellipse exponent")
@@ -143,7 +174,21 @@ def build_parser() -> argparse.ArgumentParser:
     design.add_argument("--verify", action="store_true", help="run the FE on the alternatives")
     design.add_argument("--json", action="store_true", help="print JSON")
     design.add_argument("--plot", metavar="OUT.png", help="simulate the chosen finger with the FE and draw it")
+    design.add_argument("--export", metavar="OUT.stl|OUT.dxf", help="write the chosen finger for printing")
     design.set_defaults(run=_design)
+
+    exp = sub.add_parser("export", help="write a finger as DXF (profile) or STL (extruded, watertight), mm")
+    exp.add_argument("--a", type=float, required=True, help="rib thickness, mm")
+    exp.add_argument("--h", type=float, required=True, help="rib spacing, mm")
+    exp.add_argument("--format", choices=("dxf", "stl"), help="default: from the file's suffix")
+    exp.add_argument("out", help="output file")
+    exp.set_defaults(run=_export)
+
+    fit = sub.add_parser("fit", help="fit a superquadric to a point file (.npy, .xyz, .ply) or a mesh (.stl, .obj, .ply)")
+    fit.add_argument("path")
+    fit.add_argument("--mesh", action="store_true", help="sample the mesh surface and fit in 3D")
+    fit.add_argument("--grasp-axis", type=int, default=2, help="mesh axis normal to the grasp plane (default 2 = z)")
+    fit.set_defaults(run=_fit)
     return parser
 
 

@@ -4,6 +4,9 @@
 
 For held-out (object, force) queries, FE brute force on a fine (a, h) grid gives the optimum; each
 selector's choice is simulated too, and its regret is (q_FE(optimum) - q_FE(choice)) / q_FE(optimum).
+Selectors: `surrogate` (predict_design alone), `surrogate_verified` (predict_design with
+verify=True: the FE checks its top k and the best of them is taken), `lookup` (the paper's Eq. 4
+and Algorithm 1 over a stored grid) and `knn`.
 Writes reports/NAME/selection.json and selection_maps.png, and logs them to MLflow.
 """
 
@@ -60,6 +63,27 @@ def _lookup_store(cfg: dict) -> pd.DataFrame:
     return load_dataset(cfg["evaluate"]["lookup"]["out"])
 
 
+def _brute_force(obj: Superquadric, F: float, meta: dict, ev: dict) -> dict:
+    """select_fe on the fine grid, cached on disk: the FE optimum of a query never changes."""
+    import hashlib
+
+    key = json.dumps({"obj": [obj.a1, obj.a2, obj.e2], "F": F, "grid": ev["fe_grid"], "material": meta["material"],
+                      "geometry": meta["geometry"], "grasp": meta.get("grasp", {})}, sort_keys=True)
+    folder = Path(ev["cache"])
+    file = folder / f"{hashlib.sha256(key.encode()).hexdigest()[:16]}.npz"
+    if file.exists():
+        z = np.load(file)
+        return {"a": float(z["a"]), "h": float(z["h"]), "fe_quality": float(z["q"]), "map": z["map"],
+                "a_values": z["a_values"], "h_values": z["h_values"], "wall_time": float(z["wall_time"])}
+    truth = select_fe(obj, F, meta=meta, grid=ev["fe_grid"], n_jobs=ev["n_jobs"])
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = file.with_suffix(".tmp.npz")
+    np.savez(tmp, a=truth["a"], h=truth["h"], q=truth["fe_quality"], map=truth["map"], a_values=truth["a_values"],
+             h_values=truth["h_values"], wall_time=truth["wall_time"])
+    tmp.replace(file)
+    return truth
+
+
 def evaluate(cfg: dict) -> dict:
     """Run the comparison; returns the summary written to reports/NAME/selection.json."""
     ev = cfg["evaluate"]
@@ -77,19 +101,26 @@ def evaluate(cfg: dict) -> dict:
     for q in queries:
         obj = Superquadric(q["a1"], q["a2"], q["e2"])
         F = q["F"]
-        truth = select_fe(obj, F, meta=meta, grid=ev["fe_grid"], n_jobs=ev["n_jobs"])
+        truth = _brute_force(obj, F, meta, ev)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             t0 = time.perf_counter()
             choice = predict_design(obj, F, model=model_dir, risk=ev["risk"], min_feasible=ev["min_feasible"])
             latency = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            checked = predict_design(obj, F, model=model_dir, risk=ev["risk"], min_feasible=ev["min_feasible"],
+                                     verify=True, top_k=ev["verify_top_k"])
+            verified_time = time.perf_counter() - t0
+        fc = checked.fe_choice or {"a": checked.a, "h": checked.h}
         picks = {
             "surrogate": (choice.a, choice.h),
+            "surrogate_verified": (fc["a"], fc["h"]),
             "lookup": (lambda r: (r["a"], r["h"]))(select_lookup(obj, F, store, **{k: ev["lookup"][k] for k in ("alpha", "beta", "sigma")})),
             "knn": (lambda r: (r["a"], r["h"]))(select_knn(obj, F, train_rows, k=ev["knn_k"])),
         }
         entry = {"query": q, "fe_optimum": {"a": truth["a"], "h": truth["h"], "quality": truth["fe_quality"]},
-                 "fe_grid_time_s": truth["wall_time"], "surrogate_latency_s": latency, "selectors": {}}
+                 "fe_grid_time_s": truth["wall_time"], "surrogate_latency_s": latency,
+                 "surrogate_verified_time_s": verified_time, "selectors": {}}
         for name, (a, h) in picks.items():
             r = simulate_grasp(FinRayDesign(a, h), obj, F, material=material, geometry=geometry, **grasp)
             entry["selectors"][name] = {"a": a, "h": h, "fe_quality": r.quality, "status": r.status,
@@ -117,10 +148,13 @@ def _summarise(results: list[dict]) -> dict:
     lat = np.array([e["surrogate_latency_s"] for e in results])
     fe = np.array([e["fe_grid_time_s"] for e in results])
     out["surrogate"]["median_latency_ms"] = float(np.median(lat) * 1e3)
+    out["surrogate_verified"]["median_time_s"] = float(np.median([e["surrogate_verified_time_s"] for e in results]))
     out["fe"] = {"median_brute_force_s": float(np.median(fe))}
     out["speedup_vs_fe"] = float(np.median(fe) / np.median(lat))
-    lk, sg = out["lookup"]["mean_regret"], out["surrogate"]["mean_regret"]
-    out["lookup_over_surrogate_mean_regret"] = float(lk / sg) if sg > 0 else float("inf")
+    lk = out["lookup"]["mean_regret"]
+    for name in ("surrogate", "surrogate_verified"):
+        sg = out[name]["mean_regret"]
+        out[f"lookup_over_{name}_mean_regret"] = float(lk / sg) if sg > 0 else float("inf")
     out["n_queries"] = len(results)
     return out
 
@@ -134,7 +168,8 @@ def _plot_maps(results: list[dict], net, path: Path) -> Path:  # noqa: ANN001
 
     n = len(results)
     fig, axes = plt.subplots(n, 2, figsize=(9, 3.2 * n), squeeze=False)
-    markers = {"surrogate": ("*", "tab:red"), "lookup": ("s", "tab:green"), "knn": ("^", "tab:purple")}
+    markers = {"surrogate": ("*", "tab:red"), "surrogate_verified": ("P", "tab:orange"), "lookup": ("s", "tab:green"),
+               "knn": ("^", "tab:purple")}
     for row, e in zip(axes, results):
         av, hv = e["maps"]["a_values"], e["maps"]["h_values"]
         A, H = np.meshgrid(av, hv, indexing="ij")

@@ -39,7 +39,8 @@ class DesignChoice:
     """The chosen design and what the surrogate predicts for it.
 
     a, h: mm; quality, quality_std: w_G (mean, std over the ensemble; the aggregate over a set of
-    objects); feasible_prob: P(not over-shot) (the smallest over a set); flank: (64, 2) mm, or
+    objects); feasible_prob: P(not over-shot), as mean - risk * std over the ensemble (the
+    smallest over a set); flank: (64, 2) mm, or
     (n_objects, 64, 2) for a set; max_stress MPa; contact_force N; alternatives: the top k designs;
     in_distribution with `reasons` when not; with verify=True, `fe` (FE results of the top k) and
     `fe_choice` (the best of them by FE).
@@ -144,8 +145,12 @@ def _objective(net: Surrogate, a: torch.Tensor, h: torch.Tensor, objects, forces
     x = _inputs(a, h, objects, forces)  # (n_obj, B, 6)
     s = net.quality_head(x.reshape(-1, 6)).reshape(-1, x.shape[0], x.shape[1], 4)  # (K, n_obj, B, 4)
     q = s[..., 0]
-    p = torch.sigmoid(-s[..., 1]).mean(0)  # (n_obj, B)
-    q_mean, q_std = q.mean(0), (q.std(0, unbiased=False) if q.shape[0] > 1 else torch.zeros_like(q[0]))
+    pk = torch.sigmoid(-s[..., 1])  # (K, n_obj, B): each member's P(not over-shot)
+    spread = (lambda t: t.std(0, unbiased=False) if t.shape[0] > 1 else torch.zeros_like(t[0]))
+    # Risk applies to feasibility too: the best designs sit at the edge of collapse, where a
+    # confident-looking mean hides members that disagree.
+    p = (pk.mean(0) - risk * spread(pk)).clamp(0.0, 1.0)
+    q_mean, q_std = q.mean(0), spread(q)
     score = q_mean - risk * q_std
     if aggregate == "min":
         agg, qa, qs = score.min(0).values, q_mean.min(0).values, q_std.max(0).values
@@ -355,14 +360,24 @@ def _fe_case(args: tuple) -> tuple[float, str]:
 
 
 def fe_quality_map(obj: Superquadric, force: float, a_values: np.ndarray, h_values: np.ndarray, *, material: Material,
-                   geometry: FingerGeometry, grasp: dict, n_jobs: int = 2) -> np.ndarray:
+                   geometry: FingerGeometry, grasp: dict, n_jobs: int = 2, progress: bool = True) -> np.ndarray:
     """FE quality w_G (0 when over-shot or failed) on the grid a_values x h_values, in parallel."""
+    from tqdm.auto import tqdm
+
     jobs = [(float(a), float(h), obj, force, material, geometry, grasp) for a in a_values for h in h_values]
+    bar = tqdm(total=len(jobs), unit="case", desc="FE brute force", disable=not progress, leave=False)
     if n_jobs == 1:
-        out = [_fe_case(j) for j in jobs]
+        out = []
+        for j in jobs:
+            out.append(_fe_case(j))
+            bar.update()
     else:
         with ProcessPoolExecutor(n_jobs) as pool:
-            out = list(pool.map(_fe_case, jobs, chunksize=16))
+            out = []
+            for r in pool.map(_fe_case, jobs, chunksize=16):
+                out.append(r)
+                bar.update()
+    bar.close()
     return np.array([q for q, _ in out]).reshape(len(a_values), len(h_values))
 
 
