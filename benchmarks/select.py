@@ -9,13 +9,19 @@ designs on all cores, and the speed-up.
 
 from __future__ import annotations
 
-import argparse
-import os
-import time
+import sys
 
-import numpy as np
+# This file's folder comes first on sys.path and its name would shadow the standard library's
+# `select` (which concurrent.futures imports): drop the folder before importing anything else.
+sys.path = [p for p in sys.path if not p.endswith("benchmarks")]
 
-from surrogate.select import load_selector_model, predict_design, select_fe
+import argparse  # noqa: E402
+import os  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from surrogate.select import load_selector_model, predict_design, select_fe  # noqa: E402
 
 
 def main() -> None:

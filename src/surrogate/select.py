@@ -190,7 +190,7 @@ def predict_design(
     aggregate: str = "min",
     resolution: float = RESOLUTION,
     grid: int = 15,
-    refine_steps: int = 12,
+    refine_steps: int = 8,
 ) -> DesignChoice:
     """The fin-ray design (a, h) to print for an object (or a set of objects) and a grasp force.
 
@@ -236,7 +236,7 @@ def predict_design(
     starts = torch.topk(res["objective"], k=min(3, len(ga))).indices
     # Gradient refinement in unit coordinates, clamped to the box.
     u = torch.stack([(ga[starts] - a_lo) / (a_hi - a_lo), (gh[starts] - h_lo) / (h_hi - h_lo)], dim=1).clone().requires_grad_(True)
-    opt = torch.optim.Adam([u], lr=0.03)
+    opt = torch.optim.Adam([u], lr=0.04)
     for _ in range(refine_steps):
         opt.zero_grad()
         a = a_lo + u[:, 0] * (a_hi - a_lo)
