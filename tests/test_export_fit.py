@@ -147,3 +147,18 @@ def test_cli_export_and_fit(tmp_path, capsys):
 
     fitted = json.loads(capsys.readouterr().out)
     assert fitted["a1"] == pytest.approx(30.0, rel=0.01) and fitted["e2"] == pytest.approx(1.0, rel=0.01)
+
+
+def test_predict_design_and_superquadric_accept_scans(tmp_path, trained):
+    import trimesh
+
+    from surrogate.select import predict_design
+
+    mesh = tmp_path / "can.stl"
+    trimesh.creation.cylinder(radius=30.0, height=100.0, sections=128).export(mesh)
+    sq = Superquadric.from_mesh(str(mesh))
+    assert [sq.a1, sq.a2] == pytest.approx([30.0, 30.0], rel=0.03)
+    cloud = tmp_path / "can.npy"
+    np.save(cloud, Superquadric(30.0, 25.0, 0.8).contour(300))
+    c = predict_design(str(cloud), 2.0, model=str(trained[2] / "models"))
+    assert c.objects == ["can"] and 0.4 <= c.a <= 1.6

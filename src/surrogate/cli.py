@@ -64,11 +64,7 @@ def _design(args: argparse.Namespace) -> int:
     from .select import predict_design
 
     if args.object is not None and Path(args.object).suffix.lower() in (".npy", ".xyz", ".ply", ".stl", ".obj"):
-        from .fitting import fit_superquadric, from_mesh, load_points
-
-        is_mesh = Path(args.object).suffix.lower() in (".stl", ".obj")
-        fitted = from_mesh(args.object) if is_mesh else fit_superquadric(load_points(args.object))
-        obj = {"name": Path(args.object).stem, "a1": fitted.shape.a1, "a2": fitted.shape.a2, "e2": fitted.shape.e2}
+        obj = args.object  # predict_design fits it
     elif args.object is not None:
         obj = args.object
     elif None not in (args.a1, args.a2):

@@ -112,6 +112,16 @@ class Superquadric:
         e = self.e2
         return 4.0 * self.a1 * self.a2 * math.gamma(1 + e / 2) ** 2 / math.gamma(1 + e)
 
+    @classmethod
+    def from_mesh(cls, path: str, *, grasp_axis: int = 2) -> Superquadric:
+        """The superquadric fitted to an STL, OBJ or PLY mesh (see surrogate.fitting.from_mesh).
+
+        grasp_axis is the mesh axis normal to the grasp plane (the object's height).
+        """
+        from .fitting import from_mesh
+
+        return from_mesh(path, grasp_axis=grasp_axis).shape
+
     @cached_property
     def min_curvature_radius(self) -> float:
         """Smallest radius of curvature of the contour, mm: 0 where e2 > 1 (pointed axis points)."""

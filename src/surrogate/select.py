@@ -32,6 +32,7 @@ __all__ = ["DesignChoice", "predict_design", "resolve_objects", "load_selector_m
 
 DEFAULT_MODEL = Path("models") / "tpu95a"
 RESOLUTION = 0.05  # mm, what a printer resolves
+POINT_FILES = (".npy", ".xyz", ".ply", ".stl", ".obj")  # accepted in place of object parameters
 
 
 @dataclass
@@ -76,6 +77,12 @@ def resolve_objects(object_params: Any) -> list[tuple[str, Superquadric]]:
     for i, item in enumerate(items):
         if isinstance(item, Superquadric):
             out.append((f"object_{i}", item))
+        elif isinstance(item, (str, Path)) and Path(item).suffix.lower() in POINT_FILES:
+            from .fitting import fit_superquadric, from_mesh, load_points
+
+            is_mesh = Path(item).suffix.lower() in (".stl", ".obj")
+            fit = from_mesh(item) if is_mesh else fit_superquadric(load_points(item))
+            out.append((Path(item).stem, Superquadric(fit.shape.a1, fit.shape.a2, fit.shape.e2)))
         elif isinstance(item, str):
             library = library or load_library()
             if item not in library:
@@ -196,7 +203,8 @@ def predict_design(
 
     Args:
         object_params: a library name (data/objects/ycb.csv), a dict (a1, a2, e2; e1, a3
-            optional), a Superquadric, or a list of them; a list picks the one finger that
+            optional), a Superquadric, a point-cloud file (.npy, .xyz, .ply) or a mesh (.stl,
+            .obj; z = its height) to fit, or a list of them; a list picks the one finger that
             maximises the worst-case (aggregate="min") or mean quality over the set.
         force: grasp force, N (one for all, or one per object).
         model: models/tpu95a when None, a model folder or file, or an MLflow model URI.
