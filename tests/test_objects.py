@@ -87,7 +87,8 @@ def test_closest_point_is_exact(a1, a2, e2, u, v):
     c = d.closest[0]
     assert sq.inside_outside(c[None])[0] == pytest.approx(1.0, abs=1e-8)
     assert abs(d.distance[0]) == pytest.approx(np.linalg.norm(p[0] - c), abs=1e-9)
-    assert np.sign(d.distance[0]) == (1.0 if sq.inside_outside(p)[0] >= 1 else -1.0)
+    if abs(d.distance[0]) > 1e-12:  # on the contour the distance is 0 and has no side
+        assert np.sign(d.distance[0]) == (1.0 if sq.inside_outside(p)[0] >= 1 else -1.0)
     # No contour point is closer (checked against a dense polyline, within its sagitta).
     dense = sq.contour(20000)
     assert abs(d.distance[0]) <= np.min(np.linalg.norm(dense - p[0], axis=1)) + 1e-6 * max(a1, a2)
