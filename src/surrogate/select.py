@@ -40,8 +40,8 @@ class DesignChoice:
     """The chosen design and what the surrogate predicts for it.
 
     a, h: mm; quality, quality_std: w_G (mean, std over the ensemble; the aggregate over a set of
-    objects); feasible_prob: P(not over-shot), as mean - risk * std over the ensemble (the
-    smallest over a set); flank: (64, 2) mm, or
+    objects); feasible_prob: P(not over-shot), as mean - risk * std over the ensemble, the
+    smallest over the print-tolerance stencil (and over a set); flank: (64, 2) mm, or
     (n_objects, 64, 2) for a set; max_stress MPa; contact_force N; alternatives: the top k designs;
     in_distribution with `reasons` when not; with verify=True, `fe` (FE results of the top k) and
     `fe_choice` (the best of them by FE).
@@ -198,6 +198,7 @@ def predict_design(
     resolution: float = RESOLUTION,
     grid: int = 15,
     refine_steps: int = 8,
+    tolerance: tuple[float, float] = (0.05, 0.5),
 ) -> DesignChoice:
     """The fin-ray design (a, h) to print for an object (or a set of objects) and a grasp force.
 
@@ -216,6 +217,8 @@ def predict_design(
         resolution: printable resolution of a and h, mm.
         grid: grid points per axis of the first, batched search.
         refine_steps: gradient steps from the best grid points.
+        tolerance: (da, dh) mm, the print tolerance: a design counts as feasible only if the
+            designs at a +- da and h +- dh are too (the optimum hugs the collapse edge).
     Returns:
         DesignChoice. A query outside the training ranges warns and sets in_distribution=False.
     """
@@ -262,11 +265,21 @@ def predict_design(
             f = torch.ceil(v / resolution - 1e-9) if up else torch.floor(v / resolution + 1e-9)
             return torch.clamp(f * resolution, math.ceil(lo / resolution - 1e-9) * resolution, math.floor(hi / resolution + 1e-9) * resolution)
 
-        top = torch.topk(res["objective"], k=min(3 * top_k, len(ga))).indices
-        ca = torch.cat([snap(a_ref, a_lo, a_hi, up) for up in (False, True) for _ in (0, 1)] + [snap(ga[top], a_lo, a_hi, False)])
-        ch = torch.cat([snap(h_ref, h_lo, h_hi, up) for _ in (0, 1) for up in (False, True)] + [snap(gh[top], h_lo, h_hi, False)])
+        ca = torch.cat([snap(a_ref, a_lo, a_hi, up) for up in (False, True) for _ in (0, 1)] + [snap(ga, a_lo, a_hi, False)])
+        ch = torch.cat([snap(h_ref, h_lo, h_hi, up) for _ in (0, 1) for up in (False, True)] + [snap(gh, h_lo, h_hi, False)])
         cand = torch.unique(torch.round(torch.stack([ca, ch], 1) / resolution).to(torch.int64), dim=0).to(torch.float32) * resolution
         r = _objective(net, cand[:, 0], cand[:, 1], objects, forces, risk, min_feasible, aggregate)
+        keep = torch.topk(r["objective"], k=min(24, len(cand))).indices  # the contenders
+        cand = cand[keep]
+        r = {k: v[keep] for k, v in r.items()}
+        # A printed finger is only as good as its neighbours within the print tolerance: the best
+        # designs sit at the edge of collapse, so feasibility must hold across that stencil.
+        ta, th = tolerance
+        stencil = torch.tensor([[0.0, 0.0], [-ta, 0.0], [ta, 0.0], [0.0, -th], [0.0, th]])
+        pts = (cand[None, :, :] + stencil[:, None, :]).reshape(-1, 2)
+        sp = _objective(net, pts[:, 0], pts[:, 1], objects, forces, risk, min_feasible, aggregate)["feasible"]
+        r["feasible"] = sp.reshape(len(stencil), -1).min(0).values
+        r["objective"] = r["score"] - 10.0 * torch.relu(min_feasible - r["feasible"])
         order = torch.argsort(r["objective"], descending=True)
         best = int(order[0])
         table = pd.DataFrame({
