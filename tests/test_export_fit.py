@@ -162,3 +162,21 @@ def test_predict_design_and_superquadric_accept_scans(tmp_path, trained):
     np.save(cloud, Superquadric(30.0, 25.0, 0.8).contour(300))
     c = predict_design(str(cloud), 2.0, model=str(trained[2] / "models"))
     assert c.objects == ["can"] and 0.4 <= c.a <= 1.6
+
+
+@settings(max_examples=6, deadline=None)
+@given(a=st.tuples(sizes, sizes, sizes), e1=exps, e2=exps, seed=st.integers(0, 1000))
+def test_superquadric_recovered_within_5_percent_with_noise_and_outliers(a, e1, e2, seed):
+    s_a = sorted(a)
+    assume(s_a[1] >= 1.25 * s_a[0] and s_a[2] >= 1.25 * s_a[1])  # distinct axes: see the 2D test
+    rng = np.random.default_rng(seed)
+    clean = _surface(a, e1, e2, rng)
+    p = clean + rng.normal(scale=0.01 * min(a), size=clean.shape)
+    out = rng.choice(len(p), size=len(p) // 20, replace=False)
+    p[out] = rng.uniform(-1.5, 1.5, size=(len(out), 3)) * np.array(a)
+    R = Rotation.random(random_state=seed).as_matrix()
+    fit = fit_superquadric(p @ R.T)
+    s = fit.shape
+    assert sorted([s.a1, s.a2, s.a3]) == pytest.approx(s_a, rel=0.05)
+    local = (clean @ R.T - fit.centre) @ fit.rotation
+    assert np.median(np.abs(s.inside_outside(local) ** (s.e1 / 2) - 1.0)) < 0.05
