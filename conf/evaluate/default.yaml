@@ -1,5 +1,5 @@
 # `python -m surrogate.evaluate +experiment=tpu95a`: regret of each selector against FE brute force
-n_queries: 6         # held-out (object, force) queries, drawn from the test split's objects
+n_queries: 12        # held-out (object, force) queries, drawn from the test split's objects
 seed: 0
 fe_grid: 41          # brute force on fe_grid x fe_grid designs: the ground truth
 cache: data/fe/${name}_optimum  # the brute-force maps, kept: a query's FE optimum never changes
