@@ -1,6 +1,5 @@
 """The fin-ray frame: ribs, shared joints, and what invalid designs get."""
 
-import math
 
 import numpy as np
 import pytest

@@ -2,7 +2,6 @@
 file and reads the weights with torch.load(weights_only=True); nothing is unpickled."""
 
 import mlflow
-import pandas as pd
 from mlflow.pyfunc import PythonModel
 
 

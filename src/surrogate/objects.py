@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -216,17 +217,14 @@ def _as_points(points: np.ndarray, allowed: tuple[int, ...]) -> np.ndarray:
     return p
 
 
-def library_path() -> "Path":
+def library_path() -> Path:
     """The object library shipped with the repository: data/objects/ycb.csv."""
-    from pathlib import Path
-
     return Path(__file__).resolve().parents[2] / "data" / "objects" / "ycb.csv"
 
 
-def load_library(path: "str | None" = None) -> "dict[str, Superquadric]":
+def load_library(path: str | None = None) -> dict[str, Superquadric]:
     """Named objects as grasp-plane superquadrics, from a CSV with columns name, a1, a2, e2[, e1, a3]."""
     import csv
-    from pathlib import Path
 
     file = Path(path) if path is not None else library_path()
     if not file.exists():

@@ -135,7 +135,8 @@ def penalty_loads(
             for b in range(6):
                 ek[e, b, a] += J[q, 0, b] * kj0 + J[q, 1, b] * kj1
         # Geometric part: the derivative of J^T f with f held fixed.
-        ex, ey, nx, ny, Ln, h, N1, N2 = aux[q, 0], aux[q, 1], aux[q, 2], aux[q, 3], aux[q, 4], aux[q, 5], aux[q, 6], aux[q, 7]
+        ex, ey, nx, ny, Ln = aux[q, 0], aux[q, 1], aux[q, 2], aux[q, 3], aux[q, 4]
+        N1, N2 = aux[q, 6], aux[q, 7]
         g = N1 + N2
         rfx, rfy = fy, -fx  # R^T f
         ef_ = ex * fx + ey * fy
