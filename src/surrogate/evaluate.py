@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import json
 import logging
-import sys
 import time
 import warnings
 from pathlib import Path
@@ -23,10 +22,12 @@ import numpy as np
 import pandas as pd
 
 from .data import load_dataset
+from .generate import generate, hydra_entry
 from .geometry import FinRayDesign
 from .objects import Superquadric, load_library
 from .select import _physics, load_selector_model, predict_design, select_fe, select_knn, select_lookup
 from .simulate import simulate_grasp
+from .training import split
 
 log = logging.getLogger(__name__)
 
@@ -38,10 +39,8 @@ def regret(optimum: float, chosen: float) -> float:
     return float((optimum - chosen) / optimum) if optimum > 0 else 0.0
 
 
-def _queries(cfg: dict, df: pd.DataFrame) -> list[dict]:
-    from .training import split
-
-    parts = split(df, cfg["data"], {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
+def _queries(cfg: dict, df: pd.DataFrame, parts: dict[str, np.ndarray]) -> list[dict]:
+    """Held-out (object, force) queries from the test rows whose object cells training never saw."""
     test_objects = set(parts["test"]) - set(parts["test_designs"])
     rows = df.iloc[sorted(test_objects)]
     rng = np.random.default_rng(cfg["evaluate"]["seed"])
@@ -52,8 +51,6 @@ def _queries(cfg: dict, df: pd.DataFrame) -> list[dict]:
 
 def _lookup_store(cfg: dict) -> pd.DataFrame:
     """The paper's stored regular grid over the library objects inside the training ranges."""
-    from .generate import generate
-
     box = cfg["generate"]["object"]
     objects = [{"name": n, "a1": o.a1, "a2": o.a2, "e2": o.e2} for n, o in load_library().items()
                if box["a1"][0] <= o.a1 <= box["a1"][1] and box["a2"][0] <= o.a2 <= box["a2"][1] and box["e2"][0] <= o.e2 <= box["e2"][1]]
@@ -91,12 +88,10 @@ def evaluate(cfg: dict) -> dict:
     net, meta = load_selector_model(model_dir)
     material, geometry, grasp = _physics(meta)
     df = load_dataset(cfg["generate"]["out"])
-    from .training import split
-
     parts = split(df, cfg["data"], {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
     train_rows = df.iloc[parts["train"]]
     store = _lookup_store(cfg)
-    queries = _queries(cfg, df)
+    queries = _queries(cfg, df, parts)
     results = []
     for q in queries:
         obj = Superquadric(q["a1"], q["a2"], q["e2"])
@@ -214,20 +209,8 @@ def _log_mlflow(cfg: dict, summary: dict, files: list[Path]) -> None:
 
 
 def main() -> None:
-    import hydra
-    from omegaconf import DictConfig, OmegaConf
-
-    from .generate import _conf_dir
-
-    @hydra.main(version_base="1.3", config_path=str(_conf_dir()), config_name="config")
-    def _app(cfg: DictConfig) -> None:
-        try:
-            evaluate(OmegaConf.to_container(cfg, resolve=True))  # type: ignore[arg-type]
-        except ValueError as err:
-            sys.stderr.write(f"surrogate.evaluate: error: {err}\n")
-            raise SystemExit(2) from None
-
-    _app()
+    """Hydra entry point: `python -m surrogate.evaluate +experiment=NAME [overrides]`."""
+    hydra_entry(evaluate, "surrogate.evaluate")
 
 
 if __name__ == "__main__":

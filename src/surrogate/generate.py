@@ -36,7 +36,7 @@ from .data import N_STATIONS, write_table
 from .geometry import FingerGeometry, FinRayDesign
 from .materials import Material
 from .objects import Superquadric
-from .simulate import simulate_grasp
+from .simulate import GraspOptions, simulate_grasp
 
 log = logging.getLogger(__name__)
 
@@ -294,8 +294,6 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
     start = time.perf_counter()
     s = Settings.from_config(cfg["generate"])
     material, geometry, grasp, physics_hash = physics_from_config(cfg)
-    from .simulate import GraspOptions
-
     GraspOptions(**grasp)  # bad grasp options fail here, not in every case
     samples = plan_samples(s)
     n = len(samples)
@@ -373,20 +371,26 @@ def _fmt(counts: dict[str, int]) -> str:
     return ", ".join(f"{counts.get(k, 0)} {k}" for k in ("ok", "overshot", "failed"))
 
 
-def main() -> None:
-    """Hydra entry point: `python -m surrogate.generate +experiment=NAME [overrides]`."""
+def hydra_entry(job, prog: str) -> None:  # noqa: ANN001 - job: Callable[[dict], Any]
+    """Run job(resolved config dict) as a Hydra app on conf/config.yaml; a ValueError (bad config
+    or input) ends it with one line on stderr and exit code 2 instead of a traceback."""
     import hydra
     from omegaconf import DictConfig, OmegaConf
 
     @hydra.main(version_base="1.3", config_path=str(_conf_dir()), config_name="config")
     def _app(cfg: DictConfig) -> None:
         try:
-            generate(OmegaConf.to_container(cfg, resolve=True))  # type: ignore[arg-type]
+            job(OmegaConf.to_container(cfg, resolve=True))
         except ValueError as err:
-            sys.stderr.write(f"surrogate.generate: error: {err}\n")
+            sys.stderr.write(f"{prog}: error: {err}\n")
             raise SystemExit(2) from None
 
     _app()
+
+
+def main() -> None:
+    """Hydra entry point: `python -m surrogate.generate +experiment=NAME [overrides]`."""
+    hydra_entry(generate, "surrogate.generate")
 
 
 def _conf_dir() -> Path:

@@ -68,11 +68,7 @@ def plot_grasp(result: GraspResult, obj: Superquadric, path: str | Path, *, titl
         fontsize=9,
     )
     ax.legend(loc="lower left", fontsize=8)
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=130, bbox_inches="tight")
-    plt.close(fig)
-    return out
+    return _save(fig, path, dpi=130, bbox_inches="tight")
 
 
 def parity_plots(pred: dict, true: tuple, path: str | Path) -> Path:
@@ -93,12 +89,8 @@ def parity_plots(pred: dict, true: tuple, path: str | Path) -> Path:
         ax.set_xlabel(f"FE {label}")
         ax.set_ylabel("surrogate")
         ax.set_title(label, fontsize=9)
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return _save(fig, path, dpi=110)
 
 
 def flank_examples(pred: dict, true: tuple, straight: np.ndarray, path: str | Path, n: int = 6) -> Path:
@@ -117,9 +109,14 @@ def flank_examples(pred: dict, true: tuple, straight: np.ndarray, path: str | Pa
         ax.set_aspect("equal")
         ax.tick_params(labelsize=6)
     axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    return _save(fig, path, dpi=110)
+
+
+def _save(fig, path: str | Path, **savefig) -> Path:  # noqa: ANN001 - a matplotlib Figure
+    """Write a figure (creating its folder) and free it."""
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
+    fig.savefig(out, **savefig)
     plt.close(fig)
     return out
