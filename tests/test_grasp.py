@@ -88,6 +88,29 @@ def test_can_at_3N_design_map_has_overshot_and_a_spread_of_feasible_designs(can)
             assert r.quality == 0.0 and r.reason and np.isfinite(r.raw_winding)
 
 
+@pytest.mark.parametrize("fraction", [0.8, 0.95])
+def test_the_probe_past_F_measures_the_capacity_that_an_unreachable_force_meets(can, fraction):
+    soft = FinRayDesign(0.5, 12.0)
+    over = simulate_grasp(soft, can, 6.0)  # more than this finger can bring to bear
+    assert over.status == "overshot" and "limit point" in over.reason
+    assert over.capacity_exact and 0.3 < over.capacity < 6.0
+    F = fraction * over.capacity
+    plain = simulate_grasp(soft, can, F)
+    probed = simulate_grasp(soft, can, F, probe_force=1.5 * F)
+    assert plain.status == probed.status == "ok"
+    # Still scored at F: the probe only goes on past it.
+    assert probed.quality == plain.quality and np.array_equal(probed.flank, plain.flank)
+    assert probed.capacity_exact and probed.capacity == pytest.approx(over.capacity, rel=5e-3)
+    assert not plain.capacity_exact and plain.capacity == F  # without a probe: only a lower bound
+
+
+def test_a_probe_that_reaches_its_force_gives_a_lower_bound(can):
+    r = simulate_grasp(FinRayDesign(1.6, 4.0), can, 1.0, probe_force=1.5)
+    assert r.status == "ok" and not r.capacity_exact and r.capacity == pytest.approx(1.5)
+    with pytest.raises(ValueError, match="force = -1"):
+        simulate_grasp(FinRayDesign(1.6, 4.0), can, 1.0, probe_force=-1.0)
+
+
 def test_stress_over_the_allowed_limit_is_overshot(can):
     r = simulate_grasp(FinRayDesign(1.0, 13.0), can, 3.0, safety_factor=10.0)
     assert r.status == "overshot" and "stress" in r.reason

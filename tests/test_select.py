@@ -101,6 +101,10 @@ def test_bad_options_raise(model_dir):
         predict_design(IN_RANGE, 2.0, model=model_dir, min_feasible=1.5)
     with pytest.raises(ValueError, match="design_space"):
         predict_design(IN_RANGE, 2.0, model=model_dir, design_space={"a": [2.0, 5.0], "h": [4.0, 16.0]})
+    with pytest.raises(ValueError, match="tolerance"):
+        predict_design(IN_RANGE, 2.0, model=model_dir, tolerance=(-0.05, 0.5))
+    with pytest.raises(ValueError, match="tolerance"):
+        predict_design(IN_RANGE, 2.0, model=model_dir, tolerance=0.05)
 
 
 def test_the_model_can_come_from_the_mlflow_registry(trained):

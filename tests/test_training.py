@@ -22,8 +22,9 @@ def test_run_writes_metrics_model_and_reports(trained):
     on_disk = json.loads((tmp / "reports" / "metrics.json").read_text())
     assert on_disk == results
     for prefix in ("test", "knn", "gp"):
-        for key in ("flank_rmse_mm", "flank_rmse_rel", "quality_mae", "feasible_acc"):
+        for key in ("flank_rmse_mm", "flank_rmse_rel", "quality_mae", "feasible_acc", "feasible_brier"):
             assert np.isfinite(results[f"{prefix}/{key}"])
+    assert 0.05 < results["capacity_scale"] < 20 and np.isfinite(results["test/capacity_rmse_rel"])
     assert (tmp / "models" / "surrogate.pt").exists()
     meta = json.loads((tmp / "models" / "metadata.json").read_text())
     assert meta["data"]["manifest_hash"] and meta["input_ranges"]["design"]["a"] == [0.4, 1.6]
@@ -139,14 +140,30 @@ def test_both_heads_learn_on_small_data(small_dataset, kind):
     module.net.fit_scalers(*tensors)
     loader = DataLoader(TensorDataset(*tensors), batch_size=32, shuffle=True, generator=torch.Generator().manual_seed(0))
     with torch.no_grad():
-        before = float(module.losses(tensors)["total"])
+        start = module.losses(tensors)
+        before = float(start["total"])
     L.seed_everything(0)
     trainer = L.Trainer(max_epochs=40, logger=False, enable_checkpointing=False, enable_progress_bar=False,
                         enable_model_summary=False, deterministic=True)
     trainer.fit(module, loader, DataLoader(TensorDataset(*tensors), batch_size=64))
     module.eval()
     with torch.no_grad():
-        after = float(module.losses(tensors)["total"])
-    assert after < 0.3 * before
+        end = module.losses(tensors)
+        after = float(end["total"])
+    assert after < 0.3 * before and float(end["capacity"]) < 0.3 * float(start["capacity"])
     pred = module.net(tensors[0][:4])
     assert pred.flank.shape == (4, 64, 2) and pred.quality_std.shape == (4,) and torch.all(pred.feasible <= 1)
+    # The capacity does not depend on the target force, so feasibility can only fall as F rises.
+    forces = torch.tensor([0.5, 1.0, 2.0, 4.0, 8.0])
+    x = torch.tensor([[0.8, 10.0, 0.0, 30.0, 30.0, 1.0]]).repeat(len(forces), 1)
+    x[:, 2] = forces
+    with torch.no_grad():
+        p = module.net(x)
+    assert torch.allclose(p.capacity, p.capacity[0].expand(len(forces)))
+    assert torch.all(p.feasible[1:] <= p.feasible[:-1])
+    # The design search's fused pass over both heads gives what the heads give one by one.
+    with torch.no_grad():
+        scalars, (mean, spread) = module.net.search_heads(tensors[0][:16])
+        one_mean, one_spread = module.net.log_capacity(tensors[0][:16])
+        assert torch.allclose(scalars, module.net.quality_head(tensors[0][:16]), atol=1e-5)
+        assert torch.allclose(mean, one_mean, atol=1e-5) and torch.allclose(spread, one_spread, atol=1e-5)

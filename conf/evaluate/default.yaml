@@ -1,11 +1,13 @@
 # `python -m surrogate.evaluate +experiment=tpu95a`: regret of each selector against FE brute force
 n_queries: 12        # held-out (object, force) queries, drawn from the test split's objects
+split: test          # test: the figures (selection.json); val: queries to tune settings on (selection_val.json)
 seed: 0
 fe_grid: 41          # brute force on fe_grid x fe_grid designs: the ground truth
 cache: data/fe/${name}_optimum  # the brute-force maps, kept: a query's FE optimum never changes
 n_jobs: 2
 risk: 1.0
 min_feasible: 0.9
+tolerance: [0.0, 0.0]  # mm on a and h: a print tolerance feasibility must hold across (0 = an exact print)
 knn_k: 5
 verify_top_k: 5      # surrogate_verified: FE on predict_design's top k
 lookup:              # the paper's Eq. 4 weights and threshold, over a stored regular grid

@@ -27,3 +27,7 @@ grid:
 # Named objects: used by plan=grid; for sobol / lhs they are added on top of the sampled ones
 # (each with designs and forces from the same plan). Entries: {name: ..., a1: ..., a2: ..., e2: ...}
 objects: []
+
+# Each case keeps closing past its force F up to probe * F to measure the finger's capacity on the
+# object (the largest closing force before a limit point or the stroke limit); 1 = do not probe.
+probe: 1.5

@@ -58,6 +58,8 @@ SCHEMA: tuple[Column, ...] = (
     Column("max_penetration", _F64, "mm", "deepest penetration of the object into the flank"),
     Column("iterations", _I64, "", "Newton evaluations"),
     Column("wall_time", _F64, "s", "FE wall time of the case (a measurement: not reproducible)"),
+    Column("capacity", _F64, "N", "largest closing force on the object if capacity_exact, else a lower bound"),
+    Column("capacity_exact", pa.bool_(), "", "capacity measured (a limit point or the stroke limit was met)"),
     Column("flank_x", _FLANK, "mm", "deformed front flank x at 64 equal arc-length stations, base to tip"),
     Column("flank_y", _FLANK, "mm", "deformed front flank y at the same stations"),
 )

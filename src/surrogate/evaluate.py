@@ -40,13 +40,22 @@ def regret(optimum: float, chosen: float) -> float:
 
 
 def _queries(cfg: dict, df: pd.DataFrame, parts: dict[str, np.ndarray]) -> list[dict]:
-    """Held-out (object, force) queries from the test rows whose object cells training never saw."""
-    test_objects = set(parts["test"]) - set(parts["test_designs"])
-    rows = df.iloc[sorted(test_objects)]
+    """Held-out (object, force) queries from rows whose object cells training never saw: the test
+    split's (the figures), or the validation split's (`evaluate.split=val`: to tune settings on)."""
+    split_name = cfg["evaluate"].get("split", "test")
+    if split_name not in ("test", "val"):
+        raise ValueError(f"evaluate.split = {split_name!r}: must be test or val")
+    held = set(parts["test"]) - set(parts["test_designs"]) if split_name == "test" else set(parts["val"])
+    rows = df.iloc[sorted(held)]
     rng = np.random.default_rng(cfg["evaluate"]["seed"])
     picks = rng.choice(len(rows), size=min(cfg["evaluate"]["n_queries"], len(rows)), replace=False)
     return [{"a1": float(r.a1), "a2": float(r.a2), "e2": float(r.e2), "F": float(r.F), "name": f"held-out {i}"}
             for i, (_, r) in enumerate(rows.iloc[picks].iterrows())]
+
+
+def _report_name(cfg: dict) -> str:
+    split_name = cfg["evaluate"].get("split", "test")
+    return "selection" if split_name == "test" else f"selection_{split_name}"
 
 
 def _lookup_store(cfg: dict) -> pd.DataFrame:
@@ -100,11 +109,11 @@ def evaluate(cfg: dict) -> dict:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             t0 = time.perf_counter()
-            choice = predict_design(obj, F, model=model_dir, risk=ev["risk"], min_feasible=ev["min_feasible"])
+            settings = {"risk": ev["risk"], "min_feasible": ev["min_feasible"], "tolerance": tuple(ev["tolerance"])}
+            choice = predict_design(obj, F, model=model_dir, **settings)
             latency = time.perf_counter() - t0
             t0 = time.perf_counter()
-            checked = predict_design(obj, F, model=model_dir, risk=ev["risk"], min_feasible=ev["min_feasible"],
-                                     verify=True, top_k=ev["verify_top_k"])
+            checked = predict_design(obj, F, model=model_dir, verify=True, top_k=ev["verify_top_k"], **settings)
             verified_time = time.perf_counter() - t0
         fc = checked.fe_choice or {"a": checked.a, "h": checked.h}
         picks = {
@@ -128,9 +137,10 @@ def evaluate(cfg: dict) -> dict:
     report = Path(cfg["train"]["report_dir"])
     report.mkdir(parents=True, exist_ok=True)
     public = [{k: v for k, v in e.items() if k != "maps"} for e in results]
-    (report / "selection.json").write_text(json.dumps({"summary": summary, "queries": public}, indent=2))
-    plot = _plot_maps(results, net, report / "selection_maps.png")
-    _log_mlflow(cfg, summary, [report / "selection.json", plot])
+    name = _report_name(cfg)
+    (report / f"{name}.json").write_text(json.dumps({"summary": summary, "queries": public}, indent=2))
+    plot = _plot_maps(results, net, report / f"{name}_maps.png")
+    _log_mlflow(cfg, summary, [report / f"{name}.json", plot])
     log.info("summary: %s", summary)
     return summary
 
@@ -198,7 +208,8 @@ def _log_mlflow(cfg: dict, summary: dict, files: list[Path]) -> None:
 
     mlflow.set_tracking_uri(cfg["mlflow"]["tracking_uri"])
     mlflow.set_experiment(cfg["mlflow"]["experiment"])
-    with mlflow.start_run(run_name=f"evaluate-{cfg['name']}"):
+    split_name = cfg["evaluate"].get("split", "test")
+    with mlflow.start_run(run_name=f"evaluate-{cfg['name']}" + ("" if split_name == "test" else f"-{split_name}")):
         for sel, vals in summary.items():
             if isinstance(vals, dict):
                 for k, v in vals.items():

@@ -46,7 +46,7 @@ PLANS = ("sobol", "lhs", "grid")
 SCHEDULERS = ("local", "dask")
 _RESULT_FIELDS = (
     "status", "reason", "contact_force", "base_displacement", "max_deflection", "max_stress",
-    "contact_length", "quality", "raw_winding", "max_penetration", "iterations", "wall_time",
+    "contact_length", "quality", "raw_winding", "max_penetration", "iterations", "wall_time", "capacity", "capacity_exact",
 )
 
 
@@ -86,6 +86,7 @@ class Settings:
     e2: tuple[float, float]
     grid: dict[str, tuple[float, ...]]
     objects: tuple[dict[str, Any], ...]
+    probe: float
 
     @classmethod
     def from_config(cls, gen: dict) -> Settings:
@@ -117,6 +118,9 @@ class Settings:
                 Superquadric(o["a1"], o["a2"], o["e2"])
             except ValueError as err:
                 raise ValueError(f"generate.objects[{i}] ({o['name']}): {err}") from None
+        probe = gen.get("probe", 1.0)
+        if not (isinstance(probe, (int, float)) and not isinstance(probe, bool) and math.isfinite(probe) and probe >= 1):
+            raise ValueError(f"generate.probe = {probe!r}: must be a number >= 1 (1 = do not probe the capacity)")
         grid = {k: tuple(float(v) for v in gen.get("grid", {}).get(k, ())) for k in ("a", "h", "F")}
         if plan == "grid":
             if not objects:
@@ -141,6 +145,7 @@ class Settings:
             e2=_range(g, "generate.object.e2", inclusive_upper=2.0),
             grid=grid,
             objects=objects,
+            probe=float(probe),
         )
 
     def plan_hash(self) -> str:
@@ -198,22 +203,26 @@ def plan_samples(s: Settings) -> pd.DataFrame:
 
 
 # ---- one chunk of work (runs in a worker) -----------------------------------------------------
-def run_chunk(cases: list[dict], material: Material, geometry: FingerGeometry, grasp: dict, physics_hash: str) -> list[dict]:
-    """Simulate the cases of one chunk; a case that raises is recorded as failed, not fatal."""
+def run_chunk(cases: list[dict], material: Material, geometry: FingerGeometry, grasp: dict, physics_hash: str,
+              probe: float = 1.0) -> list[dict]:
+    """Simulate the cases of one chunk; a case that raises is recorded as failed, not fatal.
+
+    probe > 1: each case keeps closing past its force F up to probe * F to measure the finger's
+    capacity on the object (what the feasibility model learns from)."""
     rows = []
     for case in cases:
         row = dict(case, physics_hash=physics_hash)
         try:
             r = simulate_grasp(
                 FinRayDesign(case["a"], case["h"]), Superquadric(case["a1"], case["a2"], case["e2"]), case["F"],
-                material=material, geometry=geometry, **grasp,
+                material=material, geometry=geometry, probe_force=probe * case["F"] if probe > 1 else None, **grasp,
             )
             row.update({k: getattr(r, k) for k in _RESULT_FIELDS})
             row["flank_x"], row["flank_y"] = r.flank[:, 0], r.flank[:, 1]
         except Exception as err:  # noqa: BLE001 - one bad case must never stop a batch
             nan = float("nan")
             row.update({k: nan for k in _RESULT_FIELDS})
-            row.update(status="failed", reason=f"{type(err).__name__}: {err}", quality=0.0, iterations=0)
+            row.update(status="failed", reason=f"{type(err).__name__}: {err}", quality=0.0, iterations=0, capacity_exact=False)
             row["flank_x"] = row["flank_y"] = np.full(N_STATIONS, nan)
         rows.append(row)
     return rows
@@ -337,7 +346,7 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
 
     client = _dask_client(s) if s.scheduler == "dask" else None  # fails fast on a bad address
     _write_manifest(out, manifest | {"counts": _counts(out), "complete": False, "updated": _now()})
-    args = (material, geometry, grasp, physics_hash)
+    args = (material, geometry, grasp, physics_hash, s.probe)
     tasks = [(k, c.to_dict("records")) for k, c in todo]
     counts: Counter[str] = Counter()
     bar = tqdm(total=sum(len(c) for _, c in tasks), unit="case", desc=f"FE cases -> {out}", disable=not progress, smoothing=0.1)

@@ -1,9 +1,15 @@
 """The surrogate networks and their LightningModule.
 
 Inputs (B, 6): a (mm), h (mm), F (N), a1 (mm), a2 (mm), e2, normalised inside the model. Outputs:
-the deformed front flank (B, 64, 2) mm as a displacement from the straight flank, and the quality
+the deformed front flank (B, 64, 2) mm as a displacement from the straight flank, the quality
 head: w_G of a feasible grasp, an over-shot logit, the max stress (MPa) and the closing force
-reached (N). A deep ensemble of K members gives a predictive standard deviation for each output.
+reached (N), and the capacity head: the log of the largest closing force the finger can bring to
+bear on the object (its limit point, or the force at the stroke limit), which does not depend on
+the target force F and so does not take it as an input: a log-normal with its own spread, learned
+as a censored (Tobit) likelihood, since a case that reached F only bounds the capacity from below.
+P(feasible) = P(F < capacity) comes from it: a margin in force, where the best designs sit (at
+the edge of collapse), that is wide where collapse is erratic and narrow where it is regular.
+A deep ensemble of K members gives a predictive standard deviation for each output.
 """
 
 from __future__ import annotations
@@ -15,10 +21,12 @@ import lightning as L
 import torch
 from torch import nn
 
-__all__ = ["INPUTS", "SCALARS", "Surrogate", "SurrogateModule", "Prediction"]
+__all__ = ["INPUTS", "SCALARS", "CAPACITY_INPUTS", "Surrogate", "SurrogateModule", "Prediction"]
 
 INPUTS = ("a", "h", "F", "a1", "a2", "e2")
 SCALARS = ("quality", "overshot_logit", "max_stress", "contact_force")  # the quality head, in order
+CAPACITY_INPUTS = ("a", "h", "a1", "a2", "e2")  # the design and the object: not the target force
+_CAPACITY_COLUMNS = [INPUTS.index(k) for k in CAPACITY_INPUTS]
 
 
 def _mlp(n_in: int, width: int, depth: int, n_out: int) -> nn.Sequential:
@@ -63,7 +71,7 @@ class FlankField(nn.Module):
 
 
 class Member(nn.Module):
-    """One ensemble member: a deformation head and a quality head on the same inputs."""
+    """One ensemble member: a deformation head, a quality head and a capacity head."""
 
     def __init__(self, kind: str, width: int, depth: int, n_stations: int, n_frequencies: int) -> None:
         super().__init__()
@@ -74,9 +82,10 @@ class Member(nn.Module):
         else:
             raise ValueError(f"model.kind = {kind!r}: must be mlp or neural_field")
         self.scalars = _mlp(len(INPUTS), width, depth, len(SCALARS))
+        self.capacity = _mlp(len(CAPACITY_INPUTS), width, depth, 2)  # mean and raw spread of the log
 
-    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        return self.flank(x), self.scalars(x)
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        return self.flank(x), self.scalars(x), self.capacity(x[:, _CAPACITY_COLUMNS])
 
 
 @dataclass
@@ -84,7 +93,9 @@ class Prediction:
     """Ensemble mean and standard deviation, in physical units.
 
     flank: (B, S, 2) mm, finger frame; quality: (B,) w_G if feasible; feasible: (B,) probability
-    of not over-shooting; max_stress: (B,) MPa; contact_force: (B,) N; *_std alike.
+    that the target force is reachable, P(F < capacity); max_stress: (B,) MPa; contact_force: (B,)
+    N; capacity: (B,) N, the median largest closing force on the object (its std is relative:
+    of the log, the members' own spread and their disagreement); overshot: (B,) probability of over-shooting from the over-shot logit; *_std alike.
     """
 
     flank: torch.Tensor
@@ -97,6 +108,9 @@ class Prediction:
     max_stress_std: torch.Tensor
     contact_force: torch.Tensor
     contact_force_std: torch.Tensor
+    capacity: torch.Tensor
+    capacity_std: torch.Tensor
+    overshot: torch.Tensor
 
 
 class Surrogate(nn.Module):
@@ -123,9 +137,16 @@ class Surrogate(nn.Module):
         for name, size in (("x_mean", len(INPUTS)), ("x_std", len(INPUTS)), ("d_mean", 2), ("d_std", 2),
                            ("s_mean", len(SCALARS)), ("s_std", len(SCALARS))):
             self.register_buffer(name, torch.zeros(size) if "mean" in name else torch.ones(size))
+        self.register_buffer("c_mean", torch.zeros(1))  # scaler of the log capacity
+        self.register_buffer("c_std", torch.ones(1))
+        # A factor on the predicted spread of the log capacity, calibrated on validation objects
+        # after training (`calibrate_capacity`).
+        self.register_buffer("capacity_scale", torch.ones(1))
 
-    def fit_scalers(self, x: torch.Tensor, disp: torch.Tensor, scalars: torch.Tensor, masks: torch.Tensor) -> None:
-        """Set the scalers from training data: x (N, 6), disp (N, S, 2), scalars (N, 4) with masks (N, 4)."""
+    def fit_scalers(self, x: torch.Tensor, disp: torch.Tensor, scalars: torch.Tensor, masks: torch.Tensor,
+                    capacity: torch.Tensor | None = None) -> None:
+        """Set the scalers from training data: x (N, 6), disp (N, S, 2), scalars (N, 4) with masks
+        (N, 4), capacity (N, 2) (log N bound, exact flag)."""
         self.x_mean.copy_(x.mean(0))
         self.x_std.copy_(x.std(0).clamp_min(1e-8))
         ok = masks[:, 2] > 0  # rows whose flank is valid (the force was reached)
@@ -137,46 +158,111 @@ class Surrogate(nn.Module):
             v = scalars[masks[:, j] > 0, j]
             if len(v) > 1:
                 self.s_mean[j], self.s_std[j] = v.mean(), v.std().clamp_min(1e-8)
+        if capacity is not None:
+            c = capacity[masks[:, 1] > 0, 0]
+            if len(c) > 1:
+                self.c_mean[0], self.c_std[0] = c.mean(), c.std().clamp_min(1e-8)
 
-    def normalised(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Member outputs in normalised units: (K, B, S, 2) displacements and (K, B, 4) scalars."""
+    def normalised(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Member outputs in normalised units: (K, B, S, 2) displacements, (K, B, 4) scalars and
+        (K, B, 2) log capacities (mean, raw spread: see `capacity_spread`)."""
         z = (x - self.x_mean) / self.x_std
         outs = [m(z) for m in self.members]
-        return torch.stack([o[0] for o in outs]), torch.stack([o[1] for o in outs])
+        return tuple(torch.stack([o[i] for o in outs]) for i in range(3))  # type: ignore[return-value]
 
-    def members_physical(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Per-member outputs in physical units: flank (K, B, S, 2) mm and scalars (K, B, 4)."""
-        d, s = self.normalised(x)
+    def members_physical(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
+        """Per-member outputs in physical units: flank (K, B, S, 2) mm, scalars (K, B, 4) and the
+        log capacity's mean and spread ((K, B), (K, B); log N)."""
+        d, s, c = self.normalised(x)
         flank = self.straight + d * self.d_std + self.d_mean
-        return flank, s * self.s_std + self.s_mean
+        return flank, s * self.s_std + self.s_mean, self._capacity_physical(c)
+
+    @staticmethod
+    def capacity_spread(raw: torch.Tensor) -> torch.Tensor:
+        """The spread of the log capacity in normalised units from the head's raw output (> 0)."""
+        return nn.functional.softplus(raw) + 1e-3
+
+    def _capacity_physical(self, c: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return c[..., 0] * self.c_std + self.c_mean, self.capacity_spread(c[..., 1]) * self.c_std
 
     def quality_head(self, x: torch.Tensor) -> torch.Tensor:
-        """Per-member quality-head outputs in physical units, (K, B, 4): the cheap part for search.
+        """Per-member quality-head outputs in physical units, (K, B, 4): the cheap part for search."""
+        z = (x - self.x_mean) / self.x_std
+        return self._head("scalars", z) * self.s_std + self.s_mean
+
+    def log_capacity(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Per-member log capacity, mean and spread ((K, B), (K, B); log N), for raw inputs x (B, 6)
+        (F is not used)."""
+        z = (x - self.x_mean) / self.x_std
+        return self._capacity_physical(self._head("capacity", z[:, _CAPACITY_COLUMNS]))
+
+    def search_heads(self, x: torch.Tensor) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
+        """`quality_head(x)` and `log_capacity(x)` at once, what a design search evaluates.
+
+        In eval mode both heads of all K members run as one chain of 2K batched matmuls (the
+        capacity head's weights padded: a zero row for F in, zero columns out), half the calls.
+        """
+        if self.training:
+            return self.quality_head(x), self.log_capacity(x)
+        K = len(self.members)
+        h = ((x - self.x_mean) / self.x_std).expand(2 * K, *x.shape)
+        layers = self._stacked_search()
+        for i, (w, b) in enumerate(layers):
+            h = torch.baddbmm(b, h, w)
+            if i < len(layers) - 1:
+                h = nn.functional.silu(h)
+        return h[:K] * self.s_std + self.s_mean, self._capacity_physical(h[K:, :, :2])
+
+    def feasibility(self, log_capacity: tuple[torch.Tensor, torch.Tensor], force: torch.Tensor) -> torch.Tensor:
+        """Each member's P(force < capacity), shape (K, ...) of the log capacity's (mean, spread);
+        force N broadcasts. Each member's capacity is log-normal; the calibrated `capacity_scale`
+        widens (or narrows) the spreads as validation objects asked."""
+        mean, spread = log_capacity
+        z = (mean - torch.log(force)) / (self.capacity_scale * spread)
+        return 0.5 * (1.0 + torch.erf(z / math.sqrt(2.0)))
+
+    def _head(self, name: str, z: torch.Tensor) -> torch.Tensor:
+        """One MLP head of every member on normalised inputs z (B, n): (K, B, n_out).
 
         In eval mode the K members run as one batched matmul per layer (their weights stacked
         once), which is what makes a design search take milliseconds rather than tens of them.
         """
-        z = (x - self.x_mean) / self.x_std
         if self.training:
-            out = torch.stack([m.scalars(z) for m in self.members])
-        else:
-            layers = self._stacked_scalars()
-            h = z.expand(len(self.members), *z.shape)
-            for i, (w, b) in enumerate(layers):
-                h = torch.baddbmm(b, h, w)
-                if i < len(layers) - 1:
-                    h = nn.functional.silu(h)
-            out = h
-        return out * self.s_std + self.s_mean
+            return torch.stack([getattr(m, name)(z) for m in self.members])
+        layers = self._stacked(name)
+        h = z.expand(len(self.members), *z.shape)
+        for i, (w, b) in enumerate(layers):
+            h = torch.baddbmm(b, h, w)
+            if i < len(layers) - 1:
+                h = nn.functional.silu(h)
+        return h
 
-    def _stacked_scalars(self) -> list[tuple[torch.Tensor, torch.Tensor]]:
-        if getattr(self, "_stack_cache", None) is None:
-            linears = [[mod for mod in m.scalars if isinstance(mod, nn.Linear)] for m in self.members]
-            self._stack_cache = [
+    def _stacked(self, name: str) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        cache = getattr(self, "_stack_cache", None)
+        if cache is None:
+            cache = self._stack_cache = {}
+        if name not in cache:
+            linears = [[mod for mod in getattr(m, name) if isinstance(mod, nn.Linear)] for m in self.members]
+            cache[name] = [
                 (torch.stack([ls[i].weight.detach().T for ls in linears]), torch.stack([ls[i].bias.detach()[None, :] for ls in linears]))
                 for i in range(len(linears[0]))
             ]
-        return self._stack_cache
+        return cache[name]
+
+    def _stacked_search(self) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        cache = getattr(self, "_stack_cache", None)
+        if cache is None or "search" not in cache:
+            quality, capacity = self._stacked("scalars"), self._stacked("capacity")
+            (w0, b0), (wn, bn) = capacity[0], capacity[-1]
+            full = w0.new_zeros(w0.shape[0], len(INPUTS), w0.shape[2])  # all inputs; F with weight 0
+            full[:, _CAPACITY_COLUMNS] = w0
+            w0 = full
+            pad = len(SCALARS) - wn.shape[2]
+            wn = torch.cat([wn, wn.new_zeros(wn.shape[0], wn.shape[1], pad)], dim=2)
+            bn = torch.cat([bn, bn.new_zeros(bn.shape[0], 1, pad)], dim=2)
+            capacity = [(w0, b0), *capacity[1:-1], (wn, bn)]
+            self._stack_cache["search"] = [(torch.cat([wq, wc]), torch.cat([bq, bc])) for (wq, bq), (wc, bc) in zip(quality, capacity)]
+        return self._stack_cache["search"]
 
     def train(self, mode: bool = True) -> "Surrogate":
         self._stack_cache = None  # the weights may change: restack on the next eval call
@@ -188,8 +274,8 @@ class Surrogate(nn.Module):
 
     def forward(self, x: torch.Tensor) -> Prediction:
         """Ensemble prediction for raw inputs x (B, 6) in the units of INPUTS; differentiable in x."""
-        flank, s = self.members_physical(x)
-        p = torch.sigmoid(-s[..., 1])  # probability of *not* over-shooting, per member
+        flank, s, c = self.members_physical(x)
+        p = self.feasibility(c, x[:, INPUTS.index("F")])  # per member
 
         def ms(t: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
             return t.mean(0), (t.std(0, unbiased=False) if t.shape[0] > 1 else torch.zeros_like(t[0]))
@@ -199,15 +285,45 @@ class Surrogate(nn.Module):
         pf, pf_s = ms(p)
         st, st_s = ms(s[..., 2])
         cf, cf_s = ms(s[..., 3])
-        return Prediction(fl, fl_s, q, q_s, pf, pf_s, st, st_s, cf, cf_s)
+        cap, cap_between = ms(c[0])
+        cap_s = torch.sqrt(cap_between**2 + ((self.capacity_scale * c[1]) ** 2).mean(0))
+        overshot = torch.sigmoid(s[..., 1]).mean(0)
+        return Prediction(fl, fl_s, q, q_s, pf, pf_s, st, st_s, cf, cf_s, torch.exp(cap), cap_s, overshot)
+
+    @torch.no_grad()
+    def calibrate_capacity(self, x: torch.Tensor, capacity: torch.Tensor, valid: torch.Tensor) -> float:
+        """Set `capacity_scale` from held-out rows whose capacity the FE measured exactly.
+
+        x (N, 6); capacity (N, 2) (log N, exact flag); valid (N,) not failed. The scale makes the
+        errors of the ensemble mean, over their predicted spread (the members' own spreads, scaled,
+        and their disagreement), have unit mean square. Returns the scale.
+        """
+        exact = (capacity[:, 1] > 0) & (valid > 0)
+        if int(exact.sum()) < 5:
+            return float(self.capacity_scale)
+        was = self.training
+        self.eval()
+        mean, spread = self.log_capacity(x[exact])
+        self.train(was)
+        r2 = (mean.mean(0) - capacity[exact, 0]) ** 2
+        between = mean.var(0, unbiased=False) if mean.shape[0] > 1 else torch.zeros_like(r2)
+        own = (spread**2).mean(0)
+        lo, hi = 0.05, 20.0  # mean(r2 / (between + s^2 own)) falls as s grows: bisect for 1
+        for _ in range(60):
+            mid = math.sqrt(lo * hi)
+            lo, hi = (mid, hi) if float((r2 / (between + mid**2 * own)).mean()) > 1.0 else (lo, mid)
+        scale = math.sqrt(lo * hi)
+        self.capacity_scale.fill_(scale)
+        return scale
 
 
 class SurrogateModule(L.LightningModule):
     """Training of a Surrogate: masked losses on both heads, summed over the ensemble members.
 
-    Batches: (x (B, 6), disp (B, S, 2) mm, scalars (B, 4), masks (B, 4)); the masks say which
-    targets a row has (w_G only for feasible grasps, the flank and stress only where the force was
-    reached, nothing for failed cases).
+    Batches: (x (B, 6), disp (B, S, 2) mm, scalars (B, 4), masks (B, 4), capacity (B, 2)); the
+    masks say which targets a row has (w_G only for feasible grasps, the flank and stress only
+    where the force was reached, nothing for failed cases); capacity holds the log capacity (log N)
+    and whether it is exact (1) or a lower bound (0).
     """
 
     def __init__(self, model: dict, optim: dict, loss_weights: dict) -> None:
@@ -217,8 +333,8 @@ class SurrogateModule(L.LightningModule):
 
     def losses(self, batch: tuple[torch.Tensor, ...]) -> dict[str, torch.Tensor]:
         """Each head's masked loss, averaged over the members, and their weighted `total`."""
-        x, disp, scalars, masks = batch
-        d_pred, s_pred = self.net.normalised(x)  # (K, B, S, 2), (K, B, 4)
+        x, disp, scalars, masks, capacity = batch
+        d_pred, s_pred, c_pred = self.net.normalised(x)  # (K, B, S, 2), (K, B, 4), (K, B)
         d_true = (disp - self.net.d_mean) / self.net.d_std
         s_true = (scalars - self.net.s_mean) / self.net.s_std
         m_flank = masks[:, 2]
@@ -232,6 +348,13 @@ class SurrogateModule(L.LightningModule):
             else:
                 per = (s_pred[..., j] - s_true[:, j]) ** 2
             losses[name] = ((per * m).sum(1) / m.sum().clamp_min(1)).mean()
+        # Capacity, a censored (Tobit) likelihood: the density where the FE met a limit point or
+        # the stroke limit, P(capacity > bound) where it only reached the target or probe force.
+        spread = self.net.capacity_spread(c_pred[..., 1])
+        z = (c_pred[..., 0] - (capacity[:, 0] - self.net.c_mean) / self.net.c_std) / spread
+        per = torch.where(capacity[:, 1] > 0, 0.5 * z**2 + torch.log(spread), -torch.special.log_ndtr(z))
+        m = masks[:, 1]
+        losses["capacity"] = ((per * m).sum(1) / m.sum().clamp_min(1)).mean()
         w = self.hparams.loss_weights
         losses["total"] = sum(w.get(k, 1.0) * v for k, v in losses.items())
         return losses

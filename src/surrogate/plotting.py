@@ -72,16 +72,19 @@ def plot_grasp(result: GraspResult, obj: Superquadric, path: str | Path, *, titl
 
 
 def parity_plots(pred: dict, true: tuple, path: str | Path) -> Path:
-    """Predicted against FE values on the test rows: w_G, max stress, closing force, flank."""
-    x, disp, scalars, masks = (t.numpy() for t in true)
+    """Predicted against FE values on the test rows: w_G, max stress, closing force, capacity
+    (where the FE measured it: the force was out of reach), flank."""
+    x, disp, scalars, masks, capacity = (t.numpy() for t in true)
     mf, mq, mv = masks[:, 2] > 0, masks[:, 0] > 0, masks[:, 1] > 0
+    exact = mv & (capacity[:, 1] > 0)
     panels = [
         ("w_G (feasible)", scalars[mq, 0], pred["quality"][mq]),
         ("max stress (MPa)", scalars[mf, 2], pred["max_stress"][mf]),
         ("closing force reached (N)", scalars[mv, 3], pred["contact_force"][mv]),
+        ("force capacity (N)", np.exp(capacity[exact, 0]), pred["capacity"][exact]),
         ("flank displacement (mm)", disp[mf].ravel(), pred["disp"][mf].ravel()),
     ]
-    fig, axes = plt.subplots(1, 4, figsize=(16, 4))
+    fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 4))
     for ax, (label, t, p) in zip(axes, panels):
         ax.plot(t, p, ".", ms=2, alpha=0.5)
         lo, hi = (float(np.min(t)), float(np.max(t))) if len(t) else (0.0, 1.0)
@@ -95,7 +98,7 @@ def parity_plots(pred: dict, true: tuple, path: str | Path) -> Path:
 
 def flank_examples(pred: dict, true: tuple, straight: np.ndarray, path: str | Path, n: int = 6) -> Path:
     """Predicted and FE deformed flanks of n test cases (finger frame)."""
-    x, disp, scalars, masks = (t.numpy() for t in true)
+    x, disp, _, masks, _ = (t.numpy() for t in true)
     rows = np.flatnonzero(masks[:, 2] > 0)
     rows = rows[np.linspace(0, len(rows) - 1, min(n, len(rows))).astype(int)] if len(rows) else rows
     fig, axes = plt.subplots(1, max(len(rows), 1), figsize=(2.6 * max(len(rows), 1), 4.5), squeeze=False)

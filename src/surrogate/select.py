@@ -40,8 +40,9 @@ class DesignChoice:
     """The chosen design and what the surrogate predicts for it.
 
     a, h: mm; quality, quality_std: w_G (mean, std over the ensemble; the aggregate over a set of
-    objects); feasible_prob: P(not over-shot), as mean - risk * std over the ensemble, the
-    smallest over the print-tolerance stencil (and over a set); flank: (64, 2) mm, or
+    objects); feasible_prob: P(F < capacity), the force within the finger's reach, as mean -
+    risk * std over the ensemble, the smallest over a set (and over the print-tolerance stencil
+    when one is given); flank: (64, 2) mm, or
     (n_objects, 64, 2) for a set; max_stress MPa; contact_force N; alternatives: the top k designs;
     in_distribution with `reasons` when not; with verify=True, `fe` (FE results of the top k) and
     `fe_choice` (the best of them by FE).
@@ -150,9 +151,11 @@ def _inputs(a: torch.Tensor, h: torch.Tensor, objects: list[tuple[str, Superquad
 def _objective(net: Surrogate, a: torch.Tensor, h: torch.Tensor, objects, forces, risk: float, min_feasible: float,
                aggregate: str) -> dict[str, torch.Tensor]:
     x = _inputs(a, h, objects, forces)  # (n_obj, B, 6)
-    s = net.quality_head(x.reshape(-1, 6)).reshape(-1, x.shape[0], x.shape[1], 4)  # (K, n_obj, B, 4)
-    q = s[..., 0]
-    pk = torch.sigmoid(-s[..., 1])  # (K, n_obj, B): each member's P(not over-shot)
+    flat = x.reshape(-1, 6)
+    scalars, (mean, spread) = net.search_heads(flat)
+    q = scalars[..., 0].reshape(-1, x.shape[0], x.shape[1])  # (K, n_obj, B) w_G
+    # (K, n_obj, B): each member's P(F < capacity), the target force within reach
+    pk = net.feasibility((mean.reshape(q.shape), spread.reshape(q.shape)), x[..., 2])
     spread = (lambda t: t.std(0, unbiased=False) if t.shape[0] > 1 else torch.zeros_like(t[0]))
     # Risk applies to feasibility too: the best designs sit at the edge of collapse, where a
     # confident-looking mean hides members that disagree.
@@ -197,8 +200,8 @@ def predict_design(
     aggregate: str = "min",
     resolution: float = RESOLUTION,
     grid: int = 15,
-    refine_steps: int = 8,
-    tolerance: tuple[float, float] = (0.05, 0.5),
+    refine_steps: int = 4,
+    tolerance: tuple[float, float] = (0.0, 0.0),
 ) -> DesignChoice:
     """The fin-ray design (a, h) to print for an object (or a set of objects) and a grasp force.
 
@@ -211,14 +214,15 @@ def predict_design(
         model: models/tpu95a when None, a model folder or file, or an MLflow model URI.
         design_space: {"a": [lo, hi], "h": [lo, hi]} mm; the model's training ranges when None.
         risk: weight of the ensemble std in the objective mean - risk * std (0 = risk neutral).
-        min_feasible: smallest acceptable probability of not over-shooting.
+        min_feasible: smallest acceptable probability that F is within reach (not over-shot).
         verify: also run the FE on the top-k designs and report the FE-verified choice.
         top_k: number of alternatives.
         resolution: printable resolution of a and h, mm.
         grid: grid points per axis of the first, batched search.
         refine_steps: gradient steps from the best grid points.
-        tolerance: (da, dh) mm, the print tolerance: a design counts as feasible only if the
-            designs at a +- da and h +- dh are too (the optimum hugs the collapse edge).
+        tolerance: (da, dh) mm, a print tolerance to hedge against: a design counts as feasible
+            only if the designs at a +- da and h +- dh are too (the optimum hugs the collapse
+            edge; the FE optimum it is measured against assumes an exact print, so 0 by default).
     Returns:
         DesignChoice. A query outside the training ranges warns and sets in_distribution=False.
     """
@@ -231,6 +235,12 @@ def predict_design(
             raise ValueError(f"{name} = {value!r}: must be {allowed}")
     if not (isinstance(top_k, int) and top_k >= 1):
         raise ValueError(f"top_k = {top_k!r}: must be an integer >= 1")
+    try:
+        ta, th = (float(v) for v in tolerance)
+    except (TypeError, ValueError):
+        raise ValueError(f"tolerance = {tolerance!r}: expected (da, dh) in mm") from None
+    if not (math.isfinite(ta) and math.isfinite(th) and ta >= 0 and th >= 0):
+        raise ValueError(f"tolerance = {tolerance!r}: da and dh must be finite and >= 0 mm")
     objects = resolve_objects(object_params)
     forces = _forces(force, len(objects))
     net, meta = load_selector_model(None if model is None else str(model))
@@ -265,21 +275,22 @@ def predict_design(
             f = torch.ceil(v / resolution - 1e-9) if up else torch.floor(v / resolution + 1e-9)
             return torch.clamp(f * resolution, math.ceil(lo / resolution - 1e-9) * resolution, math.floor(hi / resolution + 1e-9) * resolution)
 
-        ca = torch.cat([snap(a_ref, a_lo, a_hi, up) for up in (False, True) for _ in (0, 1)] + [snap(ga, a_lo, a_hi, False)])
-        ch = torch.cat([snap(h_ref, h_lo, h_hi, up) for _ in (0, 1) for up in (False, True)] + [snap(gh, h_lo, h_hi, False)])
+        best_grid = torch.topk(res["objective"], k=min(max(24, top_k), len(ga))).indices
+        ca = torch.cat([snap(a_ref, a_lo, a_hi, up) for up in (False, True) for _ in (0, 1)] + [snap(ga[best_grid], a_lo, a_hi, False)])
+        ch = torch.cat([snap(h_ref, h_lo, h_hi, up) for _ in (0, 1) for up in (False, True)] + [snap(gh[best_grid], h_lo, h_hi, False)])
         cand = torch.unique(torch.round(torch.stack([ca, ch], 1) / resolution).to(torch.int64), dim=0).to(torch.float32) * resolution
         r = _objective(net, cand[:, 0], cand[:, 1], objects, forces, risk, min_feasible, aggregate)
         keep = torch.topk(r["objective"], k=min(24, len(cand))).indices  # the contenders
         cand = cand[keep]
         r = {k: v[keep] for k, v in r.items()}
-        # A printed finger is only as good as its neighbours within the print tolerance: the best
-        # designs sit at the edge of collapse, so feasibility must hold across that stencil.
-        ta, th = tolerance
-        stencil = torch.tensor([[0.0, 0.0], [-ta, 0.0], [ta, 0.0], [0.0, -th], [0.0, th]])
-        pts = (cand[None, :, :] + stencil[:, None, :]).reshape(-1, 2)
-        sp = _objective(net, pts[:, 0], pts[:, 1], objects, forces, risk, min_feasible, aggregate)["feasible"]
-        r["feasible"] = sp.reshape(len(stencil), -1).min(0).values
-        r["objective"] = r["score"] - 10.0 * torch.relu(min_feasible - r["feasible"])
+        if ta > 0 or th > 0:
+            # A printed finger is only as good as its neighbours within the print tolerance: the
+            # best designs sit at the edge of collapse, so feasibility must hold across them.
+            stencil = torch.tensor([[0.0, 0.0], [-ta, 0.0], [ta, 0.0], [0.0, -th], [0.0, th]])
+            pts = (cand[None, :, :] + stencil[:, None, :]).reshape(-1, 2)
+            sp = _objective(net, pts[:, 0], pts[:, 1], objects, forces, risk, min_feasible, aggregate)["feasible"]
+            r["feasible"] = sp.reshape(len(stencil), -1).min(0).values
+            r["objective"] = r["score"] - 10.0 * torch.relu(min_feasible - r["feasible"])
         order = torch.argsort(r["objective"], descending=True)
         best = int(order[0])
         table = pd.DataFrame({

@@ -116,6 +116,9 @@ class GraspResult:
         raw_winding: w of one finger around the object centre, kept beside a zeroed quality.
         max_penetration: deepest penetration of the object into the flank surface, mm.
         iterations: Newton iterations; wall_time: seconds.
+        capacity: the largest closing force the finger brings to bear on this object, N, when
+            capacity_exact (a limit point or the stroke limit was met); else a lower bound (the
+            target force, or the probe force when one was given and reached).
     """
 
     status: str
@@ -133,6 +136,8 @@ class GraspResult:
     iterations: int
     wall_time: float
     state: GraspState | None = None
+    capacity: float = float("nan")
+    capacity_exact: bool = False
 
 
 def resample_polyline(points: np.ndarray, n: int) -> np.ndarray:
@@ -157,6 +162,7 @@ def simulate_grasp(
     material: Material = TPU95A,
     geometry: FingerGeometry | None = None,
     keep_state: bool = False,
+    probe_force: float | None = None,
     **options: object,
 ) -> GraspResult:
     """Press one fin-ray finger against a rigid superquadric with closing force F and score it.
@@ -168,6 +174,8 @@ def simulate_grasp(
         material: the finger's material.
         geometry: finger dimensions; DESIGN.md's defaults when None.
         keep_state: attach the full deformed state (GraspState) for plotting.
+        probe_force: N; when above `force`, keep closing past F up to it to measure the
+            finger's capacity on this object (the grasp is still scored at F).
         **options: fields of GraspOptions (gap, grasp_height, safety_factor, ...).
     Returns:
         GraspResult. A case that does not converge returns status "failed" with its reason;
@@ -179,6 +187,8 @@ def simulate_grasp(
     if not isinstance(obj, Superquadric):
         raise ValueError(f"obj = {obj!r}: expected a Superquadric(a1, a2, e2)")
     force = _check_force(force)
+    if probe_force is not None:
+        _check_force(probe_force)
     unknown = set(options) - set(GraspOptions.__dataclass_fields__)
     if unknown:
         raise ValueError(f"unknown options {sorted(unknown)}: allowed are {sorted(GraspOptions.__dataclass_fields__)}")
@@ -199,7 +209,8 @@ def simulate_grasp(
         for _ in range(4):
             contact = RigidContact.on_flank(frame, obj, centre, penalty, opts.smoothing * g.t, spacing)
             result = press(
-                st, contact, force, steps=opts.steps, max_delta=max_delta, options=newton, path_smoothing=opts.path_smoothing
+                st, contact, force, steps=opts.steps, max_delta=max_delta, options=newton, path_smoothing=opts.path_smoothing,
+                probe=probe_force,
             )
             penetration = max(0.0, -float(np.min(result.contact.gap)))
             if result.status != "ok" or penetration <= opts.max_penetration * g.t:
@@ -271,6 +282,8 @@ def _score(
         iterations=result.iterations,
         wall_time=time.perf_counter() - start,
         state=state,
+        capacity=result.capacity,
+        capacity_exact=result.capacity_exact,
     )
 
 

@@ -26,7 +26,7 @@ log = logging.getLogger(__name__)
 
 __all__ = ["run", "to_tensors", "split", "save_model", "load_model", "ModelFileError", "CHECKPOINT_FORMAT"]
 
-CHECKPOINT_FORMAT = "finray-surrogate/1"  # bump when the tensors or inputs change meaning
+CHECKPOINT_FORMAT = "finray-surrogate/2"  # bump when the tensors or inputs change meaning
 
 
 class ModelFileError(ValueError):
@@ -35,12 +35,14 @@ class ModelFileError(ValueError):
 
 # ---- data -----------------------------------------------------------------------------------
 def to_tensors(df: pd.DataFrame, finger_length: float) -> tuple[torch.Tensor, ...]:
-    """(x (N, 6), disp (N, S, 2) mm, scalars (N, 4), masks (N, 4)) from a loaded dataset.
+    """(x (N, 6), disp (N, S, 2) mm, scalars (N, 4), masks (N, 4), capacity (N, 2)) from a dataset.
 
     disp is the flank minus the straight flank (0, s L). Targets exist where they mean something:
     w_G for feasible grasps, the flank and stress where the force was reached (an over-shot case
     that collapsed stops short of it), the over-shot label and the force reached wherever the FE
-    did not fail.
+    did not fail. capacity: the log of the largest closing force on the object (log N) and 1
+    where the FE measured it (a limit point or the stroke limit on the way to F or to the probe
+    force past it), 0 where it is a lower bound (the highest force reached).
     """
     x = torch.tensor(df[list(INPUTS)].to_numpy(float), dtype=torch.float32)
     flank = np.stack(df["flank"].to_numpy()) if len(df) else np.zeros((0, 64, 2))
@@ -53,8 +55,11 @@ def to_tensors(df: pd.DataFrame, finger_length: float) -> tuple[torch.Tensor, ..
     overshot = (status == "overshot").astype(float)
     scalars = np.column_stack([df["quality"], overshot, df["max_stress"], df["contact_force"]]).astype(float)
     masks = np.column_stack([status == "ok", valid, reached, valid]).astype(float)
+    exact = valid & df["capacity_exact"].to_numpy(bool)
+    bound = np.nan_to_num(df["capacity"].to_numpy(float), nan=1.0)
+    capacity = np.column_stack([np.log(np.clip(bound, 1e-6, None)), exact]).astype(float)
     return (x, torch.tensor(disp, dtype=torch.float32), torch.tensor(np.nan_to_num(scalars), dtype=torch.float32),
-            torch.tensor(masks, dtype=torch.float32))
+            torch.tensor(masks, dtype=torch.float32), torch.tensor(capacity, dtype=torch.float32))
 
 
 def _cells(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, bins: list[int]) -> np.ndarray:
@@ -158,9 +163,11 @@ def metrics(pred: dict[str, np.ndarray], true: tuple[torch.Tensor, ...], finger_
     flank_rmse_mm: RMSE over stations and both coordinates where the flank is defined;
     flank_rmse_rel: that over the mean max deflection of the same rows; quality_mae: mean |error|
     of w_G over feasible rows (an over-shot grasp scores 0 by definition: feasible_acc measures
-    that part); feasible_acc: accuracy of P(feasible) > 0.5 where the FE did not fail.
+    that part); feasible_acc: accuracy of P(feasible) > 0.5 where the FE did not fail;
+    feasible_brier: the mean squared error of that probability; capacity_rmse_rel: RMSE of the
+    log capacity (a relative error) where the FE measured it.
     """
-    x, disp, scalars, masks = (t.numpy() for t in true)
+    x, disp, scalars, masks, capacity = (t.numpy() for t in true)
     m_flank, m_q, m_valid = masks[:, 2] > 0, masks[:, 0] > 0, masks[:, 1] > 0
     err = pred["disp"][m_flank] - disp[m_flank]
     rmse = float(np.sqrt(np.mean(err**2))) if m_flank.any() else float("nan")
@@ -171,10 +178,14 @@ def metrics(pred: dict[str, np.ndarray], true: tuple[torch.Tensor, ...], finger_
         "flank_rmse_rel": rmse / d,
         "quality_mae": float(np.mean(np.abs(pred["quality"][m_q] - scalars[m_q, 0]))),
         "feasible_acc": float(np.mean((pred["feasible"][m_valid] > 0.5) == feasible_true[m_valid])),
+        "feasible_brier": float(np.mean((pred["feasible"][m_valid] - feasible_true[m_valid]) ** 2)),
         "max_stress_mae_mpa": float(np.mean(np.abs(pred["max_stress"][m_flank] - scalars[m_flank, 2]))),
         "contact_force_mae_n": float(np.mean(np.abs(pred["contact_force"][m_valid] - scalars[m_valid, 3]))),
         "n": int(len(x)),
     }
+    exact = (capacity[:, 1] > 0) & m_valid
+    if "capacity" in pred and exact.any():
+        out["capacity_rmse_rel"] = float(np.sqrt(np.mean((np.log(pred["capacity"][exact]) - capacity[exact, 0]) ** 2)))
     return out
 
 
@@ -183,7 +194,7 @@ def predict_surrogate(net: Surrogate, x: torch.Tensor, batch: int = 4096) -> dic
     with torch.no_grad():
         for i in range(0, len(x), batch):
             outs.append(net(x[i : i + batch]))
-    cat = {k: torch.cat([getattr(o, k) for o in outs]).numpy() for k in ("flank", "quality", "feasible", "max_stress", "contact_force")}
+    cat = {k: torch.cat([getattr(o, k) for o in outs]).numpy() for k in ("flank", "quality", "feasible", "max_stress", "contact_force", "capacity")}
     cat["disp"] = cat.pop("flank") - net.straight.numpy()
     return cat
 
@@ -195,7 +206,8 @@ def predict_frame(net: Surrogate, frame: pd.DataFrame) -> pd.DataFrame:
     with torch.no_grad():
         p = net(x)
     out = {k: getattr(p, k).numpy().astype(float) for k in ("quality", "quality_std", "feasible", "feasible_std",
-                                                             "max_stress", "max_stress_std", "contact_force", "contact_force_std")}
+                                                             "max_stress", "max_stress_std", "contact_force", "contact_force_std",
+                                                             "capacity", "capacity_std")}
     flank = p.flank.numpy().astype(float)
     for i in range(flank.shape[1]):
         out[f"flank_x_{i:02d}"] = flank[:, i, 0]
@@ -213,7 +225,7 @@ def fit_baselines(train: tuple[torch.Tensor, ...], cfg: dict, seed: int) -> dict
     from sklearn.neighbors import KNeighborsClassifier, KNeighborsRegressor
     from sklearn.preprocessing import StandardScaler
 
-    x, disp, scalars, masks = (t.numpy().astype(float) for t in train)
+    x, disp, scalars, masks, _ = (t.numpy().astype(float) for t in train)
     scaler = StandardScaler().fit(x)
     z = scaler.transform(x)
     mf, mq, mv = masks[:, 2] > 0, masks[:, 0] > 0, masks[:, 1] > 0
@@ -309,7 +321,7 @@ def run(cfg: dict) -> dict[str, float]:
 
     model_cfg = dict(cfg["model"]) | {"n_stations": int(tensors[1].shape[1]), "finger_length": finger_length}
     module = SurrogateModule(model_cfg, dict(t_cfg["optim"]), dict(t_cfg["loss_weights"]))
-    module.net.fit_scalers(subset["train"][0], subset["train"][1], subset["train"][2], subset["train"][3])
+    module.net.fit_scalers(*subset["train"])
     loaders = {k: DataLoader(TensorDataset(*subset[k]), batch_size=d_cfg["batch_size"], shuffle=(k == "train"),
                              generator=torch.Generator().manual_seed(t_cfg["seed"]) if k == "train" else None)
                for k in ("train", "val")}
@@ -328,8 +340,11 @@ def run(cfg: dict) -> dict[str, float]:
         best = torch.load(checkpoint.best_model_path, map_location="cpu", weights_only=True)["state_dict"]
         module.load_state_dict(best)
     net = module.net.eval()
+    val_x, *_, val_masks, val_capacity = subset["val"]
+    scale = net.calibrate_capacity(val_x, val_capacity, val_masks[:, 1])
+    log.info("capacity spread calibrated on validation objects: x %.3f", scale)
+    results: dict[str, float] = {"capacity_scale": scale}
 
-    results: dict[str, float] = {}
     pred = predict_surrogate(net, subset["test"][0])
     results.update({f"test/{k}": v for k, v in metrics(pred, subset["test"], finger_length).items()})
     if len(parts["test_designs"]):

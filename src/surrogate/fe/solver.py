@@ -80,6 +80,10 @@ class PressResult:
         iterations: Newton iterations in total.
         force_reached: closing force at the last converged state, N.
         history: [(delta mm, force N)] at converged increments.
+        capacity: the largest closing force the finger brings to bear on the object, N: the
+            force at the limit point or at the stroke limit when one was met (capacity_exact),
+            else a lower bound: the highest force reached (the target, or the probe force).
+        capacity_exact: whether capacity was measured rather than bounded.
     """
 
     status: str
@@ -92,6 +96,8 @@ class PressResult:
     iterations: int
     force_reached: float
     history: list[tuple[float, float]] = field(default_factory=list)
+    capacity: float = math.nan
+    capacity_exact: bool = False
 
 
 class Structure:
@@ -378,6 +384,7 @@ def press(
     options: NewtonOptions | None = None,
     path_smoothing: float = 3.0,
     path_tol: float = 1e-5,
+    probe: float | None = None,
 ) -> PressResult:
     """Close the base along +x until the closing force on the object equals `force`.
 
@@ -397,6 +404,8 @@ def press(
         options: Newton controls (tol is the final tolerance, relative to `force`).
         path_smoothing: factor >= 1 on the contact smoothing along the path.
         path_tol: residual tolerance along the path, relative to `force`.
+        probe: when above `force`, keep closing past it, up to this force, to measure the
+            finger's capacity (the result is still the state at `force`).
     Returns:
         PressResult; status "unreachable" at a limit point of the force-closing curve or the
         stroke limit, "failed" when Newton does not converge even on the smallest increment.
@@ -407,7 +416,6 @@ def press(
     solver = _Press(st, loose, opts)
     tol = max(opts.tol * force, st.force_floor)
     tol_path = max(path_tol * force, tol)
-    cap = 2.0 * force / contact.penalty  # deepest penetration any final state can hold
     touch = first_touch(st, contact)
     # Start a little short of touching, where the smoothed contact carries almost nothing: a flat
     # face meeting the flank puts many points at zero gap at once.
@@ -416,42 +424,14 @@ def press(
     while start.cs.total > 1e-3 * force / steps:
         start = solver.at(zero, start.delta - 2.0 * loose.smoothing, 0.0, near=start)
 
-    path = [start]  # converged states, force levels in `levels`
-    levels = [0.0]
-    dlevel = force / steps
-    status, reason = "ok", ""
-    while levels[-1] < force * (1 - 1e-12):
-        level = levels[-1]
-        target = min(force, level + dlevel)
-        last = path[-1]
-        u, d = last.u.copy(), last.delta
-        if len(path) > 1:
-            # Secant predictor along the path: far better than the tangent once the contact zone
-            # grows and the force-closing curve stiffens.
-            ratio = (target - level) / (level - levels[-2])
-            du, dd = ratio * (last.u - path[-2].u), ratio * (last.delta - path[-2].delta)
-            s = _penetration_step(last.cs, loose, du, dd, cap)
-            u, d = u + s * du, d + s * dd
-        p, ok, it = _newton(solver, solver.at(u, d, target, near=last), target, tol_path, cap)
-        if ok:
-            path.append(p)
-            levels.append(target)
-            if p.delta - touch > max_delta:
-                status = "unreachable"
-                reason = f"stroke limit: delta = {p.delta - touch:.3g} mm > {max_delta:.3g} mm at F = {target:.3g} N"
-                break
-            if it <= 5:
-                dlevel *= 1.5
-            continue
-        dlevel /= 2.0
-        if dlevel >= opts.min_fraction * force:
-            continue
-        peak = _limit_estimate(solver, path, levels)
-        if peak is not None and peak < force:
-            status, reason = "unreachable", f"limit point: the closing force peaks near {peak:.3g} N"
-        else:
-            status, reason = "failed", f"Newton did not converge beyond F = {level:.3g} N"
-        break
+    trace = _Trace(solver, [start], [0.0], force / steps, touch, max_delta, tol_path)
+    status, reason, limit = trace.run(force, cap=2.0 * force / contact.penalty)  # deepest penetration F holds
+    at_force = len(trace.path) - 1
+    capacity, exact = (limit, True) if status == "unreachable" else (trace.levels[-1], False)
+    if status == "ok" and probe is not None and probe > force:
+        p_status, _, p_limit = trace.run(probe, cap=2.0 * probe / contact.penalty)
+        capacity, exact = (p_limit, True) if p_status == "unreachable" else (trace.levels[-1], False)
+    path, levels = trace.path[: at_force + 1], trace.levels[: at_force + 1]
 
     final, evaluations = path[-1], solver.evaluations
     if status == "ok" and loose is not contact:
@@ -464,11 +444,11 @@ def press(
             tighter = replace(contact, smoothing=contact.smoothing * factor)
             tight = _Press(st, tighter, opts)
             d = final.delta + _standoff_shift(final.cs, tighter)
-            final, ok, _ = _newton(tight, tight.at(final.u, d, levels[-1], near=final), levels[-1], tol, cap)
+            final, ok, _ = _newton(tight, tight.at(final.u, d, levels[-1], near=final), levels[-1], tol, 2.0 * force / contact.penalty)
             evaluations += tight.evaluations
             if not ok:
                 # Rare: trace the whole path again with the real law.
-                again = press(st, contact, force, steps=steps, max_delta=max_delta, options=opts, path_smoothing=1.0)
+                again = press(st, contact, force, steps=steps, max_delta=max_delta, options=opts, path_smoothing=1.0, probe=probe)
                 return replace(again, iterations=again.iterations + evaluations)
 
     fint = st.internal_force(final.es).reshape(n, DOF)
@@ -486,7 +466,63 @@ def press(
         iterations=evaluations,
         force_reached=final.cs.total,
         history=[(q.delta, lv) for q, lv in zip(path, levels)],
+        capacity=float(capacity),
+        capacity_exact=bool(exact),
     )
+
+
+@dataclass
+class _Trace:
+    """The loading path under force control: converged states and their force levels."""
+
+    solver: _Press
+    path: list[_Point]
+    levels: list[float]
+    dlevel: float  # the next force increment, N
+    touch: float  # delta at first touch, mm
+    max_delta: float  # stroke limit after first touch, mm
+    tol: float  # residual tolerance along the path, N
+
+    def run(self, goal: float, cap: float) -> tuple[str, str, float]:
+        """Raise the force from the last level to `goal`: (status, reason, limit force N).
+
+        status "ok", "unreachable" (a limit point or the stroke limit: `limit` is the force
+        there) or "failed"; `cap` bounds the penetration of a predicted step, mm.
+        """
+        solver, path, levels = self.solver, self.path, self.levels
+        while levels[-1] < goal * (1 - 1e-12):
+            level = levels[-1]
+            target = min(goal, level + self.dlevel)
+            last = path[-1]
+            u, d = last.u.copy(), last.delta
+            if len(path) > 1:
+                # Secant predictor along the path: far better than the tangent once the contact
+                # zone grows and the force-closing curve stiffens.
+                ratio = (target - level) / (level - levels[-2])
+                du, dd = ratio * (last.u - path[-2].u), ratio * (last.delta - path[-2].delta)
+                s = _penetration_step(last.cs, solver.contact, du, dd, cap)
+                u, d = u + s * du, d + s * dd
+            p, ok, it = _newton(solver, solver.at(u, d, target, near=last), target, self.tol, cap)
+            if ok:
+                path.append(p)
+                levels.append(target)
+                if p.delta - self.touch > self.max_delta:
+                    # The force where the stroke ran out, between the last two levels.
+                    end = self.touch + self.max_delta
+                    w = (end - path[-2].delta) / max(p.delta - path[-2].delta, 1e-300)
+                    limit = levels[-2] + min(max(w, 0.0), 1.0) * (target - levels[-2])
+                    return "unreachable", f"stroke limit: delta = {p.delta - self.touch:.3g} mm > {self.max_delta:.3g} mm at F = {target:.3g} N", limit
+                if it <= 5:
+                    self.dlevel *= 1.5
+                continue
+            self.dlevel /= 2.0
+            if self.dlevel >= solver.opts.min_fraction * goal:
+                continue
+            peak = _limit_estimate(solver, path, levels)
+            if peak is not None and peak < goal:
+                return "unreachable", f"limit point: the closing force peaks near {peak:.3g} N", max(peak, level)
+            return "failed", f"Newton did not converge beyond F = {level:.3g} N", level
+        return "ok", "", levels[-1]
 
 
 def _standoff_shift(cs: ContactState, tighter: RigidContact) -> float:
