@@ -27,7 +27,7 @@ train:
   optim:
     lr: 3.0e-3
     weight_decay: 1.0e-5
-  loss_weights: {flank: 1.0, quality: 1.0, overshot_logit: 0.5, max_stress: 0.2, contact_force: 0.2, capacity: 1.0}
+  loss_weights: {flank: 1.0, quality: 1.0, overshot_logit: 0.5, max_stress: 0.2, contact_force: 0.2, capacity: 0.3}
 
 baselines:
   knn_k: 5
