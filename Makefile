@@ -36,6 +36,7 @@ repro: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/fe.py
 	$(BIN)/python benchmarks/generate.py
+	$(BIN)/python benchmarks/design_selection.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis

@@ -1,6 +1,6 @@
 """Latency of predict_design with the model loaded, against FE brute force on the same grid.
 
-    python benchmarks/select.py [--model models/tpu95a] [--queries 20] [--fe-grid 41]
+    python benchmarks/design_selection.py [--model models/tpu95a] [--queries 20] [--fe-grid 41]
 
 Prints the median, min and max wall time of one predict_design call (a chips can at 3 N and
 random in-range objects and forces), the FE brute-force time of one query on fe_grid x fe_grid
@@ -9,19 +9,13 @@ designs on all cores, and the speed-up.
 
 from __future__ import annotations
 
-import sys
+import argparse
+import os
+import time
 
-# This file's folder comes first on sys.path and its name would shadow the standard library's
-# `select` (which concurrent.futures imports): drop the folder before importing anything else.
-sys.path = [p for p in sys.path if not p.endswith("benchmarks")]
+import numpy as np
 
-import argparse  # noqa: E402
-import os  # noqa: E402
-import time  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-from surrogate.select import load_selector_model, predict_design, select_fe  # noqa: E402
+from surrogate.select import load_selector_model, predict_design, select_fe
 
 
 def main() -> None:
