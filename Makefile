@@ -37,6 +37,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/fe.py
 	$(BIN)/python benchmarks/generate.py
 	$(BIN)/python benchmarks/design_selection.py
+	$(BIN)/python benchmarks/feasibility.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis

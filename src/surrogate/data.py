@@ -129,7 +129,8 @@ def load_dataset(folder: str | Path, *, physics_hash: str | None = None, require
         table = pq.read_table(f)
         for field in expected:
             if field.name not in table.column_names:
-                raise DatasetError(f"{f}: column {field.name!r} is missing")
+                raise DatasetError(f"{f}: column {field.name!r} is missing (made by an older version of the generator? "
+                                   f"delete {folder} and generate it again)")
             if not table.schema.field(field.name).type.equals(field.type):
                 raise DatasetError(f"{f}: column {field.name!r} has type {table.schema.field(field.name).type}, expected {field.type}")
         tables.append(table.select(expected.names))

@@ -37,6 +37,16 @@ def _mlp(n_in: int, width: int, depth: int, n_out: int) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+def _run_stacked(layers: list[tuple[torch.Tensor, torch.Tensor]], h: torch.Tensor) -> torch.Tensor:
+    """A stack of MLPs with their weights stacked, (M, n_in, n_out) and biases (M, 1, n_out) per
+    layer, on inputs h (M, B, n_in): one batched matmul per layer, SiLU between."""
+    for i, (w, b) in enumerate(layers):
+        h = torch.baddbmm(b, h, w)
+        if i < len(layers) - 1:
+            h = nn.functional.silu(h)
+    return h
+
+
 class FlankMLP(nn.Module):
     """All flank stations at once: (B, 6) normalised inputs -> (B, n_stations, 2)."""
 
@@ -205,12 +215,7 @@ class Surrogate(nn.Module):
         if self.training:
             return self.quality_head(x), self.log_capacity(x)
         K = len(self.members)
-        h = ((x - self.x_mean) / self.x_std).expand(2 * K, *x.shape)
-        layers = self._stacked_search()
-        for i, (w, b) in enumerate(layers):
-            h = torch.baddbmm(b, h, w)
-            if i < len(layers) - 1:
-                h = nn.functional.silu(h)
+        h = _run_stacked(self._stacked_search(), ((x - self.x_mean) / self.x_std).expand(2 * K, *x.shape))
         return h[:K] * self.s_std + self.s_mean, self._capacity_physical(h[K:, :, :2])
 
     def feasibility(self, log_capacity: tuple[torch.Tensor, torch.Tensor], force: torch.Tensor) -> torch.Tensor:
@@ -229,13 +234,7 @@ class Surrogate(nn.Module):
         """
         if self.training:
             return torch.stack([getattr(m, name)(z) for m in self.members])
-        layers = self._stacked(name)
-        h = z.expand(len(self.members), *z.shape)
-        for i, (w, b) in enumerate(layers):
-            h = torch.baddbmm(b, h, w)
-            if i < len(layers) - 1:
-                h = nn.functional.silu(h)
-        return h
+        return _run_stacked(self._stacked(name), z.expand(len(self.members), *z.shape))
 
     def _stacked(self, name: str) -> list[tuple[torch.Tensor, torch.Tensor]]:
         cache = getattr(self, "_stack_cache", None)

@@ -152,10 +152,10 @@ def _objective(net: Surrogate, a: torch.Tensor, h: torch.Tensor, objects, forces
                aggregate: str) -> dict[str, torch.Tensor]:
     x = _inputs(a, h, objects, forces)  # (n_obj, B, 6)
     flat = x.reshape(-1, 6)
-    scalars, (mean, spread) = net.search_heads(flat)
+    scalars, (cap_mean, cap_spread) = net.search_heads(flat)
     q = scalars[..., 0].reshape(-1, x.shape[0], x.shape[1])  # (K, n_obj, B) w_G
     # (K, n_obj, B): each member's P(F < capacity), the target force within reach
-    pk = net.feasibility((mean.reshape(q.shape), spread.reshape(q.shape)), x[..., 2])
+    pk = net.feasibility((cap_mean.reshape(q.shape), cap_spread.reshape(q.shape)), x[..., 2])
     spread = (lambda t: t.std(0, unbiased=False) if t.shape[0] > 1 else torch.zeros_like(t[0]))
     # Risk applies to feasibility too: the best designs sit at the edge of collapse, where a
     # confident-looking mean hides members that disagree.

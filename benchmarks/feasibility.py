@@ -1,0 +1,53 @@
+"""Calibration of P(feasible) on held-out objects: the capacity head against the over-shot logit.
+
+    python benchmarks/feasibility.py [--model models/tpu95a] [--experiment tpu95a]
+
+On the test split of the experiment's dataset (whole object cells training never saw, and the
+held-out designs), prints for both estimates of P(feasible) of one model, P(F < capacity) from
+the capacity head and 1 - sigmoid(over-shot logit) from the quality head: the accuracy of
+P > 0.5, the Brier score (mean squared error of the probability), and the share of over-shot rows
+called feasible with P > 0.9; over all test rows and over the rows within 20% of their predicted
+capacity, where the best designs are.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import torch
+import yaml
+
+from surrogate.data import load_dataset
+from surrogate.training import load_model, split, to_tensors
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", default="models/tpu95a")
+    parser.add_argument("--experiment", default="tpu95a")
+    args = parser.parse_args()
+    cfg = yaml.safe_load((Path("reports") / args.experiment / "config.yaml").read_text())
+    net, meta = load_model(args.model)
+    df = load_dataset(meta["data"]["path"])
+    tensors = to_tensors(df, float(cfg["geometry"]["L"]))
+    parts = split(df, cfg["data"], {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
+    x, _, scalars, masks, _ = (t[parts["test"]] for t in tensors)
+    valid = masks[:, 1] > 0
+    with torch.no_grad():
+        p = net(x[valid])
+    feasible = (scalars[valid, 1] < 0.5).numpy()
+    near = np.abs(np.log(p.capacity.numpy() / x[valid, 2].numpy())) < np.log(1.2)
+    print(f"model {args.model}; test rows {int(valid.sum())} (not failed), of which {int(near.sum())} within 20% of their capacity")
+    for name, prob in (("capacity head", p.feasible.numpy()), ("over-shot logit", 1.0 - p.overshot.numpy())):
+        for label, rows in (("all", np.ones_like(near)), ("near", near)):
+            pr, y = prob[rows], feasible[rows]
+            print(json.dumps({"estimate": name, "rows": label, "accuracy": round(float(np.mean((pr > 0.5) == y)), 4),
+                              "brier": round(float(np.mean((pr - y) ** 2)), 4),
+                              "overshot_called_feasible": round(float(np.mean((pr > 0.9) & ~y)), 4)}))
+
+
+if __name__ == "__main__":
+    main()
