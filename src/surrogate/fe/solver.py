@@ -425,11 +425,12 @@ def press(
         start = solver.at(zero, start.delta - 2.0 * loose.smoothing, 0.0, near=start)
 
     trace = _Trace(solver, [start], [0.0], force / steps, touch, max_delta, tol_path)
-    status, reason, limit = trace.run(force, cap=2.0 * force / contact.penalty)  # deepest penetration F holds
+    cap = 2.0 * force / contact.penalty  # deepest penetration any state at the force can hold
+    status, reason, limit = trace.run(force, cap)
     at_force = len(trace.path) - 1
     capacity, exact = (limit, True) if status == "unreachable" else (trace.levels[-1], False)
     if status == "ok" and probe is not None and probe > force:
-        p_status, _, p_limit = trace.run(probe, cap=2.0 * probe / contact.penalty)
+        p_status, _, p_limit = trace.run(probe, cap * probe / force)
         capacity, exact = (p_limit, True) if p_status == "unreachable" else (trace.levels[-1], False)
     path, levels = trace.path[: at_force + 1], trace.levels[: at_force + 1]
 
@@ -444,7 +445,7 @@ def press(
             tighter = replace(contact, smoothing=contact.smoothing * factor)
             tight = _Press(st, tighter, opts)
             d = final.delta + _standoff_shift(final.cs, tighter)
-            final, ok, _ = _newton(tight, tight.at(final.u, d, levels[-1], near=final), levels[-1], tol, 2.0 * force / contact.penalty)
+            final, ok, _ = _newton(tight, tight.at(final.u, d, levels[-1], near=final), levels[-1], tol, cap)
             evaluations += tight.evaluations
             if not ok:
                 # Rare: trace the whole path again with the real law.
