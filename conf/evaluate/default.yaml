@@ -1,5 +1,5 @@
 # `python -m surrogate.evaluate +experiment=tpu95a`: regret of each selector against FE brute force
-n_queries: 12        # held-out (object, force) queries, drawn from the test split's objects
+n_queries: 24        # held-out (object, force) queries, drawn from the test split's objects
 split: test          # test: the figures (selection.json); val: queries to tune settings on (selection_val.json)
 seed: 0
 fe_grid: 41          # brute force on fe_grid x fe_grid designs: the ground truth

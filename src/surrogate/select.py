@@ -32,6 +32,7 @@ __all__ = ["DesignChoice", "predict_design", "resolve_objects", "load_selector_m
 
 DEFAULT_MODEL = Path("models") / "tpu95a"
 RESOLUTION = 0.05  # mm, what a printer resolves
+CAUTIOUS_TOLERANCE = (0.05, 0.5)  # mm on (a, h): the margin verify=True falls back to
 POINT_FILES = (".npy", ".xyz", ".ply", ".stl", ".obj")  # accepted in place of object parameters
 
 
@@ -215,7 +216,9 @@ def predict_design(
         design_space: {"a": [lo, hi], "h": [lo, hi]} mm; the model's training ranges when None.
         risk: weight of the ensemble std in the objective mean - risk * std (0 = risk neutral).
         min_feasible: smallest acceptable probability that F is within reach (not over-shot).
-        verify: also run the FE on the top-k designs and report the FE-verified choice.
+        verify: also run the FE on the top-k designs and report the FE-verified choice; when
+            none of them holds, the top k of the same search with a print-tolerance margin of
+            at least CAUTIOUS_TOLERANCE (0.05 mm on a, 0.5 mm on h) are checked too.
         top_k: number of alternatives.
         resolution: printable resolution of a and h, mm.
         grid: grid points per axis of the first, batched search.
@@ -294,7 +297,7 @@ def predict_design(
         order = torch.argsort(r["objective"], descending=True)
         best = int(order[0])
         table = pd.DataFrame({
-            "a": cand[order[:top_k], 0].numpy().round(6), "h": cand[order[:top_k], 1].numpy().round(6),
+            "a": cand[order[:top_k], 0].double().numpy().round(6), "h": cand[order[:top_k], 1].double().numpy().round(6),
             "quality": r["quality"][order[:top_k]].numpy(), "quality_std": r["quality_std"][order[:top_k]].numpy(),
             "feasible_prob": r["feasible"][order[:top_k]].numpy(), "score": r["score"][order[:top_k]].numpy(),
         })
@@ -311,6 +314,15 @@ def predict_design(
     choice.latency_s = time.perf_counter() - start
     if verify:
         _verify(choice, objects, forces, meta, aggregate)
+        if choice.fe_choice is None and (ta, th) < CAUTIOUS_TOLERANCE:
+            # None of the top k holds under the FE: here the surrogate is bolder than the physics
+            # (a collapse edge unlike those it learnt), so check a search with a margin too.
+            cautious = predict_design(
+                object_params, force, model=model, design_space=design_space, risk=risk, min_feasible=min_feasible,
+                verify=True, top_k=top_k, aggregate=aggregate, resolution=resolution, grid=grid, refine_steps=refine_steps,
+                tolerance=(max(ta, CAUTIOUS_TOLERANCE[0]), max(th, CAUTIOUS_TOLERANCE[1])))
+            choice.fe = pd.concat([choice.fe, cautious.fe], ignore_index=True)
+            choice.fe_choice = cautious.fe_choice
     return choice
 
 
