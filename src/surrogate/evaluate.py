@@ -5,9 +5,11 @@
 For held-out (object, force) queries, FE brute force on a fine (a, h) grid gives the optimum; each
 selector's choice is simulated too, and its regret is (q_FE(optimum) - q_FE(choice)) / q_FE(optimum).
 Selectors: `surrogate` (predict_design alone), `surrogate_verified` (predict_design with
-verify=True: the FE checks its top k and the best of them is taken), `lookup` (the paper's Eq. 4
+verify=True: the FE checks its top k, or when none holds those of the search with a print-
+tolerance margin, and the best is taken), `lookup` (the paper's Eq. 4
 and Algorithm 1 over a stored grid) and `knn`.
-Writes reports/NAME/selection.json and selection_maps.png, and logs them to MLflow.
+Writes reports/NAME/selection.json and selection_maps.png (selection_val.* for evaluate.split=val,
+queries from the validation objects, to tune settings on), and logs them to MLflow.
 """
 
 from __future__ import annotations
