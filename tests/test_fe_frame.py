@@ -34,13 +34,19 @@ def test_cantilever_matches_the_elastica(alpha):
     assert result.reactions[0, 1] == pytest.approx(-loads[-1, 1], rel=1e-8)
 
 
-def test_small_load_matches_linear_beam_theory():
+def _small_tip_load() -> tuple:
+    """The 100 mm cantilever (1 x 10 mm section) under a tip load small enough for linear theory:
+    (result, P N, L mm, t mm, b mm, EI N mm^2)."""
     L, t, b = 100.0, 1.0, 10.0
     EI = STEEL_LIKE.E * b * t**3 / 12
     P = 1e-4 * EI / L**2
     loads = np.zeros((51, 3))
     loads[-1, 1] = P
-    result = solve_frame(cantilever(), STEEL_LIKE, loads, steps=1)
+    return solve_frame(cantilever(), STEEL_LIKE, loads, steps=1), P, L, t, b, EI
+
+
+def test_small_load_matches_linear_beam_theory():
+    result, P, L, _, _, EI = _small_tip_load()
     assert result.displacements[-1, 1] == pytest.approx(P * L**3 / (3 * EI), rel=1e-4)
     assert result.displacements[-1, 2] == pytest.approx(P * L**2 / (2 * EI), rel=1e-4)
 
@@ -60,12 +66,7 @@ def test_end_moment_bends_into_a_circle():
 
 
 def test_stress_is_bending_stress_at_the_root():
-    L, t, b = 100.0, 1.0, 10.0
-    EI = STEEL_LIKE.E * b * t**3 / 12
-    P = 1e-4 * EI / L**2
-    loads = np.zeros((51, 3))
-    loads[-1, 1] = P
-    result = solve_frame(cantilever(), STEEL_LIKE, loads, steps=1)
+    result, P, L, t, b, _ = _small_tip_load()
     assert result.stress[0] == pytest.approx(6 * P * L / (b * t**2), rel=1e-3)
 
 

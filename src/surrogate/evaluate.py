@@ -44,10 +44,7 @@ def regret(optimum: float, chosen: float) -> float:
 def _queries(cfg: dict, df: pd.DataFrame, parts: dict[str, np.ndarray]) -> list[dict]:
     """Held-out (object, force) queries from rows whose object cells training never saw: the test
     split's (the figures), or the validation split's (`evaluate.split=val`: to tune settings on)."""
-    split_name = cfg["evaluate"].get("split", "test")
-    if split_name not in ("test", "val"):
-        raise ValueError(f"evaluate.split = {split_name!r}: must be test or val")
-    held = set(parts["test"]) - set(parts["test_designs"]) if split_name == "test" else set(parts["val"])
+    held = set(parts["test"]) - set(parts["test_designs"]) if _split(cfg) == "test" else set(parts["val"])
     rows = df.iloc[sorted(held)]
     rng = np.random.default_rng(cfg["evaluate"]["seed"])
     picks = rng.choice(len(rows), size=min(cfg["evaluate"]["n_queries"], len(rows)), replace=False)
@@ -55,9 +52,17 @@ def _queries(cfg: dict, df: pd.DataFrame, parts: dict[str, np.ndarray]) -> list[
             for i, (_, r) in enumerate(rows.iloc[picks].iterrows())]
 
 
-def _report_name(cfg: dict) -> str:
+def _split(cfg: dict) -> str:
+    """`evaluate.split`: test (the figures) or val (queries to tune settings on)."""
     split_name = cfg["evaluate"].get("split", "test")
-    return "selection" if split_name == "test" else f"selection_{split_name}"
+    if split_name not in ("test", "val"):
+        raise ValueError(f"evaluate.split = {split_name!r}: must be test or val")
+    return split_name
+
+
+def _suffix(cfg: dict, sep: str) -> str:
+    """What names this split's outputs apart from the test split's: '' for test, else sep + split."""
+    return "" if _split(cfg) == "test" else f"{sep}{_split(cfg)}"
 
 
 def _lookup_store(cfg: dict) -> pd.DataFrame:
@@ -139,7 +144,7 @@ def evaluate(cfg: dict) -> dict:
     report = Path(cfg["train"]["report_dir"])
     report.mkdir(parents=True, exist_ok=True)
     public = [{k: v for k, v in e.items() if k != "maps"} for e in results]
-    name = _report_name(cfg)
+    name = "selection" + _suffix(cfg, "_")
     (report / f"{name}.json").write_text(json.dumps({"summary": summary, "queries": public}, indent=2))
     plot = _plot_maps(results, net, report / f"{name}_maps.png")
     _log_mlflow(cfg, summary, [report / f"{name}.json", plot])
@@ -210,8 +215,7 @@ def _log_mlflow(cfg: dict, summary: dict, files: list[Path]) -> None:
 
     mlflow.set_tracking_uri(cfg["mlflow"]["tracking_uri"])
     mlflow.set_experiment(cfg["mlflow"]["experiment"])
-    split_name = cfg["evaluate"].get("split", "test")
-    with mlflow.start_run(run_name=f"evaluate-{cfg['name']}" + ("" if split_name == "test" else f"-{split_name}")):
+    with mlflow.start_run(run_name=f"evaluate-{cfg['name']}" + _suffix(cfg, "-")):
         for sel, vals in summary.items():
             if isinstance(vals, dict):
                 for k, v in vals.items():

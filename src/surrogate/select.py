@@ -282,25 +282,14 @@ def predict_design(
         ca = torch.cat([snap(a_ref, a_lo, a_hi, up) for up in (False, True) for _ in (0, 1)] + [snap(ga[best_grid], a_lo, a_hi, False)])
         ch = torch.cat([snap(h_ref, h_lo, h_hi, up) for _ in (0, 1) for up in (False, True)] + [snap(gh[best_grid], h_lo, h_hi, False)])
         cand = torch.unique(torch.round(torch.stack([ca, ch], 1) / resolution).to(torch.int64), dim=0).to(torch.float32) * resolution
-        r = _objective(net, cand[:, 0], cand[:, 1], objects, forces, risk, min_feasible, aggregate)
-        keep = torch.topk(r["objective"], k=min(24, len(cand))).indices  # the contenders
+        contenders = _objective(net, cand[:, 0], cand[:, 1], objects, forces, risk, min_feasible, aggregate)
+        keep = torch.topk(contenders["objective"], k=min(24, len(cand))).indices
         cand = cand[keep]
-        r = {k: v[keep] for k, v in r.items()}
-        if ta > 0 or th > 0:
-            # A printed finger is only as good as its neighbours within the print tolerance: the
-            # best designs sit at the edge of collapse, so feasibility must hold across them.
-            stencil = torch.tensor([[0.0, 0.0], [-ta, 0.0], [ta, 0.0], [0.0, -th], [0.0, th]])
-            pts = (cand[None, :, :] + stencil[:, None, :]).reshape(-1, 2)
-            sp = _objective(net, pts[:, 0], pts[:, 1], objects, forces, risk, min_feasible, aggregate)["feasible"]
-            r["feasible"] = sp.reshape(len(stencil), -1).min(0).values
-            r["objective"] = r["score"] - 10.0 * torch.relu(min_feasible - r["feasible"])
-        order = torch.argsort(r["objective"], descending=True)
+        contenders = {k: v[keep] for k, v in contenders.items()}
+        settings = (objects, forces, risk, min_feasible, aggregate)
+        r, order = _rank(net, cand, contenders, (ta, th), *settings)
         best = int(order[0])
-        table = pd.DataFrame({
-            "a": cand[order[:top_k], 0].double().numpy().round(6), "h": cand[order[:top_k], 1].double().numpy().round(6),
-            "quality": r["quality"][order[:top_k]].numpy(), "quality_std": r["quality_std"][order[:top_k]].numpy(),
-            "feasible_prob": r["feasible"][order[:top_k]].numpy(), "score": r["score"][order[:top_k]].numpy(),
-        })
+        table = _alternatives(cand, r, order, top_k)
         a_best, h_best = float(cand[best, 0]), float(cand[best, 1])
         full = net(_inputs(cand[best : best + 1, 0], cand[best : best + 1, 1], objects, forces).reshape(-1, 6))
     flank = full.flank.numpy()
@@ -313,43 +302,70 @@ def predict_design(
     )
     choice.latency_s = time.perf_counter() - start
     if verify:
-        _verify(choice, objects, forces, meta, aggregate)
+        choice.fe, choice.fe_choice = _verify(table, objects, forces, meta, aggregate)
         if choice.fe_choice is None and (ta, th) < CAUTIOUS_TOLERANCE:
             # None of the top k holds under the FE: here the surrogate is bolder than the physics
-            # (a collapse edge unlike those it learnt), so check a search with a margin too.
-            cautious = predict_design(
-                object_params, force, model=model, design_space=design_space, risk=risk, min_feasible=min_feasible,
-                verify=True, top_k=top_k, aggregate=aggregate, resolution=resolution, grid=grid, refine_steps=refine_steps,
-                tolerance=(max(ta, CAUTIOUS_TOLERANCE[0]), max(th, CAUTIOUS_TOLERANCE[1])))
-            choice.fe = pd.concat([choice.fe, cautious.fe], ignore_index=True)
-            choice.fe_choice = cautious.fe_choice
+            # (a collapse edge unlike those it learnt), so rank the same contenders with a margin.
+            cautious = (max(ta, CAUTIOUS_TOLERANCE[0]), max(th, CAUTIOUS_TOLERANCE[1]))
+            with torch.no_grad():
+                safer, safer_order = _rank(net, cand, contenders, cautious, *settings)
+            fe, choice.fe_choice = _verify(_alternatives(cand, safer, safer_order, top_k), objects, forces, meta, aggregate)
+            choice.fe = pd.concat([choice.fe, fe], ignore_index=True)
     return choice
+
+
+def _rank(net: Surrogate, cand: torch.Tensor, contenders: dict[str, torch.Tensor], tolerance: tuple[float, float], objects,
+          forces, risk: float, min_feasible: float, aggregate: str) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+    """The contenders' objective (and feasibility) under a print tolerance (da, dh) mm, and their
+    order, best first. cand (n, 2) mm; contenders: `_objective` at cand, left unchanged."""
+    ta, th = tolerance
+    r = dict(contenders)
+    if ta > 0 or th > 0:
+        # A printed finger is only as good as its neighbours within the print tolerance: the best
+        # designs sit at the edge of collapse, so feasibility must hold across them.
+        stencil = torch.tensor([[0.0, 0.0], [-ta, 0.0], [ta, 0.0], [0.0, -th], [0.0, th]])
+        pts = (cand[None, :, :] + stencil[:, None, :]).reshape(-1, 2)
+        sp = _objective(net, pts[:, 0], pts[:, 1], objects, forces, risk, min_feasible, aggregate)["feasible"]
+        r["feasible"] = sp.reshape(len(stencil), -1).min(0).values
+        r["objective"] = r["score"] - 10.0 * torch.relu(min_feasible - r["feasible"])
+    return r, torch.argsort(r["objective"], descending=True)
+
+
+def _alternatives(cand: torch.Tensor, r: dict[str, torch.Tensor], order: torch.Tensor, top_k: int) -> pd.DataFrame:
+    """The top k ranked designs with what the surrogate predicts for them."""
+    top = order[:top_k]
+    return pd.DataFrame({
+        "a": cand[top, 0].double().numpy().round(6), "h": cand[top, 1].double().numpy().round(6),
+        "quality": r["quality"][top].numpy(), "quality_std": r["quality_std"][top].numpy(),
+        "feasible_prob": r["feasible"][top].numpy(), "score": r["score"][top].numpy(),
+    })
 
 
 def _physics(meta: dict) -> tuple[Material, FingerGeometry, dict]:
     return Material(**meta["material"]), FingerGeometry(**meta["geometry"]), dict(meta.get("grasp", {}))
 
 
-def _verify(choice: DesignChoice, objects, forces, meta: dict, aggregate: str) -> None:
+def _verify(alternatives: pd.DataFrame, objects, forces, meta: dict, aggregate: str) -> tuple[pd.DataFrame, dict | None]:
+    """FE results of the alternatives on every object, and the best of those that hold on all
+    of them ({a, h, fe_quality}, or None when none does)."""
     material, geometry, grasp = _physics(meta)
     rows = []
-    for _, alt in choice.alternatives.iterrows():
-        qs, statuses = [], []
+    for _, alt in alternatives.iterrows():
+        qs = []
         for (name, obj), F in zip(objects, forces):
             r = simulate_grasp(FinRayDesign(float(alt.a), float(alt.h)), obj, F, material=material, geometry=geometry, **grasp)
             rows.append({"a": alt.a, "h": alt.h, "object": name, "force": F, "status": r.status, "reason": r.reason,
                          "fe_quality": r.quality, "surrogate_quality": alt.quality, "max_stress": r.max_stress})
             qs.append(r.quality)
-            statuses.append(r.status)
         rows[-1]["aggregate_fe_quality"] = min(qs) if aggregate == "min" else float(np.mean(qs))
     fe = pd.DataFrame(rows)
-    choice.fe = fe
     per_design = fe.groupby(["a", "h"], sort=False).agg(fe_quality=("fe_quality", "min" if aggregate == "min" else "mean"),
                                                        all_ok=("status", lambda s: bool((s == "ok").all()))).reset_index()
     ok = per_design[per_design.all_ok]
-    if len(ok):
-        best = ok.loc[ok.fe_quality.idxmax()]
-        choice.fe_choice = {"a": float(best.a), "h": float(best.h), "fe_quality": float(best.fe_quality)}
+    if not len(ok):
+        return fe, None
+    best = ok.loc[ok.fe_quality.idxmax()]
+    return fe, {"a": float(best.a), "h": float(best.h), "fe_quality": float(best.fe_quality)}
 
 
 # ---- baselines with the same call shape ----------------------------------------------------------
