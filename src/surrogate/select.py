@@ -303,7 +303,7 @@ def predict_design(
     choice.latency_s = time.perf_counter() - start
     if verify:
         choice.fe, choice.fe_choice = _verify(table, objects, forces, meta, aggregate)
-        if choice.fe_choice is None and (ta, th) < CAUTIOUS_TOLERANCE:
+        if choice.fe_choice is None and (ta < CAUTIOUS_TOLERANCE[0] or th < CAUTIOUS_TOLERANCE[1]):
             # None of the top k holds under the FE: here the surrogate is bolder than the physics
             # (a collapse edge unlike those it learnt), so rank the same contenders with a margin.
             cautious = (max(ta, CAUTIOUS_TOLERANCE[0]), max(th, CAUTIOUS_TOLERANCE[1]))
