@@ -56,15 +56,19 @@ def test_a_set_of_objects_gets_a_finger_no_worse_in_its_worst_case(model_dir):
     net, _ = load_selector_model(model_dir)
 
     def worst(a: float, h: float) -> float:
-        x = _inputs(torch.tensor([a]), torch.tensor([h]), [("o", Superquadric(**o)) for o in objects], [2.0, 2.0])
+        # The documented objective from the full forward pass: each member's expected quality
+        # P(feasible) * w_G, as mean - std over the members, worst over the objects.
+        x = _inputs(torch.tensor([a]), torch.tensor([h]), [("o", Superquadric(**o)) for o in objects], [2.0, 2.0]).reshape(-1, 6)
         with torch.no_grad():
-            s = net.quality_head(x.reshape(-1, 6))
-        q = s[..., 0].mean(0) - s[..., 0].std(0, unbiased=False)
+            _, s, capacity = net.members_physical(x)
+            expected = net.feasibility(capacity, x[:, 2]) * s[..., 0]
+        q = expected.mean(0) - expected.std(0, unbiased=False)
         return float(q.min())
 
     both = predict_design(objects, 2.0, model=model_dir, min_feasible=0.0)
     singles = [predict_design(o, 2.0, model=model_dir, min_feasible=0.0) for o in objects]
     assert worst(both.a, both.h) >= max(worst(s.a, s.h) for s in singles) - 1e-4
+    assert both.score == pytest.approx(worst(both.a, both.h), abs=1e-4)
     assert both.flank.shape == (2, 64, 2)
 
 
