@@ -7,7 +7,10 @@ held-out designs), prints for both estimates of P(feasible) of one model, P(F < 
 the capacity head and 1 - sigmoid(over-shot logit) from the quality head: the accuracy of
 P > 0.5, the Brier score (mean squared error of the probability), and the share of over-shot rows
 called feasible with P > 0.9; over all test rows and over the rows within 20% of their predicted
-capacity, where the best designs are.
+capacity, where the best designs are. Then the reliability of the capacity head's P(feasible):
+for bins of the predicted probability, how often the rows in the bin were feasible; and the
+rms of the capacity errors over their predicted spread (1 = calibrated) on the rows of the
+object cells training never saw where the FE measured the capacity.
 """
 
 from __future__ import annotations
@@ -47,6 +50,21 @@ def main() -> None:
             print(json.dumps({"estimate": name, "rows": label, "accuracy": round(float(np.mean((pr > 0.5) == y)), 4),
                               "brier": round(float(np.mean((pr - y) ** 2)), 4),
                               "overshot_called_feasible": round(float(np.mean((pr > 0.9) & ~y)), 4)}))
+    prob = p.feasible.numpy()
+    for lo, hi in ((0.0, 0.1), (0.1, 0.5), (0.5, 0.9), (0.9, 0.99), (0.99, 1.01)):
+        rows = (prob >= lo) & (prob < hi)
+        if rows.any():
+            print(json.dumps({"predicted P(feasible)": [lo, min(hi, 1.0)], "rows": int(rows.sum()),
+                              "mean predicted": round(float(prob[rows].mean()), 4), "observed feasible": round(float(feasible[rows].mean()), 4)}))
+    held = np.array(sorted(set(parts["test"]) - set(parts["test_designs"])))
+    hx, *_, hmasks, hcap = (t[held] for t in tensors)
+    exact = (hcap[:, 1] > 0) & (hmasks[:, 1] > 0)
+    with torch.no_grad():
+        h = net(hx[exact])
+    z = (torch.log(h.capacity) - hcap[exact, 0]) / h.capacity_std
+    print(json.dumps({"held-out objects, exact capacities": int(exact.sum()), "capacity_scale": round(float(net.capacity_scale), 3),
+                      "rms error / predicted spread": round(float(z.pow(2).mean().sqrt()), 3),
+                      "share over-predicted by > 2 spreads": round(float((z > 2).float().mean()), 4)}))
 
 
 if __name__ == "__main__":

@@ -28,6 +28,10 @@ train:
     lr: 3.0e-3
     weight_decay: 1.0e-5
   loss_weights: {flank: 1.0, quality: 1.0, overshot_logit: 0.5, max_stress: 0.2, contact_force: 0.2, capacity: 0.3}
+  # The capacity spreads are scaled to the errors on objects the heads never saw: out-of-fold over
+  # this many folds of the training object cells (surrogate.calibration); 0 = on the validation
+  # objects alone (few cells: they can be easy by chance).
+  capacity_cv: {folds: 4, n_jobs: 2}  # n_jobs: folds trained at once, in worker processes
 
 baselines:
   knn_k: 5

@@ -25,6 +25,10 @@ def test_run_writes_metrics_model_and_reports(trained):
         for key in ("flank_rmse_mm", "flank_rmse_rel", "quality_mae", "feasible_acc", "feasible_brier"):
             assert np.isfinite(results[f"{prefix}/{key}"])
     assert 0.05 < results["capacity_scale"] < 20 and np.isfinite(results["test/capacity_rmse_rel"])
+    # The spreads are scaled out of fold over the training object cells (train.capacity_cv), not
+    # on the validation objects (here too few of their capacities are exact: the scale stays 1).
+    assert results["capacity_scale"] != results["capacity_scale_val"]
+    assert all(0.05 < v < 20 for k, v in results.items() if k.startswith("capacity_scale_fold"))
     assert (tmp / "models" / "surrogate.pt").exists()
     meta = json.loads((tmp / "models" / "metadata.json").read_text())
     assert meta["data"]["manifest_hash"] and meta["input_ranges"]["design"]["a"] == [0.4, 1.6]
@@ -167,3 +171,7 @@ def test_both_heads_learn_on_small_data(small_dataset, kind):
         one_mean, one_spread = module.net.log_capacity(tensors[0][:16])
         assert torch.allclose(scalars, module.net.quality_head(tensors[0][:16]), atol=1e-5)
         assert torch.allclose(mean, one_mean, atol=1e-5) and torch.allclose(spread, one_spread, atol=1e-5)
+        # ... and in bfloat16, for screening, the same to bfloat16's 3 digits, in float32
+        fast, (fast_mean, _) = module.net.search_heads(tensors[0][:16], torch.bfloat16)
+        assert fast.dtype == torch.float32 and fast_mean.dtype == torch.float32
+        assert torch.allclose(fast[..., 0], scalars[..., 0], atol=0.03) and torch.allclose(fast_mean, mean, atol=0.03)

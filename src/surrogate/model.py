@@ -21,12 +21,12 @@ import lightning as L
 import torch
 from torch import nn
 
-__all__ = ["INPUTS", "SCALARS", "CAPACITY_INPUTS", "Surrogate", "SurrogateModule", "Prediction"]
+__all__ = ["INPUTS", "SCALARS", "CAPACITY_INPUTS", "CAPACITY_COLUMNS", "run_stacked", "Surrogate", "SurrogateModule", "Prediction", "spread_scale", "one_cycle"]
 
 INPUTS = ("a", "h", "F", "a1", "a2", "e2")
 SCALARS = ("quality", "overshot_logit", "max_stress", "contact_force")  # the quality head, in order
 CAPACITY_INPUTS = ("a", "h", "a1", "a2", "e2")  # the design and the object: not the target force
-_CAPACITY_COLUMNS = [INPUTS.index(k) for k in CAPACITY_INPUTS]
+CAPACITY_COLUMNS = [INPUTS.index(k) for k in CAPACITY_INPUTS]
 
 
 def _mlp(n_in: int, width: int, depth: int, n_out: int) -> nn.Sequential:
@@ -37,7 +37,7 @@ def _mlp(n_in: int, width: int, depth: int, n_out: int) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
-def _run_stacked(layers: list[tuple[torch.Tensor, torch.Tensor]], h: torch.Tensor) -> torch.Tensor:
+def run_stacked(layers: list[tuple[torch.Tensor, torch.Tensor]], h: torch.Tensor) -> torch.Tensor:
     """A stack of MLPs with their weights stacked, (M, n_in, n_out) and biases (M, 1, n_out) per
     layer, on inputs h (M, B, n_in): one batched matmul per layer, SiLU between."""
     for i, (w, b) in enumerate(layers):
@@ -95,7 +95,7 @@ class Member(nn.Module):
         self.capacity = _mlp(len(CAPACITY_INPUTS), width, depth, 2)  # mean and raw spread of the log
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        return self.flank(x), self.scalars(x), self.capacity(x[:, _CAPACITY_COLUMNS])
+        return self.flank(x), self.scalars(x), self.capacity(x[:, CAPACITY_COLUMNS])
 
 
 @dataclass
@@ -149,8 +149,8 @@ class Surrogate(nn.Module):
             self.register_buffer(name, torch.zeros(size) if "mean" in name else torch.ones(size))
         self.register_buffer("c_mean", torch.zeros(1))  # scaler of the log capacity
         self.register_buffer("c_std", torch.ones(1))
-        # A factor on the predicted spread of the log capacity, calibrated on validation objects
-        # after training (`calibrate_capacity`).
+        # A factor on the predicted spread of the log capacity, calibrated on objects the heads
+        # never saw after training (`surrogate.calibration`, or `calibrate_capacity`).
         self.register_buffer("capacity_scale", torch.ones(1))
 
     def fit_scalers(self, x: torch.Tensor, disp: torch.Tensor, scalars: torch.Tensor, masks: torch.Tensor,
@@ -203,19 +203,27 @@ class Surrogate(nn.Module):
     def log_capacity(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Per-member log capacity, mean and spread ((K, B), (K, B); log N), for raw inputs x (B, 6)
         (F is not used)."""
-        z = (x - self.x_mean) / self.x_std
-        return self._capacity_physical(self._head("capacity", z[:, _CAPACITY_COLUMNS]))
+        return self._capacity_physical(self.capacity_normalised(x))
 
-    def search_heads(self, x: torch.Tensor) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
+    def capacity_normalised(self, x: torch.Tensor) -> torch.Tensor:
+        """The capacity heads alone, (K, B, 2) in normalised units (see `capacity_nll`), for raw
+        inputs x (B, 6): what training the capacity heads on their own needs."""
+        z = (x - self.x_mean) / self.x_std
+        return self._head("capacity", z[:, CAPACITY_COLUMNS])
+
+    def search_heads(self, x: torch.Tensor, dtype: torch.dtype = torch.float32) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
         """`quality_head(x)` and `log_capacity(x)` at once, what a design search evaluates.
 
         In eval mode both heads of all K members run as one chain of 2K batched matmuls (the
         capacity head's weights padded: a zero row for F in, zero columns out), half the calls.
+        dtype: of the matmuls (eval mode); torch.bfloat16 is for screening many designs fast
+        (3 significant digits), the outputs are float32 either way.
         """
         if self.training:
             return self.quality_head(x), self.log_capacity(x)
         K = len(self.members)
-        h = _run_stacked(self._stacked_search(), ((x - self.x_mean) / self.x_std).expand(2 * K, *x.shape))
+        z = ((x - self.x_mean) / self.x_std).expand(2 * K, *x.shape)
+        h = run_stacked(self._stacked_search(dtype), z.to(dtype)).float()
         return h[:K] * self.s_std + self.s_mean, self._capacity_physical(h[K:, :, :2])
 
     def feasibility(self, log_capacity: tuple[torch.Tensor, torch.Tensor], force: torch.Tensor) -> torch.Tensor:
@@ -234,7 +242,7 @@ class Surrogate(nn.Module):
         """
         if self.training:
             return torch.stack([getattr(m, name)(z) for m in self.members])
-        return _run_stacked(self._stacked(name), z.expand(len(self.members), *z.shape))
+        return run_stacked(self._stacked(name), z.expand(len(self.members), *z.shape))
 
     def _stacked(self, name: str) -> list[tuple[torch.Tensor, torch.Tensor]]:
         cache = getattr(self, "_stack_cache", None)
@@ -248,20 +256,23 @@ class Surrogate(nn.Module):
             ]
         return cache[name]
 
-    def _stacked_search(self) -> list[tuple[torch.Tensor, torch.Tensor]]:
+    def _stacked_search(self, dtype: torch.dtype = torch.float32) -> list[tuple[torch.Tensor, torch.Tensor]]:
         cache = getattr(self, "_stack_cache", None)
         if cache is None or "search" not in cache:
             quality, capacity = self._stacked("scalars"), self._stacked("capacity")
             (w0, b0), (wn, bn) = capacity[0], capacity[-1]
             full = w0.new_zeros(w0.shape[0], len(INPUTS), w0.shape[2])  # all inputs; F with weight 0
-            full[:, _CAPACITY_COLUMNS] = w0
+            full[:, CAPACITY_COLUMNS] = w0
             w0 = full
             pad = len(SCALARS) - wn.shape[2]
             wn = torch.cat([wn, wn.new_zeros(wn.shape[0], wn.shape[1], pad)], dim=2)
             bn = torch.cat([bn, bn.new_zeros(bn.shape[0], 1, pad)], dim=2)
             capacity = [(w0, b0), *capacity[1:-1], (wn, bn)]
             self._stack_cache["search"] = [(torch.cat([wq, wc]), torch.cat([bq, bc])) for (wq, bq), (wc, bc) in zip(quality, capacity)]
-        return self._stack_cache["search"]
+        key = f"search/{dtype}"
+        if key not in self._stack_cache:
+            self._stack_cache[key] = [(w.to(dtype), b.to(dtype)) for w, b in self._stack_cache["search"]]
+        return self._stack_cache[key]
 
     def train(self, mode: bool = True) -> "Surrogate":
         self._stack_cache = None  # the weights may change: restack on the next eval call
@@ -289,13 +300,22 @@ class Surrogate(nn.Module):
         overshot = torch.sigmoid(s[..., 1]).mean(0)
         return Prediction(fl, fl_s, q, q_s, pf, pf_s, st, st_s, cf, cf_s, torch.exp(cap), cap_s, overshot)
 
+    def capacity_nll(self, c: torch.Tensor, capacity: torch.Tensor) -> torch.Tensor:
+        """The censored (Tobit) negative log likelihood of each member's capacity head, (K, B).
+
+        c: (K, B, 2) the head's normalised output (see `normalised`); capacity: (B, 2) the log
+        capacity (log N) and 1 where the FE met a limit point or the stroke limit (the density
+        there), 0 where it only reached the target or probe force (P(capacity > bound))."""
+        spread = self.capacity_spread(c[..., 1])
+        z = (c[..., 0] - (capacity[:, 0] - self.c_mean) / self.c_std) / spread
+        return torch.where(capacity[:, 1] > 0, 0.5 * z**2 + torch.log(spread), -torch.special.log_ndtr(z))
+
     @torch.no_grad()
     def calibrate_capacity(self, x: torch.Tensor, capacity: torch.Tensor, valid: torch.Tensor) -> float:
         """Set `capacity_scale` from held-out rows whose capacity the FE measured exactly.
 
-        x (N, 6); capacity (N, 2) (log N, exact flag); valid (N,) not failed. The scale makes the
-        errors of the ensemble mean, over their predicted spread (the members' own spreads, scaled,
-        and their disagreement), have unit mean square. Returns the scale.
+        x (N, 6); capacity (N, 2) (log N, exact flag); valid (N,) not failed. See `spread_scale`.
+        Returns the scale (unchanged when fewer than 5 rows are exact).
         """
         exact = (capacity[:, 1] > 0) & (valid > 0)
         if int(exact.sum()) < 5:
@@ -304,16 +324,34 @@ class Surrogate(nn.Module):
         self.eval()
         mean, spread = self.log_capacity(x[exact])
         self.train(was)
-        r2 = (mean.mean(0) - capacity[exact, 0]) ** 2
-        between = mean.var(0, unbiased=False) if mean.shape[0] > 1 else torch.zeros_like(r2)
-        own = (spread**2).mean(0)
-        lo, hi = 0.05, 20.0  # mean(r2 / (between + s^2 own)) falls as s grows: bisect for 1
-        for _ in range(60):
-            mid = math.sqrt(lo * hi)
-            lo, hi = (mid, hi) if float((r2 / (between + mid**2 * own)).mean()) > 1.0 else (lo, mid)
-        scale = math.sqrt(lo * hi)
+        scale = spread_scale(mean, spread, capacity[exact, 0])
         self.capacity_scale.fill_(scale)
         return scale
+
+
+def spread_scale(mean: torch.Tensor, spread: torch.Tensor, truth: torch.Tensor) -> float:
+    """The factor s on the members' own spreads that makes the errors of the ensemble mean, over
+    their predicted spread (the members' disagreement and their own spreads times s), have unit
+    mean square. mean, spread: (K, N) per-member log capacity and spread; truth: (N,) log N."""
+    r2 = (mean.mean(0) - truth) ** 2
+    between = mean.var(0, unbiased=False) if mean.shape[0] > 1 else torch.zeros_like(r2)
+    own = (spread**2).mean(0)
+    lo, hi = 0.05, 20.0  # mean(r2 / (between + s^2 own)) falls as s grows: bisect for 1
+    for _ in range(60):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if float((r2 / (between + mid**2 * own)).mean()) > 1.0 else (lo, mid)
+    return math.sqrt(lo * hi)
+
+
+def one_cycle(opt: torch.optim.Optimizer, lr: float, total_steps: int) -> torch.optim.lr_scheduler.OneCycleLR:
+    """The one-cycle schedule of training: up to lr over the first 10% of the steps, then down.
+
+    torch divides by zero when 10% of the steps is exactly one step (10 steps in all): the
+    schedule then runs over one step more, which the run never reaches."""
+    total = max(int(total_steps), 1)
+    if 0.1 * total == 1.0:
+        total += 1
+    return torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=lr, total_steps=total, pct_start=0.1)
 
 
 class SurrogateModule(L.LightningModule):
@@ -347,11 +385,7 @@ class SurrogateModule(L.LightningModule):
             else:
                 per = (s_pred[..., j] - s_true[:, j]) ** 2
             losses[name] = ((per * m).sum(1) / m.sum().clamp_min(1)).mean()
-        # Capacity, a censored (Tobit) likelihood: the density where the FE met a limit point or
-        # the stroke limit, P(capacity > bound) where it only reached the target or probe force.
-        spread = self.net.capacity_spread(c_pred[..., 1])
-        z = (c_pred[..., 0] - (capacity[:, 0] - self.net.c_mean) / self.net.c_std) / spread
-        per = torch.where(capacity[:, 1] > 0, 0.5 * z**2 + torch.log(spread), -torch.special.log_ndtr(z))
+        per = self.net.capacity_nll(c_pred, capacity)  # censored: a bound where only F was reached
         m = masks[:, 1]
         losses["capacity"] = ((per * m).sum(1) / m.sum().clamp_min(1)).mean()
         w = self.hparams.loss_weights
@@ -377,5 +411,5 @@ class SurrogateModule(L.LightningModule):
         o = self.hparams.optim
         opt = torch.optim.AdamW(self.parameters(), lr=o["lr"], weight_decay=o["weight_decay"])
         steps = self.trainer.estimated_stepping_batches
-        sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=o["lr"], total_steps=max(int(steps), 1), pct_start=0.1)
+        sched = one_cycle(opt, o["lr"], int(steps))
         return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}

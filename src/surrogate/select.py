@@ -152,10 +152,10 @@ def _inputs(a: torch.Tensor, h: torch.Tensor, objects: list[tuple[str, Superquad
 
 
 def _objective(net: Surrogate, a: torch.Tensor, h: torch.Tensor, objects, forces, risk: float, min_feasible: float,
-               aggregate: str) -> dict[str, torch.Tensor]:
+               aggregate: str, dtype: torch.dtype = torch.float32) -> dict[str, torch.Tensor]:
     x = _inputs(a, h, objects, forces)  # (n_obj, B, 6)
     flat = x.reshape(-1, 6)
-    scalars, (cap_mean, cap_spread) = net.search_heads(flat)
+    scalars, (cap_mean, cap_spread) = net.search_heads(flat, dtype)
     q = scalars[..., 0].reshape(-1, x.shape[0], x.shape[1])  # (K, n_obj, B) w_G
     # (K, n_obj, B): each member's P(F < capacity), the target force within reach
     pk = net.feasibility((cap_mean.reshape(q.shape), cap_spread.reshape(q.shape)), x[..., 2])
@@ -177,6 +177,24 @@ def _objective(net: Surrogate, a: torch.Tensor, h: torch.Tensor, objects, forces
     # The feasibility constraint as a steep penalty keeps the objective differentiable.
     objective = agg - 10.0 * torch.relu(min_feasible - p_min)
     return {"objective": objective, "score": agg, "quality": qa, "quality_std": qs, "feasible": p_min}
+
+
+@lru_cache(maxsize=8)
+def _screening_dtype(net: Surrogate, batch: int) -> torch.dtype:
+    """bfloat16 for screening a batch of designs where this CPU runs it at least 1.5 times
+    faster than float32 (one with bfloat16 matrix units, such as AMX), else float32. Timed once
+    per model and batch size."""
+    x = net.x_mean + net.x_std * torch.randn(batch, len(INPUTS), generator=torch.Generator().manual_seed(0))
+    best = {}
+    with torch.no_grad():
+        for dtype in (torch.float32, torch.bfloat16):
+            times = []
+            for _ in range(7):
+                start = time.perf_counter()
+                net.search_heads(x, dtype)
+                times.append(time.perf_counter() - start)
+            best[dtype] = sorted(times)[1]  # the first calls warm up
+    return torch.bfloat16 if best[torch.bfloat16] * 1.5 < best[torch.float32] else torch.float32
 
 
 def _space(meta: dict, design_space: dict | None) -> dict[str, tuple[float, float]]:
@@ -263,7 +281,8 @@ def predict_design(
     with torch.no_grad():
         ga, gh = torch.meshgrid(torch.linspace(a_lo, a_hi, grid), torch.linspace(h_lo, h_hi, grid), indexing="ij")
         ga, gh = ga.reshape(-1), gh.reshape(-1)
-        res = _objective(net, ga, gh, objects, forces, risk, min_feasible, aggregate)
+        # The grid only screens: its best points are refined and all are ranked in float32.
+        res = _objective(net, ga, gh, objects, forces, risk, min_feasible, aggregate, _screening_dtype(net, len(ga) * len(objects)))
     starts = torch.topk(res["objective"], k=min(3, len(ga))).indices
     # Gradient refinement in unit coordinates, clamped to the box.
     u = torch.stack([(ga[starts] - a_lo) / (a_hi - a_lo), (gh[starts] - h_lo) / (h_hi - h_lo)], dim=1).clone().requires_grad_(True)
@@ -289,11 +308,11 @@ def predict_design(
         ca = torch.cat([snap(a_ref, a_lo, a_hi, up) for up in (False, True) for _ in (0, 1)] + [snap(ga[best_grid], a_lo, a_hi, False)])
         ch = torch.cat([snap(h_ref, h_lo, h_hi, up) for _ in (0, 1) for up in (False, True)] + [snap(gh[best_grid], h_lo, h_hi, False)])
         cand = torch.unique(torch.round(torch.stack([ca, ch], 1) / resolution).to(torch.int64), dim=0).to(torch.float32) * resolution
-        contenders = _objective(net, cand[:, 0], cand[:, 1], objects, forces, risk, min_feasible, aggregate)
+        settings = (objects, forces, risk, min_feasible, aggregate)
+        contenders = _objective(net, cand[:, 0], cand[:, 1], *settings)
         keep = torch.topk(contenders["objective"], k=min(24, len(cand))).indices
         cand = cand[keep]
         contenders = {k: v[keep] for k, v in contenders.items()}
-        settings = (objects, forces, risk, min_feasible, aggregate)
         r, order = _rank(net, cand, contenders, (ta, th), *settings)
         best = int(order[0])
         table = _alternatives(cand, r, order, top_k)

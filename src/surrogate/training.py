@@ -19,6 +19,7 @@ import pandas as pd
 import torch
 from torch.utils.data import DataLoader, TensorDataset
 
+from .calibration import cross_validated_scale
 from .data import load_dataset, read_manifest
 from .model import INPUTS, SCALARS, Surrogate, SurrogateModule
 
@@ -69,6 +70,16 @@ def _cells(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, bins: list[int]) 
     return np.ravel_multi_index(idx.T, bins)
 
 
+def object_cells(df: pd.DataFrame, data_cfg: dict, box: dict) -> np.ndarray:
+    """Each row's object cell (N,): a coarse grid over (a1, a2, e2) of `object_bins` over the
+    box's object ranges; a named object is a cell of its own."""
+    obj = df[["a1", "a2", "e2"]].to_numpy(float)
+    lo = np.array([box["object"]["a1"][0], box["object"]["a2"][0], box["object"]["e2"][0]])
+    hi = np.array([box["object"]["a1"][1], box["object"]["a2"][1], box["object"]["e2"][1]])
+    named = df["object"].to_numpy().astype(str)
+    return np.where(named != "", pd.factorize(named)[0] + 10**9, _cells(obj, lo, hi, list(data_cfg["object_bins"])))
+
+
 def split(df: pd.DataFrame, data_cfg: dict, box: dict) -> dict[str, np.ndarray]:
     """Row indices of train / val / test without leakage.
 
@@ -77,11 +88,7 @@ def split(df: pd.DataFrame, data_cfg: dict, box: dict) -> dict[str, np.ndarray]:
     of a grid over the designs (a, h) are held out: their rows go to test as "held-out designs".
     """
     rng = np.random.default_rng(data_cfg["seed"])
-    obj = df[["a1", "a2", "e2"]].to_numpy(float)
-    lo = np.array([box["object"]["a1"][0], box["object"]["a2"][0], box["object"]["e2"][0]])
-    hi = np.array([box["object"]["a1"][1], box["object"]["a2"][1], box["object"]["e2"][1]])
-    named = df["object"].to_numpy().astype(str)
-    cell = np.where(named != "", pd.factorize(named)[0] + 10**9, _cells(obj, lo, hi, list(data_cfg["object_bins"])))
+    cell = object_cells(df, data_cfg, box)
     groups = np.unique(cell)
     rng.shuffle(groups)
     n_test = max(1, round(data_cfg["test_objects"] * len(groups)))
@@ -296,6 +303,28 @@ def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
     return flat
 
 
+def _calibrate(net: Surrogate, cfg: dict, subset: dict, train_cells: np.ndarray, model_cfg: dict) -> dict[str, float]:
+    """Scale the capacity spreads: by cross-validation over the training object cells when
+    train.capacity_cv.folds >= 2, else (or when too few capacities are exact) on the validation
+    objects, whose scale is reported either way (capacity_scale_val)."""
+    val_x, *_, val_masks, val_capacity = subset["val"]
+    results = {"capacity_scale_val": net.calibrate_capacity(val_x, val_capacity, val_masks[:, 1])}
+    cv = cfg["train"].get("capacity_cv") or {}
+    if cv.get("folds"):
+        scale, per_fold = cross_validated_scale(
+            model_cfg, subset["train"], train_cells, folds=cv["folds"], epochs=int(cfg["trainer"]["max_epochs"]),
+            batch_size=cfg["data"]["batch_size"], optim=dict(cfg["train"]["optim"]), seed=cfg["train"]["seed"],
+            clip=cfg["trainer"].get("gradient_clip_val"), n_jobs=int(cv.get("n_jobs", 1)), progress=cfg["train"]["progress"])
+        if np.isfinite(scale):
+            net.capacity_scale.fill_(scale)
+            results.update({f"capacity_scale_fold{k}": v for k, v in enumerate(per_fold) if np.isfinite(v)})
+        else:
+            log.warning("too few exact capacities out of fold: the capacity spreads keep the validation scale")
+    results["capacity_scale"] = float(net.capacity_scale)
+    log.info("capacity spread scale x %.3f (validation objects alone: x %.3f)", results["capacity_scale"], results["capacity_scale_val"])
+    return results
+
+
 def run(cfg: dict) -> dict[str, float]:
     """Generate the data if needed, train, test, compare with the baselines, log and save.
 
@@ -314,7 +343,8 @@ def run(cfg: dict) -> dict[str, float]:
     df = load_dataset(data_dir)
     finger_length = float(cfg["geometry"]["L"])
     tensors = to_tensors(df, finger_length)
-    parts = split(df, d_cfg, {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
+    box = {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]}
+    parts = split(df, d_cfg, box)
     subset = {k: tuple(t[idx] for t in tensors) for k, idx in parts.items()}
     log.info("rows: train %d, val %d, test %d (of which held-out designs %d)",
              *(len(parts[k]) for k in ("train", "val", "test", "test_designs")))
@@ -340,10 +370,7 @@ def run(cfg: dict) -> dict[str, float]:
         best = torch.load(checkpoint.best_model_path, map_location="cpu", weights_only=True)["state_dict"]
         module.load_state_dict(best)
     net = module.net.eval()
-    val_x, *_, val_masks, val_capacity = subset["val"]
-    scale = net.calibrate_capacity(val_x, val_capacity, val_masks[:, 1])
-    log.info("capacity spread calibrated on validation objects: x %.3f", scale)
-    results: dict[str, float] = {"capacity_scale": scale}
+    results = _calibrate(net, cfg, subset, object_cells(df, d_cfg, box)[parts["train"]], model_cfg)
 
     pred = predict_surrogate(net, subset["test"][0])
     results.update({f"test/{k}": v for k, v in metrics(pred, subset["test"], finger_length).items()})

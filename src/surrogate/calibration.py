@@ -1,0 +1,130 @@
+"""How wrong the capacity head is on objects it never saw: a cross-validated spread scale.
+
+The spreads the capacity head learns are those of the objects it was trained on, and on an
+unseen object its errors are larger. The validation split holds only a few object cells, which
+can be easy by chance (on tpu95a its 8 cells asked for x 0.83 while the test cells' errors asked
+for about x 1.5). So the scale comes from out-of-fold predictions instead: the training object
+cells are split into folds, and for each fold fresh capacity heads, trained as the real ones (the
+same members, epochs, batches and optimiser, on the other folds), predict its rows.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+from .model import CAPACITY_COLUMNS, Surrogate, one_cycle, run_stacked, spread_scale
+
+__all__ = ["fit_capacity_heads", "out_of_fold", "cross_validated_scale"]
+
+
+def fit_capacity_heads(net: Surrogate, data: tuple[torch.Tensor, ...], *, epochs: int, batch_size: int, optim: dict,
+                       seed: int, clip: float | None = None) -> Surrogate:
+    """Train only the capacity heads of `net` by their censored likelihood, as training does.
+
+    data: the tensors of `training.to_tensors` (x (N, 6), disp, scalars, masks (N, 4), capacity
+    (N, 2)); the scalers are set from them. AdamW with a one-cycle schedule at optim["lr"],
+    optim["weight_decay"]; gradients clipped to norm `clip`. Returns net, in eval mode.
+    """
+    net.fit_scalers(*data)
+    x, *_, masks, capacity = data
+    rows = torch.nonzero(masks[:, 1] > 0).flatten()  # not failed
+    linears = [[mod for mod in m.capacity if isinstance(mod, nn.Linear)] for m in net.members]
+    # The K members' heads trained as one stack (a batched matmul per layer): the same updates
+    # as K separate heads (AdamW is elementwise, the clip is over all of them alike), fewer calls.
+    stack = [(torch.stack([ls[i].weight.detach().T for ls in linears]).requires_grad_(),
+              torch.stack([ls[i].bias.detach()[None, :] for ls in linears]).requires_grad_()) for i in range(len(linears[0]))]
+    params = [p for layer in stack for p in layer]
+    opt = torch.optim.AdamW(params, lr=optim["lr"], weight_decay=optim["weight_decay"])
+    n_batches = max(1, -(-len(rows) // batch_size))
+    sched = one_cycle(opt, optim["lr"], epochs * n_batches)
+    order = torch.Generator().manual_seed(seed)
+    z = ((x - net.x_mean) / net.x_std)[:, CAPACITY_COLUMNS]
+    for _ in range(epochs):
+        shuffled = rows[torch.randperm(len(rows), generator=order)]
+        for b in range(n_batches):
+            i = shuffled[b * batch_size : (b + 1) * batch_size]
+            out = run_stacked(stack, z[i].expand(len(linears), -1, -1))
+            loss = net.capacity_nll(out, capacity[i]).mean()
+            opt.zero_grad()
+            loss.backward()
+            if clip:
+                nn.utils.clip_grad_norm_(params, clip)
+            opt.step()
+            sched.step()
+    with torch.no_grad():
+        for i, (w, bias) in enumerate(stack):
+            for k, ls in enumerate(linears):
+                ls[i].weight.copy_(w[k].T)
+                ls[i].bias.copy_(bias[k, 0])
+    return net.eval()
+
+
+def _fold(args: tuple) -> tuple[torch.Tensor, torch.Tensor]:
+    """One fold: fresh heads trained on the other folds, (mean, spread) (K, M) on its rows."""
+    model_cfg, train, x_held, seed, kw = args
+    torch.set_num_threads(1)  # one fold per worker: the workers share the cores
+    torch.manual_seed(seed)
+    net = fit_capacity_heads(Surrogate(**model_cfg), train, seed=seed, **kw)
+    with torch.no_grad():
+        return net.log_capacity(x_held)
+
+
+def out_of_fold(model_cfg: dict, data: tuple[torch.Tensor, ...], groups: np.ndarray, *, folds: int, epochs: int,
+                batch_size: int, optim: dict, seed: int, clip: float | None = None, n_jobs: int = 1,
+                progress: bool = True) -> dict[str, torch.Tensor]:
+    """Out-of-fold log capacities over object cells.
+
+    data: training tensors (as `fit_capacity_heads`); groups (N,): each row's object cell, whole
+    cells go to one fold; folds >= 2. Every fold's heads (Surrogate(**model_cfg), seeded seed +
+    fold) learn on the other folds and predict the fold's rows whose capacity is exact; n_jobs
+    folds at a time, in worker processes when above 1 (the same numbers either way).
+    Returns x (M, 6), mean and spread (K, M) log N, truth (M,) log N and fold (M,) of those rows.
+    """
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+
+    from tqdm.auto import tqdm
+
+    cells = np.unique(groups)
+    if not (isinstance(folds, int) and 2 <= folds <= len(cells)):
+        raise ValueError(f"capacity_cv.folds = {folds!r}: must be an integer from 2 to the {len(cells)} object cells")
+    np.random.default_rng(seed).shuffle(cells)
+    x, *_, masks, capacity = data
+    exact = (capacity[:, 1] > 0) & (masks[:, 1] > 0)
+    kw = dict(epochs=epochs, batch_size=batch_size, optim=optim, clip=clip)
+    held = [torch.from_numpy(np.isin(groups, cells[k::folds])) for k in range(folds)]
+    rows = [h & exact for h in held]
+    jobs = [(model_cfg, tuple(t[~h] for t in data), x[r], seed + k, kw) for k, (h, r) in enumerate(zip(held, rows))]
+    bar = tqdm(total=folds, unit="fold", desc="capacity spread, cross-validated", disable=not progress, leave=False)
+    if n_jobs > 1:
+        # spawn, not fork: a forked copy of a process that already ran torch's thread pools can hang
+        with ProcessPoolExecutor(max_workers=min(n_jobs, folds), mp_context=get_context("spawn")) as pool:
+            results = []
+            for out in pool.map(_fold, jobs):
+                results.append(out)
+                bar.update(1)
+    else:
+        threads = torch.get_num_threads()
+        results = []
+        for job in jobs:
+            results.append(_fold(job))
+            bar.update(1)
+        torch.set_num_threads(threads)
+    bar.close()
+    return {"x": torch.cat([x[r] for r in rows]), "mean": torch.cat([m for m, _ in results], 1),
+            "spread": torch.cat([s for _, s in results], 1), "truth": torch.cat([capacity[r, 0] for r in rows]),
+            "fold": torch.cat([torch.full((int(r.sum()),), k) for k, r in enumerate(rows)])}
+
+
+def cross_validated_scale(model_cfg: dict, data: tuple[torch.Tensor, ...], groups: np.ndarray, **kw) -> tuple[float, list[float]]:
+    """The capacity spread scale from out-of-fold predictions (see `out_of_fold` for the
+    arguments): (over all out-of-fold rows, of each fold; NaN where fewer than 5 rows are
+    exact); see `spread_scale`."""
+    oof = out_of_fold(model_cfg, data, groups, **kw)
+
+    def scale(rows: torch.Tensor) -> float:
+        return spread_scale(oof["mean"][:, rows], oof["spread"][:, rows], oof["truth"][rows]) if int(rows.sum()) >= 5 else float("nan")
+
+    return scale(torch.ones_like(oof["truth"], dtype=torch.bool)), [scale(oof["fold"] == k) for k in range(kw["folds"])]
