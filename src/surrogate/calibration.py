@@ -2,8 +2,9 @@
 
 The spreads the capacity head learns are those of the objects it was trained on, and on an
 unseen object its errors are larger. The validation split holds only a few object cells, which
-can be easy by chance (on tpu95a its 8 cells asked for x 0.83 while the test cells' errors asked
-for about x 1.5). So the scale comes from out-of-fold predictions instead: the training object
+can be easy by chance (on tpu95a its 8 cells asked for x 0.83, and so scaled the errors on the
+test objects came out 1.4 times the spreads). So the scale comes from out-of-fold predictions
+instead, over many more cells: the training object
 cells are split into folds, and for each fold fresh capacity heads, trained as the real ones (the
 same members, epochs, batches and optimiser, on the other folds), predict its rows.
 """
@@ -83,6 +84,7 @@ def out_of_fold(model_cfg: dict, data: tuple[torch.Tensor, ...], groups: np.ndar
     Returns x (M, 6), mean and spread (K, M) log N, truth (M,) log N and fold (M,) of those rows.
     """
     from concurrent.futures import ProcessPoolExecutor
+    from contextlib import nullcontext
     from multiprocessing import get_context
 
     from tqdm.auto import tqdm
@@ -98,20 +100,15 @@ def out_of_fold(model_cfg: dict, data: tuple[torch.Tensor, ...], groups: np.ndar
     rows = [h & exact for h in held]
     jobs = [(model_cfg, tuple(t[~h] for t in data), x[r], seed + k, kw) for k, (h, r) in enumerate(zip(held, rows))]
     bar = tqdm(total=folds, unit="fold", desc="capacity spread, cross-validated", disable=not progress, leave=False)
-    if n_jobs > 1:
-        # spawn, not fork: a forked copy of a process that already ran torch's thread pools can hang
-        with ProcessPoolExecutor(max_workers=min(n_jobs, folds), mp_context=get_context("spawn")) as pool:
-            results = []
-            for out in pool.map(_fold, jobs):
-                results.append(out)
-                bar.update(1)
-    else:
-        threads = torch.get_num_threads()
+    threads = torch.get_num_threads()  # a fold in this process runs on one thread too
+    # spawn, not fork: a forked copy of a process that already ran torch's thread pools can hang
+    pool = ProcessPoolExecutor(max_workers=min(n_jobs, folds), mp_context=get_context("spawn")) if n_jobs > 1 else None
+    with pool or nullcontext():
         results = []
-        for job in jobs:
-            results.append(_fold(job))
+        for out in (pool.map(_fold, jobs) if pool else map(_fold, jobs)):
+            results.append(out)
             bar.update(1)
-        torch.set_num_threads(threads)
+    torch.set_num_threads(threads)
     bar.close()
     return {"x": torch.cat([x[r] for r in rows]), "mean": torch.cat([m for m, _ in results], 1),
             "spread": torch.cat([s for _, s in results], 1), "truth": torch.cat([capacity[r, 0] for r in rows]),
