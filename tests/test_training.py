@@ -171,6 +171,11 @@ def test_both_heads_learn_on_small_data(small_dataset, kind):
         one_mean, one_spread = module.net.log_capacity(tensors[0][:16])
         assert torch.allclose(scalars, module.net.quality_head(tensors[0][:16]), atol=1e-5)
         assert torch.allclose(mean, one_mean, atol=1e-5) and torch.allclose(spread, one_spread, atol=1e-5)
+        # The evaluation pass (all members stacked, for the MLP) is the members' own, one by one.
+        net = module.net.eval()
+        z = (tensors[0][:16] - net.x_mean) / net.x_std
+        for stacked, own in zip(net.normalised(tensors[0][:16]), (torch.stack([m(z)[i] for m in net.members]) for i in range(3))):
+            assert torch.allclose(stacked, own, atol=1e-5)
         # ... and in bfloat16, for screening, the same to bfloat16's 3 digits, in float32
         fast, (fast_mean, _) = module.net.search_heads(tensors[0][:16], torch.bfloat16)
         assert fast.dtype == torch.float32 and fast_mean.dtype == torch.float32

@@ -177,8 +177,11 @@ class Surrogate(nn.Module):
         """Member outputs in normalised units: (K, B, S, 2) displacements, (K, B, 4) scalars and
         (K, B, 2) log capacities (mean, raw spread: see `capacity_spread`)."""
         z = (x - self.x_mean) / self.x_std
-        outs = [m(z) for m in self.members]
-        return tuple(torch.stack([o[i] for o in outs]) for i in range(3))  # type: ignore[return-value]
+        if self.training or self.config["kind"] != "mlp":
+            outs = [m(z) for m in self.members]
+            return tuple(torch.stack([o[i] for o in outs]) for i in range(3))  # type: ignore[return-value]
+        flank = self._head("flank", z).view(len(self.members), -1, self.config["n_stations"], 2)
+        return flank, self._head("scalars", z), self._head("capacity", z[:, CAPACITY_COLUMNS])
 
     def members_physical(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
         """Per-member outputs in physical units: flank (K, B, S, 2) mm, scalars (K, B, 4) and the
@@ -249,7 +252,9 @@ class Surrogate(nn.Module):
         if cache is None:
             cache = self._stack_cache = {}
         if name not in cache:
-            linears = [[mod for mod in getattr(m, name) if isinstance(mod, nn.Linear)] for m in self.members]
+            heads = [getattr(m, name) for m in self.members]
+            heads = [h.net if isinstance(h, FlankMLP) else h for h in heads]  # the MLP inside
+            linears = [[mod for mod in h if isinstance(mod, nn.Linear)] for h in heads]
             cache[name] = [
                 (torch.stack([ls[i].weight.detach().T for ls in linears]), torch.stack([ls[i].bias.detach()[None, :] for ls in linears]))
                 for i in range(len(linears[0]))
