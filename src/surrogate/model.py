@@ -21,7 +21,8 @@ import lightning as L
 import torch
 from torch import nn
 
-__all__ = ["INPUTS", "SCALARS", "CAPACITY_INPUTS", "CAPACITY_COLUMNS", "run_stacked", "Surrogate", "SurrogateModule", "Prediction", "spread_scale", "one_cycle"]
+__all__ = ["INPUTS", "SCALARS", "CAPACITY_INPUTS", "CAPACITY_COLUMNS", "Surrogate", "SurrogateModule", "Prediction",
+           "run_stacked", "spread_scale", "one_cycle"]
 
 INPUTS = ("a", "h", "F", "a1", "a2", "e2")
 SCALARS = ("quality", "overshot_logit", "max_stress", "contact_force")  # the quality head, in order
@@ -232,7 +233,7 @@ class Surrogate(nn.Module):
     def feasibility(self, log_capacity: tuple[torch.Tensor, torch.Tensor], force: torch.Tensor) -> torch.Tensor:
         """Each member's P(force < capacity), shape (K, ...) of the log capacity's (mean, spread);
         force N broadcasts. Each member's capacity is log-normal; the calibrated `capacity_scale`
-        widens (or narrows) the spreads as validation objects asked."""
+        widens (or narrows) the spreads as objects the heads never saw asked (`surrogate.calibration`)."""
         mean, spread = log_capacity
         z = (mean - torch.log(force)) / (self.capacity_scale * spread)
         return 0.5 * (1.0 + torch.erf(z / math.sqrt(2.0)))

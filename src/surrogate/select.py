@@ -43,9 +43,9 @@ class DesignChoice:
 
     a, h: mm; quality, quality_std: w_G if the grasp holds (mean, std over the ensemble; the
     aggregate over a set of objects); score: the objective, the expected w_G (0 when over-shot)
-    as mean - risk * std, the aggregate over a set; feasible_prob: P(F < capacity), the force within the finger's reach, as mean -
-    risk * std over the ensemble, the smallest over a set (and over the print-tolerance stencil
-    when one is given); flank: (64, 2) mm, or
+    as mean - risk * std, the aggregate over a set; feasible_prob: P(F < capacity), the force
+    within the finger's reach, as mean - risk * std over the ensemble, the smallest over a set
+    (and over the print-tolerance stencil when one is given); flank: (64, 2) mm, or
     (n_objects, 64, 2) for a set; max_stress MPa; contact_force N; alternatives: the top k designs;
     in_distribution with `reasons` when not; with verify=True, `fe` (FE results of the top k) and
     `fe_choice` (the best of them by FE).
