@@ -1,5 +1,7 @@
 """The capacity spread scale: exact on a known miscalibration; cross-validation for real on small data."""
 
+import math
+
 import numpy as np
 import pytest
 import torch
@@ -20,6 +22,8 @@ def test_spread_scale_recovers_a_known_miscalibration():
     # Members that disagree by as much as the errors leave nothing for their own spreads to cover.
     split_members = torch.stack([err + 0.5, err - 0.5])
     assert spread_scale(split_members, torch.full_like(split_members, 0.1), torch.zeros(20000)) < 0.1
+    # Four measured capacities say nothing about a spread.
+    assert math.isnan(spread_scale(mean[:, :4], torch.full((3, 4), 0.1), torch.zeros(4)))
 
 
 @pytest.fixture(scope="module")

@@ -117,11 +117,11 @@ def out_of_fold(model_cfg: dict, data: tuple[torch.Tensor, ...], groups: np.ndar
 
 def cross_validated_scale(model_cfg: dict, data: tuple[torch.Tensor, ...], groups: np.ndarray, **kw) -> tuple[float, list[float]]:
     """The capacity spread scale from out-of-fold predictions (see `out_of_fold` for the
-    arguments): (over all out-of-fold rows, of each fold; NaN where fewer than 5 rows are
-    exact); see `spread_scale`."""
+    arguments): (over all out-of-fold rows, of each fold; NaN where too few rows are exact);
+    see `spread_scale`."""
     oof = out_of_fold(model_cfg, data, groups, **kw)
 
     def scale(rows: torch.Tensor) -> float:
-        return spread_scale(oof["mean"][:, rows], oof["spread"][:, rows], oof["truth"][rows]) if int(rows.sum()) >= 5 else float("nan")
+        return spread_scale(oof["mean"][:, rows], oof["spread"][:, rows], oof["truth"][rows])
 
     return scale(torch.ones_like(oof["truth"], dtype=torch.bool)), [scale(oof["fold"] == k) for k in range(kw["folds"])]

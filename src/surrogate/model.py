@@ -321,24 +321,29 @@ class Surrogate(nn.Module):
         """Set `capacity_scale` from held-out rows whose capacity the FE measured exactly.
 
         x (N, 6); capacity (N, 2) (log N, exact flag); valid (N,) not failed. See `spread_scale`.
-        Returns the scale (unchanged when fewer than 5 rows are exact).
+        Returns the scale (unchanged when too few rows are exact).
         """
         exact = (capacity[:, 1] > 0) & (valid > 0)
-        if int(exact.sum()) < 5:
-            return float(self.capacity_scale)
         was = self.training
         self.eval()
         mean, spread = self.log_capacity(x[exact])
         self.train(was)
         scale = spread_scale(mean, spread, capacity[exact, 0])
-        self.capacity_scale.fill_(scale)
-        return scale
+        if math.isfinite(scale):
+            self.capacity_scale.fill_(scale)
+        return float(self.capacity_scale)
+
+
+MIN_CALIBRATION_ROWS = 5  # measured capacities below which a spread scale means nothing
 
 
 def spread_scale(mean: torch.Tensor, spread: torch.Tensor, truth: torch.Tensor) -> float:
     """The factor s on the members' own spreads that makes the errors of the ensemble mean, over
     their predicted spread (the members' disagreement and their own spreads times s), have unit
-    mean square. mean, spread: (K, N) per-member log capacity and spread; truth: (N,) log N."""
+    mean square. mean, spread: (K, N) per-member log capacity and spread; truth: (N,) log N.
+    NaN for fewer than MIN_CALIBRATION_ROWS rows: too few to say."""
+    if len(truth) < MIN_CALIBRATION_ROWS:
+        return math.nan
     r2 = (mean.mean(0) - truth) ** 2
     between = mean.var(0, unbiased=False) if mean.shape[0] > 1 else torch.zeros_like(r2)
     own = (spread**2).mean(0)

@@ -174,9 +174,13 @@ def _objective(net: Surrogate, a: torch.Tensor, h: torch.Tensor, objects, forces
     else:
         agg, qa, qs = score.mean(0), q_mean.mean(0), q_std.mean(0)
     p_min = p.min(0).values
-    # The feasibility constraint as a steep penalty keeps the objective differentiable.
-    objective = agg - 10.0 * torch.relu(min_feasible - p_min)
-    return {"objective": objective, "score": agg, "quality": qa, "quality_std": qs, "feasible": p_min}
+    return {"objective": _penalised(agg, p_min, min_feasible), "score": agg, "quality": qa, "quality_std": qs, "feasible": p_min}
+
+
+def _penalised(score: torch.Tensor, feasible: torch.Tensor, min_feasible: float) -> torch.Tensor:
+    """The objective: the score less a steep penalty where P(feasible) < min_feasible (the
+    constraint as a penalty keeps the objective differentiable)."""
+    return score - 10.0 * torch.relu(min_feasible - feasible)
 
 
 @lru_cache(maxsize=8)
@@ -353,7 +357,7 @@ def _rank(net: Surrogate, cand: torch.Tensor, contenders: dict[str, torch.Tensor
         pts = (cand[None, :, :] + stencil[:, None, :]).reshape(-1, 2)
         sp = _objective(net, pts[:, 0], pts[:, 1], objects, forces, risk, min_feasible, aggregate)["feasible"]
         r["feasible"] = sp.reshape(len(stencil), -1).min(0).values
-        r["objective"] = r["score"] - 10.0 * torch.relu(min_feasible - r["feasible"])
+        r["objective"] = _penalised(r["score"], r["feasible"], min_feasible)
     return r, torch.argsort(r["objective"], descending=True)
 
 
