@@ -39,6 +39,8 @@ def test_choice_is_inside_the_space_at_print_resolution(model_dir):
         scan = _objective(net, torch.tensor(a.ravel(), dtype=torch.float32), torch.tensor(h.ravel(), dtype=torch.float32), obj, [2.0], 1.0, 0.9, "min")
         mine = _objective(net, torch.tensor([c.a]), torch.tensor([c.h]), obj, [2.0], 1.0, 0.9, "min")
     assert float(mine["objective"][0]) >= float(scan["objective"].max()) - 2e-3
+    if float(scan["feasible"].max()) >= 0.9:  # the chance constraint holds where it can
+        assert c.feasible_prob >= 0.9
 
 
 def test_verify_runs_the_fe_on_the_choice(model_dir):
@@ -56,13 +58,12 @@ def test_a_set_of_objects_gets_a_finger_no_worse_in_its_worst_case(model_dir):
     net, _ = load_selector_model(model_dir)
 
     def worst(a: float, h: float) -> float:
-        # The documented objective from the full forward pass: each member's expected quality
-        # P(feasible) * w_G, as mean - std over the members, worst over the objects.
+        # The documented score from the full forward pass: w_G as mean - std over the members,
+        # worst over the objects (min_feasible=0 below leaves the constraint out).
         x = _inputs(torch.tensor([a]), torch.tensor([h]), [("o", Superquadric(**o)) for o in objects], [2.0, 2.0]).reshape(-1, 6)
         with torch.no_grad():
-            _, s, capacity = net.members_physical(x)
-            expected = net.feasibility(capacity, x[:, 2]) * s[..., 0]
-        q = expected.mean(0) - expected.std(0, unbiased=False)
+            _, s, _ = net.members_physical(x)
+        q = s[..., 0].mean(0) - s[..., 0].std(0, unbiased=False)
         return float(q.min())
 
     both = predict_design(objects, 2.0, model=model_dir, min_feasible=0.0)

@@ -1,9 +1,8 @@
 """predict_design: the finger to print for an object and a force, chosen on the surrogate.
 
 A batched grid over the design space, then gradient refinement with autograd inside the bounds,
-maximising the expected quality E[w_G] = P(feasible) * w_G (an over-shot grasp scores 0) as
-mean - risk * std over the ensemble, subject to P(feasible) >= min_feasible, rounded to the
-printable resolution. The baselines share the call shape: `select_lookup` (the paper's Eq. 4
+maximising w_G as mean - risk * std over the ensemble, subject to P(feasible) >= min_feasible
+(a chance constraint on over-shooting), rounded to the printable resolution. The baselines share the call shape: `select_lookup` (the paper's Eq. 4
 and Algorithm 1 over a stored grid), `select_knn` and `select_fe` (FE brute force, the truth).
 """
 
@@ -42,8 +41,8 @@ class DesignChoice:
     """The chosen design and what the surrogate predicts for it.
 
     a, h: mm; quality, quality_std: w_G if the grasp holds (mean, std over the ensemble; the
-    aggregate over a set of objects); score: the objective, the expected w_G (0 when over-shot)
-    as mean - risk * std, the aggregate over a set; feasible_prob: P(F < capacity), the force
+    aggregate over a set of objects); score: what the search maximises, w_G as mean - risk * std
+    (the worst or the mean over a set), subject to feasible_prob >= min_feasible; feasible_prob: P(F < capacity), the force
     within the finger's reach, as mean - risk * std over the ensemble, the smallest over a set
     (and over the print-tolerance stencil when one is given); flank: (64, 2) mm, or
     (n_objects, 64, 2) for a set; max_stress MPa; contact_force N; alternatives: the top k designs;
@@ -164,11 +163,11 @@ def _objective(net: Surrogate, a: torch.Tensor, h: torch.Tensor, objects, forces
     # confident-looking mean hides members that disagree.
     p = (pk.mean(0) - risk * spread(pk)).clamp(0.0, 1.0)
     q_mean, q_std = q.mean(0), spread(q)
-    # The expected quality: an over-shot grasp scores 0, so each member's E[w_G] is P * w_G. Where
-    # w_G plateaus (an object the finger wraps whole) this prefers the safer of equal designs
-    # instead of drifting to the collapse edge on differences the model cannot resolve.
-    expected = pk * q
-    score = expected.mean(0) - risk * spread(expected)
+    # Chance-constrained: the most w_G that holds with P(feasible) >= min_feasible. The expected
+    # quality P * w_G instead trades w_G against P all the way up: with the capacity spreads
+    # scaled out of fold it kept choices further from the edge than the FE optimum warrants
+    # (on the validation queries, median regret 0.83% against 1.10% and 0.31% against 0.65%).
+    score = q_mean - risk * q_std
     if aggregate == "min":
         agg, qa, qs = score.min(0).values, q_mean.min(0).values, q_std.max(0).values
     else:
@@ -242,8 +241,8 @@ def predict_design(
         force: grasp force, N (one for all, or one per object).
         model: models/tpu95a when None, a model folder or file, or an MLflow model URI.
         design_space: {"a": [lo, hi], "h": [lo, hi]} mm; the model's training ranges when None.
-        risk: weight of the ensemble std in the objective mean - risk * std of the expected
-            quality P(feasible) * w_G (0 = risk neutral).
+        risk: weight of the ensemble std in mean - risk * std, of w_G (the score) and of
+            P(feasible) (the constraint); 0 = risk neutral.
         min_feasible: smallest acceptable probability that F is within reach (not over-shot).
         verify: also run the FE on the top-k designs and report the FE-verified choice; when
             none of them holds, the top k of the same search with a print-tolerance margin of
