@@ -10,7 +10,7 @@ import torch
 
 from surrogate import Superquadric
 from surrogate.cli import main
-from surrogate.select import DesignChoice, _inputs, load_selector_model, predict_design, select_lookup
+from surrogate.select import DesignChoice, _inputs, _printed, load_selector_model, predict_design, select_lookup
 
 IN_RANGE = {"a1": 30.0, "a2": 25.0, "e2": 0.8}
 
@@ -24,8 +24,8 @@ def test_choice_is_inside_the_space_at_print_resolution(model_dir):
     c = predict_design(IN_RANGE, 2.0, model=model_dir, top_k=4)
     assert isinstance(c, DesignChoice) and c.in_distribution and not c.reasons
     assert 0.4 <= c.a <= 1.6 and 4.0 <= c.h <= 16.0
-    for v in (c.a, c.h):
-        assert abs(v / 0.05 - round(v / 0.05)) < 1e-6
+    for v in [c.a, c.h, *c.alternatives.a, *c.alternatives.h]:  # exact decimals on the 0.05 mm grid
+        assert abs(v / 0.05 - round(v / 0.05)) < 1e-9 and v == round(v, 2)
     assert c.flank.shape == (64, 2) and 0 <= c.feasible_prob <= 1 and c.quality_std >= 0
     assert list(c.alternatives.columns[:2]) == ["a", "h"] and len(c.alternatives) == 4
     assert (c.alternatives.iloc[0].a, c.alternatives.iloc[0].h) == pytest.approx((c.a, c.h))
@@ -41,6 +41,13 @@ def test_choice_is_inside_the_space_at_print_resolution(model_dir):
     assert float(mine["objective"][0]) >= float(scan["objective"].max()) - 2e-3
     if float(scan["feasible"].max()) >= 0.9:  # the chance constraint holds where it can
         assert c.feasible_prob >= 0.9
+
+
+def test_designs_come_out_as_exact_decimals_of_the_print_grid():
+    # the search runs in float32, where 268 * 0.05 is 13.400001
+    values = torch.tensor([268, 11, 178, 8], dtype=torch.float32) * 0.05
+    assert list(_printed(values, 0.05)) == [13.4, 0.55, 8.9, 0.4]
+    assert list(_printed(torch.tensor([0.1 * 3]), 0.1)) == [0.3]
 
 
 def test_verify_runs_the_fe_on_the_choice(model_dir):

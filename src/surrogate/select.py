@@ -318,12 +318,12 @@ def predict_design(
         contenders = {k: v[keep] for k, v in contenders.items()}
         r, order = _rank(net, cand, contenders, (ta, th), *settings)
         best = int(order[0])
-        table = _alternatives(cand, r, order, top_k)
-        a_best, h_best = float(cand[best, 0]), float(cand[best, 1])
+        table = _alternatives(cand, r, order, top_k, resolution)
+        a_best, h_best = (float(v) for v in _printed(cand[best], resolution))
         full = net(_inputs(cand[best : best + 1, 0], cand[best : best + 1, 1], objects, forces).reshape(-1, 6))
     flank = full.flank.numpy()
     choice = DesignChoice(
-        a=round(a_best, 6), h=round(h_best, 6),
+        a=a_best, h=h_best,
         quality=float(r["quality"][best]), quality_std=float(r["quality_std"][best]), feasible_prob=float(r["feasible"][best]),
         flank=flank[0] if len(objects) == 1 else flank, max_stress=float(full.max_stress.max()),
         contact_force=float(full.contact_force[0]), score=float(r["score"][best]), alternatives=table,
@@ -338,7 +338,7 @@ def predict_design(
             cautious = (max(ta, CAUTIOUS_TOLERANCE[0]), max(th, CAUTIOUS_TOLERANCE[1]))
             with torch.no_grad():
                 safer, safer_order = _rank(net, cand, contenders, cautious, *settings)
-            fe, choice.fe_choice = _verify(_alternatives(cand, safer, safer_order, top_k), objects, forces, meta, aggregate)
+            fe, choice.fe_choice = _verify(_alternatives(cand, safer, safer_order, top_k, resolution), objects, forces, meta, aggregate)
             choice.fe = pd.concat([choice.fe, fe], ignore_index=True)
     return choice
 
@@ -360,11 +360,16 @@ def _rank(net: Surrogate, cand: torch.Tensor, contenders: dict[str, torch.Tensor
     return r, torch.argsort(r["objective"], descending=True)
 
 
-def _alternatives(cand: torch.Tensor, r: dict[str, torch.Tensor], order: torch.Tensor, top_k: int) -> pd.DataFrame:
+def _printed(values: torch.Tensor, resolution: float) -> np.ndarray:
+    """Designs on the print grid (mm) as exact decimals: 13.4, not float32's 13.400001."""
+    return np.round(np.round(values.double().numpy() / resolution) * resolution, 9)
+
+
+def _alternatives(cand: torch.Tensor, r: dict[str, torch.Tensor], order: torch.Tensor, top_k: int, resolution: float) -> pd.DataFrame:
     """The top k ranked designs with what the surrogate predicts for them."""
     top = order[:top_k]
     return pd.DataFrame({
-        "a": cand[top, 0].double().numpy().round(6), "h": cand[top, 1].double().numpy().round(6),
+        "a": _printed(cand[top, 0], resolution), "h": _printed(cand[top, 1], resolution),
         "quality": r["quality"][top].numpy(), "quality_std": r["quality_std"][top].numpy(),
         "feasible_prob": r["feasible"][top].numpy(), "score": r["score"][top].numpy(),
     })
