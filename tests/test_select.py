@@ -145,3 +145,13 @@ def test_cli_design_json(model_dir, capsys):
     assert main(["design", "--a1", "30", "--a2", "25", "--e2", "0.8", "--force", "2", "--model", model_dir, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["in_distribution"] and 0.4 <= out["a"] <= 1.6 and len(out["alternatives"]) == 5
+
+
+def test_cli_design_says_when_the_choice_is_near_the_edge_of_collapse(model_dir, capsys):
+    assert main(["design", "--a1", "30", "--a2", "25", "--e2", "0.8", "--force", "2", "--model", model_dir]) == 0
+    out = capsys.readouterr().out
+    p = float(out.split("P(feasible) ")[1].split(",")[0])
+    assert out.startswith("object at 2 N: print a = ")
+    assert ("near the edge of collapse" in out) == (p < 0.99)
+    if p < 0.99:
+        assert f"about {1 - p:.0%} odds of over-shooting" in out

@@ -14,6 +14,8 @@ from .geometry import FingerGeometry, FinRayDesign
 from .objects import Superquadric
 from .simulate import simulate_grasp
 
+EDGE_OF_COLLAPSE = 0.99  # P(feasible) below which `design` suggests --verify
+
 
 def _solve(args: argparse.Namespace) -> int:
     design = FinRayDesign(args.a, args.h)
@@ -110,6 +112,10 @@ def _design(args: argparse.Namespace) -> int:
               f"max stress {choice.max_stress:.2f} MPa ({out['latency_ms']} ms)")
         if not choice.in_distribution:
             print("  outside the training ranges: " + "; ".join(choice.reasons))
+        if not args.verify and choice.feasible_prob < EDGE_OF_COLLAPSE:
+            # The best designs sit at the edge of collapse: say what P(feasible) means for a print.
+            print(f"  near the edge of collapse: the surrogate gives it about {1 - choice.feasible_prob:.0%} odds of over-shooting; "
+                  f"--verify checks the top {args.top_k} with the FE (well under a second)")
         print("  alternatives:")
         print(choice.alternatives.to_string(index=False, float_format=lambda v: f"{v:.4f}"))
         if args.verify and choice.fe is not None:
