@@ -107,3 +107,33 @@ def test_warm_start_gives_the_same_answer(rng):
 def test_bad_points_raise(bad):
     with pytest.raises(ValueError, match="points"):
         Superquadric(10, 10, 1.0).signed_distance(bad)
+
+
+def test_the_library_holds_the_issue_objects_with_sources_and_aliases():
+    from surrogate.objects import load_aliases, load_library
+
+    library, aliases = load_library(), load_aliases()
+    assert len(library) >= 12
+    for name in ("chips_can", "tomato_soup_can", "master_chef_can", "tuna_fish_can", "mustard_bottle", "bleach_cleanser",
+                 "sugar_box", "cracker_box", "gelatin_box", "pudding_box", "potted_meat_can", "toothpaste_box", "juice_bottle"):
+        assert name in library
+    assert aliases["pringles"] == "chips_can" and aliases["tuna_can"] == "tuna_fish_can"
+    assert set(aliases.values()) <= set(library) and not set(aliases) & set(library)
+
+
+def test_objects_are_found_by_name_or_alias_ignoring_case_spaces_and_hyphens(tmp_path):
+    from surrogate.objects import find_object, load_library
+
+    chips = load_library()["chips_can"]
+    for name in ("chips_can", "Pringles", "pringles-can", "Chips Can", " CHIPS_CAN "):
+        found, shape = find_object(name)
+        assert found == "chips_can" and (shape.a1, shape.a2, shape.e2) == (chips.a1, chips.a2, chips.e2)
+    with pytest.raises(ValueError, match=r"'pringels' is not in the library \(did you mean 'pringles'"):
+        find_object("pringels")
+    with pytest.raises(ValueError, match="not in the library; known: .*chips_can.*also: .*pringles = chips_can"):
+        find_object("zzz")
+    own = tmp_path / "mine.csv"
+    own.write_text("name,a1,a2,e2\nmug,40,40,1.0\n")  # the aliases column is optional
+    assert find_object("Mug", str(own))[0] == "mug"
+    with pytest.raises(ValueError, match="no such object library"):
+        find_object("mug", str(tmp_path / "missing.csv"))

@@ -145,6 +145,9 @@ def test_cli_design_json(model_dir, capsys):
     assert main(["design", "--a1", "30", "--a2", "25", "--e2", "0.8", "--force", "2", "--model", model_dir, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["in_distribution"] and 0.4 <= out["a"] <= 1.6 and len(out["alternatives"]) == 5
+    # the example: `surrogate design --object pringles --force 3` (the YCB chips can)
+    assert main(["design", "--object", "pringles", "--force", "3", "--model", model_dir, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["object"] == "chips_can"
 
 
 def test_cli_design_says_when_the_choice_is_near_the_edge_of_collapse(model_dir, capsys):

@@ -164,7 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
     solve.set_defaults(run=_solve)
 
     design = sub.add_parser("design", help="choose the finger to print for an object and a force (surrogate)")
-    design.add_argument("--object", help="a library object (data/objects/ycb.csv), e.g. chips_can, or a point/mesh file")
+    design.add_argument("--object", help="a library object or alias (data/objects/ycb.csv), e.g. chips_can or pringles, or a point/mesh file")
     design.add_argument("--a1", type=float, help="or the object's half-size along the closing direction, mm")
     design.add_argument("--a2", type=float, help="... and along the finger, mm")
     design.add_argument("--e2", type=float, default=1.0, help="... and its superellipse exponent")

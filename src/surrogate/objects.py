@@ -16,7 +16,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 from ._superellipse import closest_points, polar_points
 
-__all__ = ["Superquadric", "ContourDistance"]
+__all__ = ["Superquadric", "ContourDistance", "load_library", "load_aliases", "find_object"]
 
 _N_GRID = 1024  # polyline vertices that bracket the exact closest-point search
 
@@ -224,19 +224,55 @@ def library_path() -> Path:
 
 def load_library(path: str | None = None) -> dict[str, Superquadric]:
     """Named objects as grasp-plane superquadrics, from a CSV with columns name, a1, a2, e2[, e1, a3]."""
-    import csv
+    objects: dict[str, Superquadric] = {}
+    for row in _library_rows(path):
+        try:
+            objects[row["name"]] = Superquadric(
+                float(row["a1"]), float(row["a2"]), float(row["e2"]),
+                e1=float(row.get("e1") or 1.0), a3=float(row["a3"]) if row.get("a3") else None,
+            )
+        except (KeyError, ValueError) as err:
+            raise ValueError(f"{_library_file(path)}: row {row.get('name', '?')!r}: {err}") from None
+    return objects
 
+
+def load_aliases(path: str | None = None) -> dict[str, str]:
+    """Other names of the library's objects (the CSV's optional `aliases` column, ';'-separated):
+    alias -> name, e.g. pringles -> chips_can."""
+    return {alias.strip(): row["name"] for row in _library_rows(path)
+            for alias in (row.get("aliases") or "").split(";") if alias.strip()}
+
+
+def find_object(name: str, path: str | None = None) -> tuple[str, Superquadric]:
+    """A library object by its name or an alias, ignoring case, spaces and hyphens:
+    "Pringles" -> ("chips_can", Superquadric(...)). An unknown name raises ValueError with the
+    known names and the closest matches."""
+    import difflib
+
+    library, aliases = load_library(path), load_aliases(path)
+    key = _name_key(name)
+    by_key = {_name_key(n): n for n in library} | {_name_key(a): n for a, n in aliases.items()}
+    if key in by_key:
+        return by_key[key], library[by_key[key]]
+    close = difflib.get_close_matches(key, list(by_key), n=3, cutoff=0.6)
+    hint = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+    also = f" (also: {', '.join(f'{a} = {n}' for a, n in sorted(aliases.items()))})" if aliases else ""
+    raise ValueError(f"object {name!r} is not in the library{hint}; known: {', '.join(sorted(library))}{also}")
+
+
+def _name_key(name: str) -> str:
+    return "_".join(str(name).lower().replace("-", " ").split())
+
+
+def _library_file(path: str | None) -> Path:
     file = Path(path) if path is not None else library_path()
     if not file.exists():
         raise ValueError(f"{file}: no such object library")
-    objects: dict[str, Superquadric] = {}
-    with open(file, newline="") as f:
-        for row in csv.DictReader(f):
-            try:
-                objects[row["name"]] = Superquadric(
-                    float(row["a1"]), float(row["a2"]), float(row["e2"]),
-                    e1=float(row.get("e1") or 1.0), a3=float(row["a3"]) if row.get("a3") else None,
-                )
-            except (KeyError, ValueError) as err:
-                raise ValueError(f"{file}: row {row.get('name', '?')!r}: {err}") from None
-    return objects
+    return file
+
+
+def _library_rows(path: str | None) -> list[dict[str, str]]:
+    import csv
+
+    with open(_library_file(path), newline="") as f:
+        return list(csv.DictReader(f))

@@ -24,7 +24,7 @@ import torch
 from .geometry import FingerGeometry, FinRayDesign
 from .materials import Material
 from .model import INPUTS, Surrogate
-from .objects import Superquadric, load_library
+from .objects import Superquadric, find_object
 from .simulate import simulate_grasp
 from .training import load_model
 
@@ -76,7 +76,6 @@ def resolve_objects(object_params: Any) -> list[tuple[str, Superquadric]]:
     if not items:
         raise ValueError("object_params = []: give at least one object")
     out = []
-    library = None
     for i, item in enumerate(items):
         if isinstance(item, Superquadric):
             out.append((f"object_{i}", item))
@@ -87,10 +86,7 @@ def resolve_objects(object_params: Any) -> list[tuple[str, Superquadric]]:
             fit = from_mesh(item) if is_mesh else fit_superquadric(load_points(item))
             out.append((Path(item).stem, Superquadric(fit.shape.a1, fit.shape.a2, fit.shape.e2)))
         elif isinstance(item, str):
-            library = library or load_library()
-            if item not in library:
-                raise ValueError(f"object {item!r} is not in the library; known: {', '.join(sorted(library))}")
-            out.append((item, library[item]))
+            out.append(find_object(item))
         elif isinstance(item, dict):
             missing = {"a1", "a2", "e2"} - set(item)
             if missing:
@@ -234,9 +230,9 @@ def predict_design(
     """The fin-ray design (a, h) to print for an object (or a set of objects) and a grasp force.
 
     Args:
-        object_params: a library name (data/objects/ycb.csv), a dict (a1, a2, e2; e1, a3
-            optional), a Superquadric, a point-cloud file (.npy, .xyz, .ply) or a mesh (.stl,
-            .obj; z = its height) to fit, or a list of them; a list picks the one finger that
+        object_params: a library name or alias (data/objects/ycb.csv: "chips_can", "Pringles"),
+            a dict (a1, a2, e2; e1, a3 optional), a Superquadric, a point-cloud file (.npy,
+            .xyz, .ply) or a mesh (.stl, .obj; z = its height) to fit, or a list of them; a list picks the one finger that
             maximises the worst-case (aggregate="min") or mean quality over the set.
         force: grasp force, N (one for all, or one per object).
         model: models/tpu95a when None, a model folder or file, or an MLflow model URI.
