@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-# The main job: the FE dataset (built first when missing, about 4.5 min on 2 cores), then the
+# The main job: the FE dataset (built first when missing, about 6 min on 2 cores), then the
 # surrogate, tracked in MLflow (mlflow.db) and saved to models/tpu95a, reports/tpu95a.
 train: $(STAMP)
 	$(BIN)/python train.py +experiment=tpu95a

@@ -2,8 +2,9 @@
 
 A batched grid over the design space, then gradient refinement with autograd inside the bounds,
 maximising w_G as mean - risk * std over the ensemble, subject to P(feasible) >= min_feasible
-(a chance constraint on over-shooting), rounded to the printable resolution. The baselines share the call shape: `select_lookup` (the paper's Eq. 4
-and Algorithm 1 over a stored grid), `select_knn` and `select_fe` (FE brute force, the truth).
+(a chance constraint on over-shooting), rounded to the printable resolution. The baselines share
+the call shape: `select_lookup` (the paper's Eq. 4 and Algorithm 1 over a stored grid),
+`select_knn` and `select_fe` (FE brute force, the truth).
 """
 
 from __future__ import annotations
@@ -42,12 +43,12 @@ class DesignChoice:
 
     a, h: mm; quality, quality_std: w_G if the grasp holds (mean, std over the ensemble; the
     aggregate over a set of objects); score: what the search maximises, w_G as mean - risk * std
-    (the worst or the mean over a set), subject to feasible_prob >= min_feasible; feasible_prob: P(F < capacity), the force
-    within the finger's reach, as mean - risk * std over the ensemble, the smallest over a set
-    (and over the print-tolerance stencil when one is given); flank: (64, 2) mm, or
-    (n_objects, 64, 2) for a set; max_stress MPa; contact_force N; alternatives: the top k designs;
-    in_distribution with `reasons` when not; with verify=True, `fe` (FE results of the top k) and
-    `fe_choice` (the best of them by FE).
+    (the worst or the mean over a set), subject to feasible_prob >= min_feasible; feasible_prob:
+    P(F < capacity), the force within the finger's reach, as mean - risk * std over the
+    ensemble, the smallest over a set (and over the print-tolerance stencil when one is given);
+    flank: (64, 2) mm, or (n_objects, 64, 2) for a set; max_stress MPa; contact_force N;
+    alternatives: the top k designs; in_distribution with `reasons` when not; with verify=True,
+    `fe` (FE results of the top k) and `fe_choice` (the best of them by FE).
     """
 
     a: float
@@ -232,8 +233,9 @@ def predict_design(
     Args:
         object_params: a library name or alias (data/objects/ycb.csv: "chips_can", "Pringles"),
             a dict (a1, a2, e2; e1, a3 optional), a Superquadric, a point-cloud file (.npy,
-            .xyz, .ply) or a mesh (.stl, .obj; z = its height) to fit, or a list of them; a list picks the one finger that
-            maximises the worst-case (aggregate="min") or mean quality over the set.
+            .xyz, .ply) or a mesh (.stl, .obj; z = its height) to fit, or a list of them; a
+            list picks the one finger that maximises the worst-case (aggregate="min") or mean
+            quality over the set.
         force: grasp force, N (one for all, or one per object).
         model: models/tpu95a when None, a model folder or file, or an MLflow model URI.
         design_space: {"a": [lo, hi], "h": [lo, hi]} mm; the model's training ranges when None.
