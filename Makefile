@@ -38,6 +38,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/generate.py
 	$(BIN)/python benchmarks/design_selection.py
 	$(BIN)/python benchmarks/feasibility.py
+	$(BIN)/python benchmarks/capacity_data.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis

@@ -1,0 +1,89 @@
+"""How the capacity head's error on unseen objects falls with training data: a learning curve.
+
+    python benchmarks/capacity_data.py [--experiment tpu95a] [--fractions 0.25 0.5 1] [--jobs 2]
+
+The capacity head decides P(feasible), and with it how close `predict_design` dares to go to the
+edge of collapse. For each fraction, fresh capacity heads (trained as training trains them: the
+experiment's members, epochs, batches and optimiser; `surrogate.calibration.fit_capacity_heads`)
+learn from that share of the training object cells (whole cells, drawn at random) and predict the
+exact capacities of the test split's object cells. Prints the rms error of the log capacity
+(about the relative error) over all of them, over those within 20% of their row's force (where
+the best designs sit), and in the corner of the object box where the surrogate errs most
+(a1 < 22 mm, e2 > 1.2: small pointed objects). Needs the experiment's dataset and its
+reports/NAME/config.yaml (`make train`); the fits run `--jobs` at a time, each on one core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+import torch
+import yaml
+
+from surrogate.calibration import fit_capacity_heads
+from surrogate.data import load_dataset
+from surrogate.model import Surrogate
+from surrogate.training import object_cells, split, to_tensors
+
+
+def _fit(args: tuple) -> torch.Tensor:
+    """Heads trained on `rows` of the tensors; their ensemble-mean log capacity (M,) on x_test."""
+    model_cfg, tensors, rows, x_test, kw = args
+    torch.set_num_threads(1)  # one fit per worker: the workers share the cores
+    torch.manual_seed(0)
+    net = fit_capacity_heads(Surrogate(**model_cfg), tuple(t[rows] for t in tensors), seed=0, **kw)
+    with torch.no_grad():
+        return net.log_capacity(x_test)[0].mean(0)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--experiment", default="tpu95a")
+    parser.add_argument("--fractions", type=float, nargs="+", default=[0.25, 0.5, 1.0])
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
+    args = parser.parse_args()
+    for f in args.fractions:
+        if not 0 < f <= 1:
+            parser.error(f"--fractions: {f} is not in (0, 1]")
+    config = Path("reports") / args.experiment / "config.yaml"
+    if not config.exists():
+        parser.error(f"{config} is missing: train the experiment first (make train)")
+    cfg = yaml.safe_load(config.read_text())
+    df = load_dataset(cfg["generate"]["out"])
+    finger_length = float(cfg["geometry"]["L"])
+    tensors = to_tensors(df, finger_length)
+    box = {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]}
+    parts = split(df, cfg["data"], box)
+    cells = object_cells(df, cfg["data"], box)
+    train = np.asarray(parts["train"])
+    test = np.array(sorted(set(parts["test"]) - set(parts["test_designs"])))  # unseen object cells
+    x, *_, masks, capacity = (t[test] for t in tensors)
+    exact = ((capacity[:, 1] > 0) & (masks[:, 1] > 0)).numpy()
+    inputs = x.numpy()
+    near = exact & (np.abs(capacity[:, 0].numpy() - np.log(inputs[:, 2])) < np.log(1.2))
+    corner = exact & (inputs[:, 3] < 22.0) & (inputs[:, 5] > 1.2)
+
+    model_cfg = dict(cfg["model"]) | {"n_stations": int(tensors[1].shape[1]), "finger_length": finger_length}
+    kw = dict(epochs=int(cfg["trainer"]["max_epochs"]), batch_size=cfg["data"]["batch_size"], optim=dict(cfg["train"]["optim"]),
+              clip=cfg["trainer"].get("gradient_clip_val"))
+    train_cells = np.unique(cells[train])
+    np.random.default_rng(0).shuffle(train_cells)
+    subsets = [train[np.isin(cells[train], train_cells[: max(1, round(f * len(train_cells)))])] for f in args.fractions]
+    jobs = [(model_cfg, tensors, torch.from_numpy(rows), x, kw) for rows in subsets]
+    print(f"experiment {args.experiment}: {len(train)} training rows in {len(train_cells)} object cells; "
+          f"test: {exact.sum()} exact capacities ({near.sum()} within 20% of F, {corner.sum()} in the corner)")
+    with ProcessPoolExecutor(max_workers=args.jobs, mp_context=get_context("spawn")) as pool:
+        for f, rows, mean in zip(args.fractions, subsets, pool.map(_fit, jobs)):
+            err = (mean - capacity[:, 0]).numpy()
+            rms = {name: float(np.sqrt(np.mean(err[sel] ** 2))) for name, sel in (("all", exact), ("near F", near), ("corner", corner))}
+            print(f"  {f:4.0%} of the cells ({len(rows)} rows): rms log-capacity error "
+                  + ", ".join(f"{name} {value:.4f}" for name, value in rms.items()))
+
+
+if __name__ == "__main__":
+    main()
