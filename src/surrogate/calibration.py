@@ -15,7 +15,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from .model import CAPACITY_COLUMNS, Surrogate, one_cycle, run_stacked, spread_scale
+from .model import CAPACITY_COLUMNS, Surrogate, linear_layers, one_cycle, run_stacked, spread_scale, stack_layers
 
 __all__ = ["fit_capacity_heads", "out_of_fold", "cross_validated_scale"]
 
@@ -31,11 +31,10 @@ def fit_capacity_heads(net: Surrogate, data: tuple[torch.Tensor, ...], *, epochs
     net.fit_scalers(*data)
     x, *_, masks, capacity = data
     rows = torch.nonzero(masks[:, 1] > 0).flatten()  # not failed
-    linears = [[mod for mod in m.capacity if isinstance(mod, nn.Linear)] for m in net.members]
+    linears = linear_layers([m.capacity for m in net.members])
     # The K members' heads trained as one stack (a batched matmul per layer): the same updates
     # as K separate heads (AdamW is elementwise, the clip is over all of them alike), fewer calls.
-    stack = [(torch.stack([ls[i].weight.detach().T for ls in linears]).requires_grad_(),
-              torch.stack([ls[i].bias.detach()[None, :] for ls in linears]).requires_grad_()) for i in range(len(linears[0]))]
+    stack = [(w.requires_grad_(), b.requires_grad_()) for w, b in stack_layers(linears)]
     params = [p for layer in stack for p in layer]
     opt = torch.optim.AdamW(params, lr=optim["lr"], weight_decay=optim["weight_decay"])
     n_batches = max(1, -(-len(rows) // batch_size))

@@ -22,7 +22,7 @@ import torch
 from torch import nn
 
 __all__ = ["INPUTS", "SCALARS", "CAPACITY_INPUTS", "CAPACITY_COLUMNS", "Surrogate", "SurrogateModule", "Prediction",
-           "run_stacked", "spread_scale", "one_cycle"]
+           "linear_layers", "stack_layers", "run_stacked", "spread_scale", "one_cycle"]
 
 INPUTS = ("a", "h", "F", "a1", "a2", "e2")
 SCALARS = ("quality", "overshot_logit", "max_stress", "contact_force")  # the quality head, in order
@@ -36,6 +36,19 @@ def _mlp(n_in: int, width: int, depth: int, n_out: int) -> nn.Sequential:
         layers += [nn.Linear(n_in if i == 0 else width, width), nn.SiLU()]
     layers.append(nn.Linear(width, n_out))
     return nn.Sequential(*layers)
+
+
+def linear_layers(heads: list[nn.Module]) -> list[list[nn.Linear]]:
+    """The Linear layers of each of K like MLP heads (a FlankMLP's inner MLP for it), in order."""
+    heads = [h.net if isinstance(h, FlankMLP) else h for h in heads]
+    return [[mod for mod in h if isinstance(mod, nn.Linear)] for h in heads]
+
+
+def stack_layers(linears: list[list[nn.Linear]]) -> list[tuple[torch.Tensor, torch.Tensor]]:
+    """K heads' layers (`linear_layers`) as one stack for `run_stacked`: per layer the weights
+    (K, n_in, n_out) and biases (K, 1, n_out), detached copies."""
+    return [(torch.stack([ls[i].weight.detach().T for ls in linears]), torch.stack([ls[i].bias.detach()[None, :] for ls in linears]))
+            for i in range(len(linears[0]))]
 
 
 def run_stacked(layers: list[tuple[torch.Tensor, torch.Tensor]], h: torch.Tensor) -> torch.Tensor:
@@ -253,13 +266,7 @@ class Surrogate(nn.Module):
         if cache is None:
             cache = self._stack_cache = {}
         if name not in cache:
-            heads = [getattr(m, name) for m in self.members]
-            heads = [h.net if isinstance(h, FlankMLP) else h for h in heads]  # the MLP inside
-            linears = [[mod for mod in h if isinstance(mod, nn.Linear)] for h in heads]
-            cache[name] = [
-                (torch.stack([ls[i].weight.detach().T for ls in linears]), torch.stack([ls[i].bias.detach()[None, :] for ls in linears]))
-                for i in range(len(linears[0]))
-            ]
+            cache[name] = stack_layers(linear_layers([getattr(m, name) for m in self.members]))
         return cache[name]
 
     def _stacked_search(self, dtype: torch.dtype = torch.float32) -> list[tuple[torch.Tensor, torch.Tensor]]:
