@@ -224,8 +224,36 @@ def library_path() -> Path:
 
 def load_library(path: str | None = None) -> dict[str, Superquadric]:
     """Named objects as grasp-plane superquadrics, from a CSV with columns name, a1, a2, e2[, e1, a3]."""
+    return _objects(_library_rows(path), path)
+
+
+def load_aliases(path: str | None = None) -> dict[str, str]:
+    """Other names of the library's objects (the CSV's optional `aliases` column, ';'-separated):
+    alias -> name, e.g. pringles -> chips_can."""
+    return _aliases(_library_rows(path))
+
+
+def find_object(name: str, path: str | None = None) -> tuple[str, Superquadric]:
+    """A library object by its name or an alias, ignoring case, spaces and hyphens:
+    "Pringles" -> ("chips_can", Superquadric(...)). An unknown name raises ValueError with the
+    known names and the closest matches."""
+    import difflib
+
+    rows = _library_rows(path)
+    library, aliases = _objects(rows, path), _aliases(rows)
+    key = _name_key(name)
+    by_key = {_name_key(n): n for n in library} | {_name_key(a): n for a, n in aliases.items()}
+    if key in by_key:
+        return by_key[key], library[by_key[key]]
+    close = difflib.get_close_matches(key, list(by_key), n=3, cutoff=0.6)
+    hint = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+    also = f" (also: {', '.join(f'{a} = {n}' for a, n in sorted(aliases.items()))})" if aliases else ""
+    raise ValueError(f"object {name!r} is not in the library{hint}; known: {', '.join(sorted(library))}{also}")
+
+
+def _objects(rows: list[dict[str, str]], path: str | None) -> dict[str, Superquadric]:
     objects: dict[str, Superquadric] = {}
-    for row in _library_rows(path):
+    for row in rows:
         try:
             objects[row["name"]] = Superquadric(
                 float(row["a1"]), float(row["a2"]), float(row["e2"]),
@@ -236,28 +264,8 @@ def load_library(path: str | None = None) -> dict[str, Superquadric]:
     return objects
 
 
-def load_aliases(path: str | None = None) -> dict[str, str]:
-    """Other names of the library's objects (the CSV's optional `aliases` column, ';'-separated):
-    alias -> name, e.g. pringles -> chips_can."""
-    return {alias.strip(): row["name"] for row in _library_rows(path)
-            for alias in (row.get("aliases") or "").split(";") if alias.strip()}
-
-
-def find_object(name: str, path: str | None = None) -> tuple[str, Superquadric]:
-    """A library object by its name or an alias, ignoring case, spaces and hyphens:
-    "Pringles" -> ("chips_can", Superquadric(...)). An unknown name raises ValueError with the
-    known names and the closest matches."""
-    import difflib
-
-    library, aliases = load_library(path), load_aliases(path)
-    key = _name_key(name)
-    by_key = {_name_key(n): n for n in library} | {_name_key(a): n for a, n in aliases.items()}
-    if key in by_key:
-        return by_key[key], library[by_key[key]]
-    close = difflib.get_close_matches(key, list(by_key), n=3, cutoff=0.6)
-    hint = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
-    also = f" (also: {', '.join(f'{a} = {n}' for a, n in sorted(aliases.items()))})" if aliases else ""
-    raise ValueError(f"object {name!r} is not in the library{hint}; known: {', '.join(sorted(library))}{also}")
+def _aliases(rows: list[dict[str, str]]) -> dict[str, str]:
+    return {alias.strip(): row["name"] for row in rows for alias in (row.get("aliases") or "").split(";") if alias.strip()}
 
 
 def _name_key(name: str) -> str:
