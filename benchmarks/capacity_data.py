@@ -4,7 +4,7 @@
 
 The capacity head decides P(feasible), and with it how close `predict_design` dares to go to the
 edge of collapse. For each fraction, fresh capacity heads (trained as training trains them: the
-experiment's members, epochs, batches and optimiser; `surrogate.calibration.fit_capacity_heads`)
+experiment's members, epochs, batches and optimiser; `surrogate.calibration.fit_and_predict`)
 learn from that share of the training object cells (whole cells, drawn at random) and predict the
 exact capacities of the test split's object cells. Prints the rms error of the log capacity
 (about the relative error) over all of them, over those within 20% of their row's force (where
@@ -25,20 +25,9 @@ import numpy as np
 import torch
 import yaml
 
-from surrogate.calibration import fit_capacity_heads
+from surrogate.calibration import fit_and_predict
 from surrogate.data import load_dataset
-from surrogate.model import Surrogate
 from surrogate.training import object_cells, split, to_tensors
-
-
-def _fit(args: tuple) -> torch.Tensor:
-    """Heads trained on `rows` of the tensors; their ensemble-mean log capacity (M,) on x_test."""
-    model_cfg, tensors, rows, x_test, kw = args
-    torch.set_num_threads(1)  # one fit per worker: the workers share the cores
-    torch.manual_seed(0)
-    net = fit_capacity_heads(Surrogate(**model_cfg), tuple(t[rows] for t in tensors), seed=0, **kw)
-    with torch.no_grad():
-        return net.log_capacity(x_test)[0].mean(0)
 
 
 def main() -> None:
@@ -74,12 +63,12 @@ def main() -> None:
     train_cells = np.unique(cells[train])
     np.random.default_rng(0).shuffle(train_cells)
     subsets = [train[np.isin(cells[train], train_cells[: max(1, round(f * len(train_cells)))])] for f in args.fractions]
-    jobs = [(model_cfg, tensors, torch.from_numpy(rows), x, kw) for rows in subsets]
+    jobs = [(model_cfg, tuple(t[torch.from_numpy(rows)] for t in tensors), x, 0, kw) for rows in subsets]
     print(f"experiment {args.experiment}: {len(train)} training rows in {len(train_cells)} object cells; "
           f"test: {exact.sum()} exact capacities ({near.sum()} within 20% of F, {corner.sum()} in the corner)")
     with ProcessPoolExecutor(max_workers=args.jobs, mp_context=get_context("spawn")) as pool:
-        for f, rows, mean in zip(args.fractions, subsets, pool.map(_fit, jobs)):
-            err = (mean - capacity[:, 0]).numpy()
+        for f, rows, (mean, _) in zip(args.fractions, subsets, pool.map(fit_and_predict, jobs)):
+            err = (mean.mean(0) - capacity[:, 0]).numpy()  # of the ensemble mean
             rms = {name: float(np.sqrt(np.mean(err[sel] ** 2))) for name, sel in (("all", exact), ("near F", near), ("corner", corner))}
             print(f"  {f:4.0%} of the cells ({len(rows)} rows): rms log-capacity error "
                   + ", ".join(f"{name} {value:.4f}" for name, value in rms.items()))

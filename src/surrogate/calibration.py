@@ -17,7 +17,7 @@ from torch import nn
 
 from .model import CAPACITY_COLUMNS, Surrogate, linear_layers, one_cycle, run_stacked, spread_scale, stack_layers
 
-__all__ = ["fit_capacity_heads", "out_of_fold", "cross_validated_scale"]
+__all__ = ["fit_capacity_heads", "fit_and_predict", "out_of_fold", "cross_validated_scale"]
 
 
 def fit_capacity_heads(net: Surrogate, data: tuple[torch.Tensor, ...], *, epochs: int, batch_size: int, optim: dict,
@@ -61,8 +61,12 @@ def fit_capacity_heads(net: Surrogate, data: tuple[torch.Tensor, ...], *, epochs
     return net.eval()
 
 
-def _fold(args: tuple) -> tuple[torch.Tensor, torch.Tensor]:
-    """One fold: fresh heads trained on the other folds, (mean, spread) (K, M) on its rows."""
+def fit_and_predict(args: tuple) -> tuple[torch.Tensor, torch.Tensor]:
+    """Fresh capacity heads trained on some rows, predicting others: one fold of `out_of_fold`.
+
+    args: (model_cfg, train tensors (as `fit_capacity_heads`), x_held (M, 6), seed, and the
+    keywords of `fit_capacity_heads`), one tuple so that a process pool can map it; runs on one
+    thread. Returns the log capacity's (mean, spread) (K, M) on x_held."""
     model_cfg, train, x_held, seed, kw = args
     torch.set_num_threads(1)  # one fold per worker: the workers share the cores
     torch.manual_seed(seed)
@@ -104,7 +108,7 @@ def out_of_fold(model_cfg: dict, data: tuple[torch.Tensor, ...], groups: np.ndar
     pool = ProcessPoolExecutor(max_workers=min(n_jobs, folds), mp_context=get_context("spawn")) if n_jobs > 1 else None
     with pool or nullcontext():
         results = []
-        for out in (pool.map(_fold, jobs) if pool else map(_fold, jobs)):
+        for out in (pool.map(fit_and_predict, jobs) if pool else map(fit_and_predict, jobs)):
             results.append(out)
             bar.update(1)
     torch.set_num_threads(threads)
