@@ -381,23 +381,23 @@ def _verify(alternatives: pd.DataFrame, objects, forces, meta: dict, aggregate: 
     """FE results of the alternatives on every object, and the best of those that hold on all
     of them ({a, h, fe_quality}, or None when none does)."""
     material, geometry, grasp = _physics(meta)
-    rows = []
+    rows, held = [], []  # held: (aggregate FE quality, a, h) of the designs that hold on every object
     for _, alt in alternatives.iterrows():
-        qs = []
+        qs, ok = [], True
         for (name, obj), F in zip(objects, forces):
             r = simulate_grasp(FinRayDesign(float(alt.a), float(alt.h)), obj, F, material=material, geometry=geometry, **grasp)
             rows.append({"a": alt.a, "h": alt.h, "object": name, "force": F, "status": r.status, "reason": r.reason,
                          "fe_quality": r.quality, "surrogate_quality": alt.quality, "max_stress": r.max_stress})
             qs.append(r.quality)
-        rows[-1]["aggregate_fe_quality"] = min(qs) if aggregate == "min" else float(np.mean(qs))
-    fe = pd.DataFrame(rows)
-    per_design = fe.groupby(["a", "h"], sort=False).agg(fe_quality=("fe_quality", "min" if aggregate == "min" else "mean"),
-                                                       all_ok=("status", lambda s: bool((s == "ok").all()))).reset_index()
-    ok = per_design[per_design.all_ok]
-    if not len(ok):
-        return fe, None
-    best = ok.loc[ok.fe_quality.idxmax()]
-    return fe, {"a": float(best.a), "h": float(best.h), "fe_quality": float(best.fe_quality)}
+            ok = ok and r.status == "ok"
+        aggregated = min(qs) if aggregate == "min" else float(np.mean(qs))
+        rows[-1]["aggregate_fe_quality"] = aggregated
+        if ok:
+            held.append((aggregated, float(alt.a), float(alt.h)))
+    if not held:
+        return pd.DataFrame(rows), None
+    q, a, h = max(held, key=lambda d: d[0])  # the first of equals, as the ranking had them
+    return pd.DataFrame(rows), {"a": a, "h": h, "fe_quality": q}
 
 
 # ---- baselines with the same call shape ----------------------------------------------------------
