@@ -27,7 +27,7 @@ import yaml
 
 from surrogate.calibration import fit_and_predict
 from surrogate.data import load_dataset
-from surrogate.training import object_cells, split, to_tensors
+from surrogate.training import object_cells, split, to_tensors, unseen_object_rows
 
 
 def main() -> None:
@@ -50,7 +50,7 @@ def main() -> None:
     parts = split(df, cfg["data"], box)
     cells = object_cells(df, cfg["data"], box)
     train = np.asarray(parts["train"])
-    test = np.array(sorted(set(parts["test"]) - set(parts["test_designs"])))  # unseen object cells
+    test = unseen_object_rows(parts)
     x, *_, masks, capacity = (t[test] for t in tensors)
     exact = ((capacity[:, 1] > 0) & (masks[:, 1] > 0)).numpy()
     inputs = x.numpy()

@@ -24,7 +24,7 @@ import torch
 import yaml
 
 from surrogate.data import load_dataset
-from surrogate.training import load_model, split, to_tensors
+from surrogate.training import load_model, split, to_tensors, unseen_object_rows
 
 
 def main() -> None:
@@ -56,7 +56,7 @@ def main() -> None:
         if rows.any():
             print(json.dumps({"predicted P(feasible)": [lo, min(hi, 1.0)], "rows": int(rows.sum()),
                               "mean predicted": round(float(prob[rows].mean()), 4), "observed feasible": round(float(feasible[rows].mean()), 4)}))
-    held = np.array(sorted(set(parts["test"]) - set(parts["test_designs"])))
+    held = unseen_object_rows(parts)
     hx, *_, hmasks, hcap = (t[held] for t in tensors)
     exact = (hcap[:, 1] > 0) & (hmasks[:, 1] > 0)
     with torch.no_grad():

@@ -14,7 +14,7 @@ from torch.utils.data import DataLoader, TensorDataset
 
 from surrogate.data import load_dataset
 from surrogate.model import INPUTS, Surrogate, SurrogateModule
-from surrogate.training import ModelFileError, load_model, metrics, predict_surrogate, save_model, split, to_tensors
+from surrogate.training import ModelFileError, load_model, metrics, predict_surrogate, save_model, split, to_tensors, unseen_object_rows
 
 
 def test_run_writes_metrics_model_and_reports(trained):
@@ -132,6 +132,7 @@ def test_split_keeps_test_objects_and_held_out_designs_out_of_training(small_dat
     train_cells = {cell(i) for i in parts["train"]}
     test_only = set(parts["test"]) - set(parts["test_designs"])
     assert all(cell(i) not in train_cells for i in test_only)
+    assert list(unseen_object_rows(parts)) == sorted(test_only)
 
 
 @pytest.mark.parametrize("kind", ["mlp", "neural_field"])

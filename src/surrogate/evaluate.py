@@ -29,7 +29,7 @@ from .geometry import FinRayDesign
 from .objects import Superquadric, load_library
 from .select import _physics, load_selector_model, predict_design, select_fe, select_knn, select_lookup
 from .simulate import simulate_grasp
-from .training import split
+from .training import split, unseen_object_rows
 
 log = logging.getLogger(__name__)
 
@@ -44,8 +44,7 @@ def regret(optimum: float, chosen: float) -> float:
 def _queries(cfg: dict, df: pd.DataFrame, parts: dict[str, np.ndarray]) -> list[dict]:
     """Held-out (object, force) queries from rows whose object cells training never saw: the test
     split's (the figures), or the validation split's (`evaluate.split=val`: to tune settings on)."""
-    held = set(parts["test"]) - set(parts["test_designs"]) if _split(cfg) == "test" else set(parts["val"])
-    rows = df.iloc[sorted(held)]
+    rows = df.iloc[unseen_object_rows(parts) if _split(cfg) == "test" else parts["val"]]
     rng = np.random.default_rng(cfg["evaluate"]["seed"])
     picks = rng.choice(len(rows), size=min(cfg["evaluate"]["n_queries"], len(rows)), replace=False)
     return [{"a1": float(r.a1), "a2": float(r.a2), "e2": float(r.e2), "F": float(r.F), "name": f"held-out {i}"}

@@ -109,6 +109,12 @@ def split(df: pd.DataFrame, data_cfg: dict, box: dict) -> dict[str, np.ndarray]:
             "test_designs": np.flatnonzero(held_design & ~test_obj & ~val_obj)}
 
 
+def unseen_object_rows(parts: dict[str, np.ndarray]) -> np.ndarray:
+    """The test rows of `split` whose object cells training never saw (the test split less its
+    held-out designs), sorted: where generalisation to new objects is measured."""
+    return np.setdiff1d(parts["test"], parts["test_designs"])
+
+
 # ---- model files ----------------------------------------------------------------------------
 def save_model(net: Surrogate, folder: Path, meta: dict) -> Path:
     """Write folder/surrogate.pt (tensors and plain values only) and folder/metadata.json."""
