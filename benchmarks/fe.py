@@ -4,7 +4,9 @@
 
 Prints the median, min and max wall time of one simulate_grasp call over designs (a, h) across the
 design box, forces F in [0.5, 5] N and objects with a1, a2 in [15, 50] mm and e2 in [0.1, 1.5], with
-the fraction of cases by status; then the same for solve_frame on a 50-element cantilever.
+the fraction of cases by status, for the finger's frame model and for the classic centre-line frame
+(the same cases, alternating, so that the ratio of medians is fair on a shared machine); then
+solve_frame on a 50-element cantilever.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import time
 import numpy as np
 from scipy.stats import qmc
 
-from surrogate import FinRayDesign, Frame, Material, Superquadric, simulate_grasp, solve_frame
+from surrogate import FingerGeometry, FinRayDesign, Frame, Material, Superquadric, simulate_grasp, solve_frame
 
 BOX = {"a": (0.4, 1.6), "h": (4.0, 16.0), "F": (0.5, 5.0), "a1": (15.0, 50.0), "a2": (15.0, 50.0), "e2": (0.1, 1.5)}
 
@@ -29,23 +31,28 @@ def sobol_cases(n: int, seed: int) -> list[dict[str, float]]:
 
 def bench_grasp(n: int, seed: int) -> None:
     cases = sobol_cases(n, seed)
-    simulate_grasp(FinRayDesign(0.8, 10), Superquadric(30, 30, 1.0), 2.0)  # warm caches and imports
-    times, statuses, iters = [], [], []
+    models = {"frame model (joints, shear, strip)": FingerGeometry(), "classic centre-line frame": FingerGeometry().classic()}
+    for g in models.values():
+        simulate_grasp(FinRayDesign(0.8, 10), Superquadric(30, 30, 1.0), 2.0, geometry=g)  # warm caches and imports
+    runs: dict[str, list] = {name: [] for name in models}
     for c in cases:
-        r = simulate_grasp(FinRayDesign(c["a"], c["h"]), Superquadric(c["a1"], c["a2"], c["e2"]), c["F"])
-        times.append(r.wall_time)
-        statuses.append(r.status)
-        iters.append(r.iterations)
-    ms = np.array(times) * 1e3
-    print(f"simulate_grasp over {n} Sobol cases (seed {seed}):")
-    print(f"  wall time per case: median {np.median(ms):.1f} ms, min {ms.min():.1f} ms, max {ms.max():.1f} ms, mean {ms.mean():.1f} ms")
-    print(f"  Newton evaluations: median {int(np.median(iters))}, max {max(iters)}")
-    for status in ("ok", "overshot", "failed"):
-        print(f"  {status:9s} {statuses.count(status) / n:6.1%}")
-    slow = np.argsort(ms)[-3:][::-1]
-    for i in slow:
-        c = cases[i]
-        print("  slowest:", {k: round(v, 3) for k, v in c.items()}, f"{ms[i]:.0f} ms", statuses[i])
+        for name, g in models.items():
+            runs[name].append(simulate_grasp(FinRayDesign(c["a"], c["h"]), Superquadric(c["a1"], c["a2"], c["e2"]), c["F"], geometry=g))
+    medians = {}
+    for name, results in runs.items():
+        ms = np.array([r.wall_time for r in results]) * 1e3
+        statuses = [r.status for r in results]
+        iters = [r.iterations for r in results]
+        medians[name] = np.median(ms)
+        print(f"simulate_grasp over {n} Sobol cases (seed {seed}), {name}:")
+        print(f"  wall time per case: median {np.median(ms):.1f} ms, min {ms.min():.1f} ms, max {ms.max():.1f} ms, mean {ms.mean():.1f} ms")
+        print(f"  Newton evaluations: median {int(np.median(iters))}, max {max(iters)}")
+        for status in ("ok", "overshot", "failed"):
+            print(f"  {status:9s} {statuses.count(status) / n:6.1%}")
+        for i in np.argsort(ms)[-3:][::-1]:
+            print("  slowest:", {k: round(v, 3) for k, v in cases[i].items()}, f"{ms[i]:.0f} ms", statuses[i])
+    model, classic = medians.values()
+    print(f"median time, frame model / classic frame: {model / classic:.2f}")
 
 
 def bench_cantilever(repeats: int = 30) -> None:

@@ -76,3 +76,41 @@ def test_frame_by_hand_is_validated():
         Frame(np.zeros((2, 2)), np.array([[0, 1]]), np.array([1.0]), 5.0)
     with pytest.raises(ValueError, match="integers"):
         Frame(nodes, np.array([[0.0, 1.0]]), np.array([1.0]), 5.0)
+
+
+def test_finger_frames_get_rigid_zones_at_every_rib_flank_joint_and_nowhere_else():
+    g = FingerGeometry()
+    design = FinRayDesign(0.8, 10.0)
+    frame = build_frame(design, g)
+    assert frame.shear and frame.strip
+    n_ribs = 9
+    zoned = frame.offsets > 0
+    # each joint: the flank element below and above it on both flanks, and the rib's own end
+    assert zoned.sum() == 6 * n_ribs
+    front = set(frame.front_elements.tolist())
+    for e in np.flatnonzero(zoned.any(axis=1)):
+        ends = frame.nodes[frame.elements[e]]
+        if e in front:
+            # half of the rib's half-width along the vertical flank, which the rib meets square
+            assert frame.offsets[e].max() == pytest.approx(g.joint_zone * design.a / 2)
+        elif frame.thickness[e] == design.a and ends[1, 0] == 0.0 and frame.offsets[e, 1] > 0:
+            assert frame.offsets[e, 1] == pytest.approx(g.joint_zone * g.t / 2)
+    # the back flank leans, so a rib meets it at an angle and overlaps it longer
+    ribs = np.flatnonzero(frame.thickness == design.a)
+    back_zone = frame.offsets[ribs, 0].max()
+    lean = np.arctan(g.W / g.L)
+    assert back_zone == pytest.approx(g.joint_zone * g.t / 2 / np.cos(lean))
+
+
+def test_the_classic_frame_has_no_zones_shear_or_strip_law():
+    frame = build_frame(FinRayDesign(0.8, 10.0), FingerGeometry().classic())
+    assert not frame.shear and not frame.strip and not frame.offsets.any()
+    same_mesh = build_frame(FinRayDesign(0.8, 10.0))
+    assert np.array_equal(frame.nodes, same_mesh.nodes) and np.array_equal(frame.elements, same_mesh.elements)
+
+
+@pytest.mark.parametrize("kwargs, word", [({"joint_zone": 1.5}, "joint_zone"), ({"joint_zone": -0.1}, "joint_zone"),
+                                          ({"shear": "yes"}, "shear"), ({"joints": 1}, "joints")])
+def test_bad_frame_model_options_raise(kwargs, word):
+    with pytest.raises(ValueError, match=word):
+        FingerGeometry(**kwargs)

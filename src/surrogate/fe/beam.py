@@ -1,8 +1,13 @@
-"""The 2D co-rotational Euler-Bernoulli beam element, vectorised over all elements.
+"""The 2D co-rotational beam element, vectorised over all elements.
 
 Rigid-body motion is filtered out by a frame that follows the chord; in that frame the element is
 linear (axial N, end moments M1, M2), which makes it exact for large rotations as the mesh refines
 (Crisfield 1991, ch. 7; Battini 2002). Element dofs: [u1, w1, theta1, u2, w2, theta2] in mm, rad.
+
+Three refinements, each off in a classic frame: rigid end zones (the flexible part runs between
+points offset along the axis from the nodes, which carry them rigidly as they rotate); Timoshenko
+shear (the interdependent-interpolation element, exact in linear theory for any length); and the
+wide-strip moment-curvature law of `strip`, on the element's mean curvature.
 """
 
 from __future__ import annotations
@@ -13,7 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from .strip import strip_coefficient, strip_law
+
 __all__ = ["Sections", "ElementState", "element_state"]
+
+SHEAR_FACTOR = 5.0 / 6.0  # a rectangular section's (Timoshenko, Cowper's value for nu -> 0)
 
 
 @dataclass(frozen=True)
@@ -25,8 +34,12 @@ class Sections:
         EI: (m,) bending stiffness, N*mm^2.
         area: (m,) section area, mm^2.
         c_over_I: (m,) outer-fibre distance over second moment, 1/mm^3.
-        L0: (m,) undeformed lengths, mm.
+        L0: (m,) undeformed node-to-node lengths, mm.
         cos0, sin0: (m,) undeformed chord direction.
+        offsets: (m, 2) rigid end zones at the first and second node, mm.
+        phi: (m,) shear flexibility 12 EI / (k G A L^2) of the flexible length (0: Euler-Bernoulli).
+        strip: (m,) wide-strip coefficient c, mu^2 = c |kappa| (0: linear moment-curvature).
+        nu: Poisson ratio of the strip law.
     """
 
     EA: np.ndarray
@@ -36,14 +49,34 @@ class Sections:
     L0: np.ndarray
     cos0: np.ndarray
     sin0: np.ndarray
+    offsets: np.ndarray
+    phi: np.ndarray
+    strip: np.ndarray
+    nu: float
 
     @classmethod
-    def of(cls, nodes: np.ndarray, elements: np.ndarray, thickness: np.ndarray, depth: float, E: float) -> "Sections":
-        """Rectangular sections b x t of modulus E (MPa) on the frame's elements."""
+    def of(
+        cls,
+        nodes: np.ndarray,
+        elements: np.ndarray,
+        thickness: np.ndarray,
+        depth: float,
+        E: float,
+        nu: float,
+        *,
+        offsets: np.ndarray | None = None,
+        shear: bool = False,
+        strip: bool = False,
+    ) -> "Sections":
+        """Rectangular sections b x t of modulus E (MPa) and Poisson ratio nu on the frame's elements."""
         d = nodes[elements[:, 1]] - nodes[elements[:, 0]]
         L0 = np.hypot(d[:, 0], d[:, 1])
         area = depth * thickness
         inertia = depth * thickness**3 / 12.0
+        offsets = np.zeros((len(elements), 2)) if offsets is None else np.asarray(offsets, dtype=float)
+        flexible = L0 - offsets.sum(axis=1)
+        G = E / (2.0 * (1.0 + nu))
+        phi = 12.0 * E * inertia / (SHEAR_FACTOR * G * area * flexible**2) if shear else np.zeros(len(elements))
         return cls(
             EA=E * area,
             EI=E * inertia,
@@ -52,6 +85,10 @@ class Sections:
             L0=L0,
             cos0=d[:, 0] / L0,
             sin0=d[:, 1] / L0,
+            offsets=offsets,
+            phi=phi,
+            strip=strip_coefficient(depth, thickness, nu) if strip else np.zeros(len(elements)),
+            nu=float(nu),
         )
 
 
@@ -84,7 +121,9 @@ def element_state(nodes: np.ndarray, elements: np.ndarray, sec: Sections, u: np.
     Returns:
         ElementState with global (m, 6) forces and (m, 6, 6) tangents.
     """
-    force, stiffness, N, M1, M2 = _corotational(nodes, elements, sec.EA, sec.EI, sec.L0, sec.cos0, sec.sin0, u)
+    force, stiffness, N, M1, M2 = _corotational(
+        nodes, elements, sec.EA, sec.EI, sec.L0, sec.cos0, sec.sin0, sec.offsets, sec.phi, sec.strip, sec.nu, u
+    )
     return ElementState(force=force, stiffness=stiffness, N=N, M1=M1, M2=M2)
 
 
@@ -97,6 +136,10 @@ def _corotational(
     L0: np.ndarray,
     cos0: np.ndarray,
     sin0: np.ndarray,
+    offsets: np.ndarray,
+    phi: np.ndarray,
+    strip: np.ndarray,
+    nu: float,
     u: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     m = elements.shape[0]
@@ -105,21 +148,39 @@ def _corotational(
     N, M1, M2 = np.empty(m), np.empty(m), np.empty(m)
     W = np.zeros((4, 6))
     D = np.zeros((4, 4))
+    fs = np.empty(6)
+    Ks = np.empty((6, 6))
     for e in range(m):
         i, j = elements[e, 0], elements[e, 1]
-        dx = nodes[j, 0] - nodes[i, 0] + u[j, 0] - u[i, 0]
-        dy = nodes[j, 1] - nodes[i, 1] + u[j, 1] - u[i, 1]
+        # The flexible part runs between p_i = x_i + R(theta_i) o_i and p_j = x_j + R(theta_j) o_j,
+        # with o_i, o_j the rigid end zones along the undeformed axis (zero in a classic frame).
+        ci, si = math.cos(u[i, 2]), math.sin(u[i, 2])
+        cj, sj = math.cos(u[j, 2]), math.sin(u[j, 2])
+        oi, oj = offsets[e, 0], -offsets[e, 1]
+        rix, riy = oi * (ci * cos0[e] - si * sin0[e]), oi * (si * cos0[e] + ci * sin0[e])
+        rjx, rjy = oj * (cj * cos0[e] - sj * sin0[e]), oj * (sj * cos0[e] + cj * sin0[e])
+        dx = nodes[j, 0] - nodes[i, 0] + u[j, 0] - u[i, 0] + rjx - rix
+        dy = nodes[j, 1] - nodes[i, 1] + u[j, 1] - u[i, 1] + rjy - riy
+        Lf = L0[e] - offsets[e, 0] - offsets[e, 1]
         Ln = math.hypot(dx, dy)
         c, s = dx / Ln, dy / Ln
         # Rigid rotation of the chord, relative to its start so that it stays in (-pi, pi].
         alpha = math.atan2(cos0[e] * s - sin0[e] * c, cos0[e] * c + sin0[e] * s)
         t1 = _wrap(u[i, 2] - alpha)
         t2 = _wrap(u[j, 2] - alpha)
-        stretch = (Ln * Ln - L0[e] * L0[e]) / (Ln + L0[e])  # Ln - L0 without cancellation
-        k = EI[e] / L0[e]
-        N[e] = EA[e] * stretch / L0[e]
-        M1[e] = k * (4.0 * t1 + 2.0 * t2)
-        M2[e] = k * (2.0 * t1 + 4.0 * t2)
+        stretch = (Ln * Ln - Lf * Lf) / (Ln + Lf)  # Ln - Lf without cancellation
+        N[e] = EA[e] * stretch / Lf
+        # Bending: the strain energy is Lf Phi(kappa) + 6 EI / (Lf (1 + phi)) theta_a^2 in the
+        # mean curvature kappa = (t2 - t1) / Lf (where the strip law acts) and the antisymmetric
+        # rotation theta_a = (t1 + t2) / 2 (which carries the shear); both linear when off.
+        kappa = (t2 - t1) / Lf
+        f, f_t = strip_law(kappa, strip[e], nu)
+        m_kappa = EI[e] * kappa * f
+        c_anti = 6.0 * EI[e] / (Lf * (1.0 + phi[e]))
+        theta_a = 0.5 * (t1 + t2)
+        M1[e] = -m_kappa + c_anti * theta_a
+        M2[e] = m_kappa + c_anti * theta_a
+        k_sym = EI[e] * f_t / Lf
         # Rows of W: r = d(Ln)/d(dofs), b1 and b2 = d(local end rotations)/d(dofs), z = Ln d(beta)/d(dofs).
         W[0, 0], W[0, 1], W[0, 3], W[0, 4] = -c, -s, c, s
         W[3, 0], W[3, 1], W[3, 3], W[3, 4] = s, -c, -s, c
@@ -129,11 +190,11 @@ def _corotational(
         W[1, 2] = 1.0
         W[2, 5] = 1.0
         for a in range(6):
-            force[e, a] = N[e] * W[0, a] + M1[e] * W[1, a] + M2[e] * W[2, a]
+            fs[a] = N[e] * W[0, a] + M1[e] * W[1, a] + M2[e] * W[2, a]
         # K = B^T D B (material) + N/Ln z z^T + (M1 + M2)/Ln^2 (r z^T + z r^T) (geometric) = W^T D W.
-        D[0, 0] = EA[e] / L0[e]
-        D[1, 1] = D[2, 2] = 4.0 * k
-        D[1, 2] = D[2, 1] = 2.0 * k
+        D[0, 0] = EA[e] / Lf
+        D[1, 1] = D[2, 2] = k_sym + 0.5 * c_anti
+        D[1, 2] = D[2, 1] = -k_sym + 0.5 * c_anti
         D[0, 3] = D[3, 0] = (M1[e] + M2[e]) / (Ln * Ln)
         D[3, 3] = N[e] / Ln
         for a in range(6):
@@ -142,9 +203,37 @@ def _corotational(
                 for p in range(4):
                     for q in range(4):
                         acc += W[p, a] * D[p, q] * W[q, b]
-                stiffness[e, a, b] = acc
-                stiffness[e, b, a] = acc
+                Ks[a, b] = acc
+                Ks[b, a] = acc
+        # Back to the nodes: d(p_i)/d(theta_i) = (-r_iy, r_ix), so f = T^T fs and
+        # K = T^T Ks T, plus fs . d2(p)/d(theta)^2 = -fs . r on each rotation's diagonal.
+        _offset_transform(fs, Ks, rix, riy, rjx, rjy, force[e], stiffness[e])
     return force, stiffness, N, M1, M2
+
+
+@njit(cache=True)
+def _offset_transform(
+    fs: np.ndarray, Ks: np.ndarray, rix: float, riy: float, rjx: float, rjy: float, f: np.ndarray, K: np.ndarray
+) -> None:
+    """Node forces f (6,) and tangent K (6, 6) from those of the flexible part, in place."""
+    T = np.eye(6)
+    T[0, 2], T[1, 2], T[3, 5], T[4, 5] = -riy, rix, -rjy, rjx
+    for a in range(6):
+        acc = 0.0
+        for p in range(6):
+            acc += T[p, a] * fs[p]
+        f[a] = acc
+    for a in range(6):
+        for b in range(6):
+            acc = 0.0
+            for p in range(6):
+                if T[p, a] == 0.0:
+                    continue
+                for q in range(6):
+                    acc += T[p, a] * Ks[p, q] * T[q, b]
+            K[a, b] = acc
+    K[2, 2] -= fs[0] * rix + fs[1] * riy
+    K[5, 5] -= fs[3] * rjx + fs[4] * rjy
 
 
 def element_stress(state: ElementState, sec: Sections) -> np.ndarray:

@@ -117,7 +117,10 @@ class Structure:
             raise ValueError("fixed = []: a frame needs at least one clamped node to be stable")
         if self.fixed.min() < 0 or self.fixed.max() >= len(frame.nodes):
             raise ValueError(f"fixed refers to node ids outside [0, {len(frame.nodes) - 1}]")
-        self.sections = Sections.of(frame.nodes, frame.elements, frame.thickness, frame.depth, material.E)
+        self.sections = Sections.of(
+            frame.nodes, frame.elements, frame.thickness, frame.depth, material.E, material.nu,
+            offsets=frame.offsets, shear=frame.shear, strip=frame.strip,
+        )
         self.asm = BandedAssembler(len(frame.nodes), frame.elements, self.fixed)
 
     @property
