@@ -3,7 +3,7 @@
     python benchmarks/fe.py [--n 64] [--seed 0]
 
 Prints the median, min and max wall time of one simulate_grasp call over designs (a, h) across the
-design box, forces F in [0.5, 5] N and objects with a1, a2 in [15, 50] mm and e2 in [0.1, 1.5], with
+design box, forces and objects of conf/generate/default.yaml (the dataset's box), with
 the fraction of cases by status, for the finger's frame model and for the classic centre-line frame
 (the same cases, alternating, so that the ratio of medians is fair on a shared machine); then
 solve_frame on a 50-element cantilever.
@@ -14,13 +14,16 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from pathlib import Path
 
 import numpy as np
+from omegaconf import OmegaConf
 from scipy.stats import qmc
 
 from surrogate import FingerGeometry, FinRayDesign, Frame, Material, Superquadric, simulate_grasp, solve_frame
 
-BOX = {"a": (0.4, 1.6), "h": (4.0, 16.0), "F": (0.5, 5.0), "a1": (15.0, 50.0), "a2": (15.0, 50.0), "e2": (0.1, 1.5)}
+_GENERATE = OmegaConf.load(Path(__file__).resolve().parents[1] / "conf" / "generate" / "default.yaml")
+BOX = {**_GENERATE.design, "F": _GENERATE.force, **_GENERATE.object}  # the dataset's box, [low, high]
 
 
 def sobol_cases(n: int, seed: int) -> list[dict[str, float]]:

@@ -147,3 +147,11 @@ def test_wrong_types_raise(can):
         simulate_grasp((1.0, 13.0), can, 3.0)
     with pytest.raises(ValueError, match="Superquadric"):
         simulate_grasp(FinRayDesign(1.0, 13.0), (37.5, 37.5, 1.0), 3.0)
+
+
+def test_a_fold_whose_stiffness_is_noisy_near_collapse_is_a_limit_point_not_a_failure():
+    """Close to this finger's collapse the closing stiffness falls from 0.6 to 0.13 N/mm but jitters
+    as contact points enter; the trace must still call it a limit point and bound the capacity."""
+    r = simulate_grasp(FinRayDesign(0.871, 12.875), Superquadric(31.04, 45.33, 1.388), 4.98)
+    assert r.status == "overshot" and "limit point" in r.reason
+    assert r.capacity_exact and 4.5 < r.capacity < 4.98

@@ -23,15 +23,16 @@ def model_dir(trained):
 def test_choice_is_inside_the_space_at_print_resolution(model_dir):
     c = predict_design(IN_RANGE, 2.0, model=model_dir, top_k=4)
     assert isinstance(c, DesignChoice) and c.in_distribution and not c.reasons
-    assert 0.4 <= c.a <= 1.6 and 4.0 <= c.h <= 16.0
+    net, meta = load_selector_model(model_dir)
+    (a_lo, a_hi), (h_lo, h_hi) = meta["input_ranges"]["design"]["a"], meta["input_ranges"]["design"]["h"]
+    assert a_lo <= c.a <= a_hi and h_lo <= c.h <= h_hi
     for v in [c.a, c.h, *c.alternatives.a, *c.alternatives.h]:  # exact decimals on the 0.05 mm grid
         assert abs(v / 0.05 - round(v / 0.05)) < 1e-9 and v == round(v, 2)
     assert c.flank.shape == (64, 2) and 0 <= c.feasible_prob <= 1 and c.quality_std >= 0
     assert list(c.alternatives.columns[:2]) == ["a", "h"] and len(c.alternatives) == 4
     assert (c.alternatives.iloc[0].a, c.alternatives.iloc[0].h) == pytest.approx((c.a, c.h))
     # the search's best beats a brute-force scan of the surrogate at the printable resolution
-    net, _ = load_selector_model(model_dir)
-    a, h = np.meshgrid(np.arange(0.4, 1.6001, 0.05), np.arange(4.0, 16.0001, 0.25), indexing="ij")
+    a, h = np.meshgrid(np.arange(a_lo, a_hi + 1e-4, 0.05), np.arange(h_lo, h_hi + 1e-4, 0.25), indexing="ij")
     obj = [("o", Superquadric(**IN_RANGE))]
     with torch.no_grad():
         from surrogate.select import _objective

@@ -11,7 +11,7 @@ chunk_size: 64       # cases per parquet chunk (the unit of work and of resume)
 # The design space and the task ranges, [low, high]
 design:
   a: [0.4, 1.6]      # rib thickness, mm
-  h: [4.0, 16.0]     # rib spacing, mm
+  h: [4.0, 30.0]     # rib spacing, mm; at least 3 ribs (95 mm / 3 = 31.7), see benchmarks/design_box.py
 force: [0.5, 5.0]    # grasp force, N
 object:
   a1: [15.0, 50.0]   # half-size along the closing direction, mm

@@ -126,7 +126,7 @@ def evaluate(cfg: dict) -> dict:
             "surrogate": (choice.a, choice.h),
             "surrogate_verified": (fc["a"], fc["h"]),
             "lookup": (lambda r: (r["a"], r["h"]))(select_lookup(obj, F, store, **{k: ev["lookup"][k] for k in ("alpha", "beta", "sigma")})),
-            "knn": (lambda r: (r["a"], r["h"]))(select_knn(obj, F, train_rows, k=ev["knn_k"])),
+            "knn": (lambda r: (r["a"], r["h"]))(select_knn(obj, F, train_rows, k=ev["knn_k"], design_space=meta["input_ranges"]["design"])),
         }
         entry = {"query": q, "fe_optimum": {"a": truth["a"], "h": truth["h"], "quality": truth["fe_quality"]},
                  "fe_grid_time_s": truth["wall_time"], "surrogate_latency_s": latency,

@@ -198,7 +198,9 @@ def _screening_dtype(net: Surrogate, batch: int) -> torch.dtype:
 
 
 def _space(meta: dict, design_space: dict | None) -> dict[str, tuple[float, float]]:
-    space = design_space or meta.get("input_ranges", {}).get("design") or {"a": (0.4, 1.6), "h": (4.0, 16.0)}
+    space = design_space or meta.get("input_ranges", {}).get("design")
+    if not space:
+        raise ValueError("the model's metadata has no design box (input_ranges.design): pass design_space")
     out = {}
     for key in ("a", "h"):
         if key not in space:
@@ -426,7 +428,7 @@ def select_lookup(object_params: Any, force: float, stored: pd.DataFrame, *, alp
             "stored_object": dict(zip(keys, best_key))}
 
 
-def select_knn(object_params: Any, force: float, train: pd.DataFrame, *, k: int = 5, design_space: dict | None = None,
+def select_knn(object_params: Any, force: float, train: pd.DataFrame, *, design_space: dict, k: int = 5,
                grid: int = 41) -> dict[str, Any]:
     """k-nearest neighbours of the training rows predict w_G (0 when over-shot) on a design grid."""
     from sklearn.neighbors import KNeighborsRegressor
@@ -437,7 +439,7 @@ def select_knn(object_params: Any, force: float, train: pd.DataFrame, *, k: int 
     data = train[train.status != "failed"]
     scaler = StandardScaler().fit(data[list(INPUTS)].to_numpy(float))
     knn = KNeighborsRegressor(k, weights="distance").fit(scaler.transform(data[list(INPUTS)].to_numpy(float)), data.quality.to_numpy(float))
-    space = design_space or {"a": (0.4, 1.6), "h": (4.0, 16.0)}
+    space = _space({}, design_space)
     a, h = np.meshgrid(np.linspace(*space["a"], grid), np.linspace(*space["h"], grid), indexing="ij")
     x = np.column_stack([a.ravel(), h.ravel(), np.full(a.size, F), np.full(a.size, obj.a1), np.full(a.size, obj.a2), np.full(a.size, obj.e2)])
     q = knn.predict(scaler.transform(x))

@@ -496,7 +496,8 @@ class _Trace:
         solver, path, levels = self.solver, self.path, self.levels
         while levels[-1] < goal * (1 - 1e-12):
             level = levels[-1]
-            target = min(goal, level + self.dlevel)
+            # Land on the goal itself, not a round-off short of it (the loop's test allows 1e-12).
+            target = goal if level + self.dlevel >= goal * (1 - 1e-12) else level + self.dlevel
             last = path[-1]
             u, d = last.u.copy(), last.delta
             if len(path) > 1:
@@ -548,18 +549,24 @@ def _standoff_shift(cs: ContactState, tighter: RigidContact) -> float:
 
 
 def _limit_estimate(solver: _Press, path: list[_Point], levels: list[float]) -> float | None:
-    """Force at the limit point ahead, from the closing stiffness of the last two equilibria.
+    """Force at the limit point ahead, from the closing stiffness of the last equilibria.
 
     Near a fold the stiffness k = dF/d(delta) vanishes like sqrt(F_max - F), so k^2 is linear in
-    F: two states give F_max. None when the stiffness is not falling.
+    F: a least-squares line through the last (up to) four states gives F_max. The contact zone
+    grows by whole points, which makes k noisy close to the fold, so when the line does not fall
+    but k has dropped below half its peak along the path, the closing curve has flattened into
+    the fold and the last level is taken as its force. None when the stiffness is not falling.
     """
     if len(path) < 3:
         return None
-    k2 = solver.closing_stiffness(path[-1])
-    k1 = solver.closing_stiffness(path[-2])
-    f2, f1 = levels[-1], levels[-2]
-    if not k1 > k2:
-        return None
-    if k2 <= 0:
-        return f2
-    return f2 + k2**2 * (f2 - f1) / (k1**2 - k2**2)
+    stiffness = np.array([solver.closing_stiffness(p) for p in path[1:]])
+    force = np.asarray(levels[1:], dtype=float)
+    k2, f = stiffness[-4:] ** 2, force[-4:]
+    if stiffness[-1] <= 0:
+        return float(f[-1])
+    slope, intercept = np.polyfit(f, k2, 1) if np.ptp(f) > 0 else (0.0, 0.0)
+    if slope < 0:
+        return max(float(-intercept / slope), float(f[-1]))
+    if stiffness[-1] < 0.5 * float(np.max(stiffness)):
+        return float(f[-1])
+    return None
