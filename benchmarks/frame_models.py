@@ -1,0 +1,93 @@
+"""What the refined frame changes: deflection, capacity and chosen design, against the classic frame.
+
+    python benchmarks/frame_models.py [--n 128] [--seed 1] [--grid-a 13] [--grid-h 14] [--jobs 2]
+
+The same Sobol cases (designs, forces and objects of the dataset's box, with the dataset's capacity
+probe of 1.5 F) are pressed with the classic centre-line frame, with each refinement alone (rigid
+joint zones, Timoshenko shear, the wide-strip law) and with all three (the default). Prints the
+median ratio to the classic frame of the base travel and of the capacity (where both measured it)
+and the share of cases whose status changed; then the FE optimum of the paper's three cases on a
+grid over the design box with the classic frame and with the default one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+from pathlib import Path
+
+import numpy as np
+from omegaconf import OmegaConf
+from scipy.stats import qmc
+
+from surrogate import FingerGeometry, FinRayDesign, Superquadric, simulate_grasp
+from surrogate.objects import load_library
+from surrogate.select import fe_quality_map
+from surrogate.materials import TPU95A
+
+_GENERATE = OmegaConf.load(Path(__file__).resolve().parents[1] / "conf" / "generate" / "default.yaml")
+BOX = {**_GENERATE.design, "F": _GENERATE.force, **_GENERATE.object}
+PROBE = float(_GENERATE.probe)
+PAPER_CASES = (("juice_bottle", 2.0), ("chips_can", 3.0), ("toothpaste_box", 3.0))
+
+
+def models() -> dict[str, FingerGeometry]:
+    g = FingerGeometry()
+    classic = g.classic()
+    return {
+        "classic": classic,
+        "joints only": dataclasses.replace(classic, joints=True),
+        "shear only": dataclasses.replace(classic, shear=True),
+        "strip law only": dataclasses.replace(classic, strip=True),
+        "all three (default)": g,
+    }
+
+
+def compare_cases(n: int, seed: int) -> None:
+    lo, hi = np.array([v[0] for v in BOX.values()]), np.array([v[1] for v in BOX.values()])
+    cases = [dict(zip(BOX, row)) for row in qmc.scale(qmc.Sobol(d=len(BOX), scramble=True, seed=seed).random(n), lo, hi)]
+    runs = {name: [simulate_grasp(FinRayDesign(c["a"], c["h"]), Superquadric(c["a1"], c["a2"], c["e2"]), c["F"], geometry=g,
+                                  probe_force=PROBE * c["F"]) for c in cases] for name, g in models().items()}
+    base = runs["classic"]
+    print(f"{n} Sobol cases (seed {seed}), probe {PROBE} F; ratios to the classic frame, medians:")
+    print(f"{'model':22s} {'base travel':>11s} {'capacity':>9s} {'(cases)':>8s} {'status changed':>15s} {'failed':>7s}")
+    for name, results in runs.items():
+        both_ok = [(r.base_displacement, b.base_displacement) for r, b in zip(results, base) if r.status == b.status == "ok"]
+        travel = np.median([x / y for x, y in both_ok]) if both_ok else float("nan")
+        caps = [(r.capacity, b.capacity) for r, b in zip(results, base) if r.capacity_exact and b.capacity_exact]
+        capacity = np.median([x / y for x, y in caps]) if caps else float("nan")
+        changed = np.mean([r.status != b.status for r, b in zip(results, base)])
+        failed = np.mean([r.status == "failed" for r in results])
+        print(f"{name:22s} {travel:11.3f} {capacity:9.3f} {len(caps):8d} {changed:15.1%} {failed:7.1%}")
+
+
+def compare_optima(grid_a: int, grid_h: int, jobs: int) -> None:
+    library = load_library()
+    a_values = np.linspace(*BOX["a"], grid_a)
+    h_values = np.linspace(*BOX["h"], grid_h)
+    print(f"FE optimum of the paper's cases on a {grid_a} x {grid_h} grid over a {list(BOX['a'])}, h {list(BOX['h'])} mm:")
+    for name, F in PAPER_CASES:
+        line = [f"  {name:15s} {F:g} N:"]
+        for label, g in (("classic", FingerGeometry().classic()), ("default", FingerGeometry())):
+            q = fe_quality_map(library[name], F, a_values, h_values, material=TPU95A, geometry=g, grasp={}, n_jobs=jobs, progress=False)
+            i, j = np.unravel_index(int(np.argmax(q)), q.shape)
+            line.append(f"{label} a = {a_values[i]:.2f}, h = {h_values[j]:.1f} (w_G {q[i, j]:.3f})")
+        print(" ".join(line[:1]) + " " + "; ".join(line[1:]))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=128)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--grid-a", type=int, default=13)
+    parser.add_argument("--grid-h", type=int, default=14)
+    parser.add_argument("--jobs", type=int, default=2)
+    args = parser.parse_args()
+    print(f"machine: {os.cpu_count()} cores")
+    compare_cases(args.n, args.seed)
+    compare_optima(args.grid_a, args.grid_h, args.jobs)
+
+
+if __name__ == "__main__":
+    main()
