@@ -18,6 +18,16 @@ def test_solve_prints_json(capsys):
     assert out["quality"] == pytest.approx(2 * abs(out["raw_winding"]))
 
 
+def test_solve_classic_runs_the_centre_line_frame_which_is_softer(capsys):
+    args = ["solve", "--a", "0.8", "--h", "10", "--force", "2", "--a1", "37.5", "--a2", "37.5", "--json"]
+    assert main(args) == 0
+    refined = json.loads(capsys.readouterr().out)
+    assert main(args + ["--classic"]) == 0
+    classic = json.loads(capsys.readouterr().out)
+    assert classic["status"] == refined["status"] == "ok"
+    assert classic["base_displacement"] > 1.05 * refined["base_displacement"]
+
+
 def test_solve_plot_writes_a_png(tmp_path, capsys):
     out = tmp_path / "grasp.png"
     assert main(["solve", "--a", "0.8", "--h", "10", "--force", "1", "--a1", "30", "--a2", "30", "--plot", str(out)]) == 0

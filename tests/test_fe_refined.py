@@ -144,3 +144,16 @@ def test_bad_frame_options_raise():
         cantilever(4, L=10.0, offsets=np.full((4, 2), 1.2))
     with pytest.raises(ValueError, match="shear"):
         cantilever(4, shear=1)
+
+
+def test_a_rigid_end_zone_is_rigid_in_bending_only_the_member_stretches_through_it():
+    """Along its axis a joint stretches with the member through it: extension P L / (E A) as without zones."""
+    L, t, b, n_el = 20.0, 1.5, 20.0, 8
+    offsets = np.zeros((n_el, 2))
+    offsets[0, 0] = offsets[-1, 1] = 1.0
+    frame = cantilever(n_el, L, t, b, offsets=offsets)
+    P = 1e-3
+    loads = np.zeros((n_el + 1, 3))
+    loads[-1, 0] = P
+    result = solve_frame(frame, TPU, loads, steps=1)
+    assert result.displacements[-1, 0] == pytest.approx(P * L / (TPU.E * b * t), rel=1e-6)

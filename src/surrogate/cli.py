@@ -21,6 +21,8 @@ def _solve(args: argparse.Namespace) -> int:
     design = FinRayDesign(args.a, args.h)
     obj = Superquadric(args.a1, args.a2, args.e2)
     geometry = FingerGeometry(element_size=args.element_size)
+    if args.classic:
+        geometry = geometry.classic()
     result = simulate_grasp(
         design, obj, args.force, geometry=geometry, keep_state=args.plot is not None, gap=args.gap
     )
@@ -159,6 +161,8 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--e2", type=float, default=1.0, help="superellipse exponent in (0, 2] (1 ellipse, ->0 box)")
     solve.add_argument("--gap", type=float, default=1.0, help="initial clearance to the object, mm")
     solve.add_argument("--element-size", type=float, default=FingerGeometry.element_size, help="beam element length, mm")
+    solve.add_argument("--classic", action="store_true",
+                       help="the classic centre-line Euler-Bernoulli frame (no joint zones, shear or strip law), to compare")
     solve.add_argument("--json", action="store_true", help="print the result as JSON, flank included")
     solve.add_argument("--plot", metavar="OUT.png", help="save a picture of the grasp")
     solve.set_defaults(run=_solve)

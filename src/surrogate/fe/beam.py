@@ -5,7 +5,8 @@ linear (axial N, end moments M1, M2), which makes it exact for large rotations a
 (Crisfield 1991, ch. 7; Battini 2002). Element dofs: [u1, w1, theta1, u2, w2, theta2] in mm, rad.
 
 Three refinements, each off in a classic frame: rigid end zones (the flexible part runs between
-points offset along the axis from the nodes, which carry them rigidly as they rotate); Timoshenko
+points offset along the axis from the nodes, which carry them rigidly as they rotate; rigid in
+bending only, since along the axis a joint stretches with the member through it); Timoshenko
 shear (the interdependent-interpolation element, exact in linear theory for any length); and the
 wide-strip moment-curvature law of `strip`, on the element's mean curvature.
 """
@@ -169,7 +170,10 @@ def _corotational(
         t1 = _wrap(u[i, 2] - alpha)
         t2 = _wrap(u[j, 2] - alpha)
         stretch = (Ln * Ln - Lf * Lf) / (Ln + Lf)  # Ln - Lf without cancellation
-        N[e] = EA[e] * stretch / Lf
+        # A joint is rigid against bending (the other member's material is there too), but along
+        # the member's axis the stress flows through the joint in the member's own section, so
+        # the joint stretches with it: the axial compliance is that of the whole length L0.
+        N[e] = EA[e] * stretch / L0[e]
         # Bending: the strain energy is Lf Phi(kappa) + 6 EI / (Lf (1 + phi)) theta_a^2 in the
         # mean curvature kappa = (t2 - t1) / Lf (where the strip law acts) and the antisymmetric
         # rotation theta_a = (t1 + t2) / 2 (which carries the shear); both linear when off.
@@ -192,7 +196,7 @@ def _corotational(
         for a in range(6):
             fs[a] = N[e] * W[0, a] + M1[e] * W[1, a] + M2[e] * W[2, a]
         # K = B^T D B (material) + N/Ln z z^T + (M1 + M2)/Ln^2 (r z^T + z r^T) (geometric) = W^T D W.
-        D[0, 0] = EA[e] / Lf
+        D[0, 0] = EA[e] / L0[e]
         D[1, 1] = D[2, 2] = k_sym + 0.5 * c_anti
         D[1, 2] = D[2, 1] = -k_sym + 0.5 * c_anti
         D[0, 3] = D[3, 0] = (M1[e] + M2[e]) / (Ln * Ln)
