@@ -146,7 +146,7 @@ def main() -> None:
     parser.add_argument("--forces", type=floats, default=[1.0, 1.5], help="nonlinear forces, N (default 1,1.5; empty to skip)")
     parser.add_argument("--nl-across", type=float, default=3.0, help="elements across a member in the nonlinear continuum (default 3)")
     parser.add_argument("--joint-zones", type=floats, default=[0.0, 0.25, 0.5, 0.75, 1.0], help="joint_zone values (default 0,0.25,0.5,0.75,1)")
-    parser.add_argument("--json", help="write the figures to this file")
+    parser.add_argument("--json", default="reports/benchmarks/continuum.json", help="where to write the figures")
     args = parser.parse_args()
     print(f"machine: {os.cpu_count()} cores; one process")
     g = FingerGeometry()
@@ -162,8 +162,10 @@ def main() -> None:
             "linear": [{"a": a, "h": h, "frame": name, **_figures(c)} for a, h, name, c in rows + zone_rows],
             "nonlinear": nonlinear,
         }
+        os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
         with open(args.json, "w") as f:
             json.dump(out, f, indent=2)
+        print(f"figures written to {args.json}")
 
 
 if __name__ == "__main__":

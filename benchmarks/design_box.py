@@ -11,7 +11,9 @@ which bounds of the scanned box the optimum sits on; then how many sit on each b
 from __future__ import annotations
 
 import argparse
+import json
 import os
+from pathlib import Path
 
 import numpy as np
 
@@ -22,6 +24,12 @@ from surrogate.select import fe_quality_map
 OLD_H_HIGH = 16.0  # mm, the box's upper bound on h before the physics-fidelity change
 
 
+def write_json(path: str, data: dict) -> None:
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(json.dumps(data, indent=2))
+    print(f"figures written to {path}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grid-a", type=int, default=13)
@@ -30,6 +38,7 @@ def main() -> None:
     parser.add_argument("--h", type=float, nargs=2, help="h range, mm (default: the config's)")
     parser.add_argument("--forces", type=float, nargs="+", default=(1.0, 2.0, 3.0))
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--json", default="reports/benchmarks/design_box.json", help="where to write the figures")
     args = parser.parse_args()
     from hydra import compose, initialize_config_dir
     from omegaconf import OmegaConf
@@ -43,6 +52,7 @@ def main() -> None:
     print(f"machine: {os.cpu_count()} cores; physics {physics_hash}; grid a {box['a']} x {args.grid_a}, h {box['h']} x {args.grid_h}")
     print(f"{'object':18s} {'F N':>4s} {'a mm':>5s} {'h mm':>5s} {'w_G':>6s} {'best h <= 16':>13s}  bounds hit")
     counts = {"a low": 0, "a high": 0, "h low": 0, "h high": 0, "none feasible": 0, "total": 0}
+    rows = []
     for name, obj in load_library().items():
         for F in args.forces:
             q = fe_quality_map(obj, F, a_values, h_values, material=material, geometry=geometry, grasp=grasp, n_jobs=args.jobs, progress=False)
@@ -64,7 +74,10 @@ def main() -> None:
             for hit in hits:
                 counts[hit] += 1
             print(f"{name:18s} {F:4.1f} {a:5.2f} {h:5.1f} {q[i, j]:6.3f} {best_old}  {', '.join(hits)}")
+            rows.append({"object": name, "F": F, "a": float(a), "h": float(h), "quality": float(q[i, j]),
+                         "best_h_le_16": float(q[:, old_box].max()) if old_box.any() else None, "bounds": hits})
     print("counts:", counts)
+    write_json(args.json, {"physics_hash": physics_hash, "box": box, "grid": [args.grid_a, args.grid_h], "rows": rows, "counts": counts})
 
 
 if __name__ == "__main__":

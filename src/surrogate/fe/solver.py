@@ -508,6 +508,11 @@ class _Trace:
                 s = _penetration_step(last.cs, solver.contact, du, dd, cap)
                 u, d = u + s * du, d + s * dd
             p, ok, it = _newton(solver, solver.at(u, d, target, near=last), target, self.tol, cap)
+            if not ok and len(path) > 1:
+                # Where the flank turns against a pointed object the predictor can land deep in it,
+                # and a smaller increment, clipped by the same penetration cap, lands there again:
+                # start from the last equilibrium instead before cutting the increment.
+                p, ok, it = _newton(solver, solver.at(last.u.copy(), last.delta, target, near=last), target, self.tol, cap)
             if ok:
                 path.append(p)
                 levels.append(target)
@@ -552,21 +557,23 @@ def _limit_estimate(solver: _Press, path: list[_Point], levels: list[float]) -> 
     """Force at the limit point ahead, from the closing stiffness of the last equilibria.
 
     Near a fold the stiffness k = dF/d(delta) vanishes like sqrt(F_max - F), so k^2 is linear in
-    F: a least-squares line through the last (up to) four states gives F_max. The contact zone
-    grows by whole points, which makes k noisy close to the fold, so when the line does not fall
-    but k has dropped below half its peak along the path, the closing curve has flattened into
-    the fold and the last level is taken as its force. None when the stiffness is not falling.
+    F: the last two states give F_max when k falls between them. The contact zone grows by whole
+    points, which makes k jitter close to the fold; when the last two do not fall, a least-squares
+    line through the last four does, or, failing that, k below half its peak along the path says
+    the closing curve has flattened into the fold at the last level. None when k is not falling.
     """
     if len(path) < 3:
         return None
     stiffness = np.array([solver.closing_stiffness(p) for p in path[1:]])
     force = np.asarray(levels[1:], dtype=float)
-    k2, f = stiffness[-4:] ** 2, force[-4:]
-    if stiffness[-1] <= 0:
-        return float(f[-1])
-    slope, intercept = np.polyfit(f, k2, 1) if np.ptp(f) > 0 else (0.0, 0.0)
+    (f1, f2), (k1, k2) = force[-2:], stiffness[-2:]
+    if k2 <= 0:
+        return float(f2)
+    if k1 > k2:
+        return float(f2 + k2**2 * (f2 - f1) / (k1**2 - k2**2))
+    slope, intercept = np.polyfit(force[-4:], stiffness[-4:] ** 2, 1) if np.ptp(force[-4:]) > 0 else (0.0, 0.0)
     if slope < 0:
-        return max(float(-intercept / slope), float(f[-1]))
-    if stiffness[-1] < 0.5 * float(np.max(stiffness)):
-        return float(f[-1])
+        return max(float(-intercept / slope), float(f2))
+    if k2 < 0.5 * float(np.max(stiffness)):
+        return float(f2)
     return None
