@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: env train test demo data repro bench clean
+.PHONY: env train test demo data repro bench bench-physics docs clean
 
 env: $(STAMP)
 
@@ -39,6 +39,19 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/design_selection.py
 	$(BIN)/python benchmarks/feasibility.py
 	$(BIN)/python benchmarks/capacity_data.py
+
+# The physics checks behind docs/physics.md (about 35 min on 2 cores, the 3D strip most of it),
+# then the page itself; `make docs` alone redraws it from reports/benchmarks/*.json.
+bench-physics: $(STAMP)
+	$(BIN)/python benchmarks/continuum.py
+	$(BIN)/python benchmarks/strip.py --json reports/benchmarks/strip.json
+	$(BIN)/python benchmarks/frame_models.py
+	$(BIN)/python benchmarks/design_box.py
+	$(BIN)/python benchmarks/fe.py
+	$(MAKE) docs
+
+docs: $(STAMP)
+	$(BIN)/python -m surrogate.report
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis

@@ -12,6 +12,7 @@ solve_frame on a 50-element cantilever.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 from pathlib import Path
@@ -32,7 +33,7 @@ def sobol_cases(n: int, seed: int) -> list[dict[str, float]]:
     return [dict(zip(BOX, row)) for row in x]
 
 
-def bench_grasp(n: int, seed: int) -> None:
+def bench_grasp(n: int, seed: int) -> dict:
     cases = sobol_cases(n, seed)
     models = {"frame model (joints, shear, strip)": FingerGeometry(), "classic centre-line frame": FingerGeometry().classic()}
     for g in models.values():
@@ -41,12 +42,14 @@ def bench_grasp(n: int, seed: int) -> None:
     for c in cases:
         for name, g in models.items():
             runs[name].append(simulate_grasp(FinRayDesign(c["a"], c["h"]), Superquadric(c["a1"], c["a2"], c["e2"]), c["F"], geometry=g))
-    medians = {}
+    medians, table = {}, {}
     for name, results in runs.items():
         ms = np.array([r.wall_time for r in results]) * 1e3
         statuses = [r.status for r in results]
         iters = [r.iterations for r in results]
         medians[name] = np.median(ms)
+        table[name] = {"median_ms": float(np.median(ms)), "mean_ms": float(ms.mean()), "min_ms": float(ms.min()), "max_ms": float(ms.max()),
+                       "evaluations_median": float(np.median(iters)), **{s: statuses.count(s) / n for s in ("ok", "overshot", "failed")}}
         print(f"simulate_grasp over {n} Sobol cases (seed {seed}), {name}:")
         print(f"  wall time per case: median {np.median(ms):.1f} ms, min {ms.min():.1f} ms, max {ms.max():.1f} ms, mean {ms.mean():.1f} ms")
         print(f"  Newton evaluations: median {int(np.median(iters))}, max {max(iters)}")
@@ -56,9 +59,10 @@ def bench_grasp(n: int, seed: int) -> None:
             print("  slowest:", {k: round(v, 3) for k, v in cases[i].items()}, f"{ms[i]:.0f} ms", statuses[i])
     model, classic = medians.values()
     print(f"median time, frame model / classic frame: {model / classic:.2f}")
+    return {"n": n, "seed": seed, "models": table, "median_ratio": float(model / classic)}
 
 
-def bench_cantilever(repeats: int = 30) -> None:
+def bench_cantilever(repeats: int = 30) -> float:
     L, t, b, ne = 100.0, 1.0, 10.0, 50
     mat = Material("steel-like", E=1000.0, nu=0.3, yield_strength=1e9, breaking_strength=1e9)
     nodes = np.column_stack([np.linspace(0, L, ne + 1), np.zeros(ne + 1)])
@@ -75,16 +79,21 @@ def bench_cantilever(repeats: int = 30) -> None:
     ms = np.array(times[1:]) * 1e3
     print(f"solve_frame, 50-element cantilever, PL^2/EI = 2, 4 load steps ({repeats - 1} runs):")
     print(f"  median {np.median(ms):.2f} ms, min {ms.min():.2f} ms, max {ms.max():.2f} ms")
+    return float(np.median(ms))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=64, help="number of Sobol cases (default 64)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", default="reports/benchmarks/fe.json", help="where to write the figures")
     args = parser.parse_args()
     print(f"machine: {os.cpu_count()} cores; one process, one core busy")
-    bench_grasp(args.n, args.seed)
-    bench_cantilever()
+    out = bench_grasp(args.n, args.seed)
+    out["cantilever_median_ms"] = bench_cantilever()
+    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.json).write_text(json.dumps(out, indent=2))
+    print(f"figures written to {args.json}")
 
 
 if __name__ == "__main__":

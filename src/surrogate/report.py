@@ -1,0 +1,197 @@
+"""docs/physics.md from the benchmarks' figures: `python -m surrogate.report` (or `make docs`).
+
+Every table of the page is drawn from a JSON that a benchmark wrote to reports/benchmarks/ (each
+names the command that makes it); a benchmark not run yet leaves a line saying which command to run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any, Callable
+
+__all__ = ["physics_page", "main"]
+
+SOURCES = {
+    "continuum": "python benchmarks/continuum.py",
+    "strip": "python benchmarks/strip.py --json reports/benchmarks/strip.json",
+    "frame_models": "python benchmarks/frame_models.py",
+    "design_box": "python benchmarks/design_box.py",
+    "fe": "python benchmarks/fe.py",
+}
+
+
+def _table(header: list[str], rows: list[list[Any]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _pct(x: float, signed: bool = False) -> str:
+    return f"{100 * x:+.2f}%" if signed else f"{100 * x:.2f}%"
+
+
+def _continuum(data: dict) -> str:
+    by = {}
+    for r in data["linear"]:
+        by.setdefault(r["frame"], []).append(r)
+    rows = []
+    for frame in ("classic", "default"):
+        for r in by.get(frame, []):
+            rows.append([f"a = {r['a']:g}, h = {r['h']:g}", frame, f"{r['frame_max']:.5f}", f"{r['continuum_max']:.5f}",
+                         _pct(r["max_error"], True), _pct(r["rms"])])
+    rows.sort(key=lambda row: (row[1] != "classic", row[0]))
+    zones = [[f"a = {r['a']:g}, h = {r['h']:g}", r["frame"].split()[-1], _pct(r["max_error"], True), _pct(r["rms"])]
+             for frame, rs in by.items() if frame.startswith("joint_zone") for r in rs]
+    refine = [[f"a = {r['a']:g}, h = {r['h']:g}", f"{r['across']:g}", r["dofs"], f"{r['max']:.6f}",
+               "" if r["change"] is None else _pct(r["change"])] for r in data["refinement"]]
+    nonlinear = [[f"a = {r['a']:g}, h = {r['h']:g}", f"{r['force']:g}", r["frame"], f"{r['frame_max']:.3f}", f"{r['continuum_max']:.3f}",
+                  _pct(r["max_error"], True), _pct(r["rms"])] for r in data.get("nonlinear", [])]
+    out = [
+        f"Linear, {data['force']} N at the front flank (0.55 L), front-flank deflection of the frame against the "
+        "plane-stress continuum (max |u| and the RMS difference over the front-flank nodes / the continuum's max):",
+        "",
+        _table(["design", "frame", "frame max mm", "continuum max mm", "max deflection", "RMS / max"], rows),
+        "",
+        "Mesh refinement of the continuum (elements across every member):",
+        "",
+        _table(["design", "across", "dofs", "max mm", "change"], refine),
+    ]
+    if zones:
+        out += ["", "The default frame against the joint zone's fraction of the adjoining half-width:", "",
+                _table(["design", "joint_zone", "max deflection", "RMS / max"], zones)]
+    if nonlinear:
+        out += ["", "Large deflection, a dead load at the same point, against the St Venant-Kirchhoff continuum (plane stress, so "
+                "without the wide-strip effect; the default frame is shown without its strip law too):", "",
+                _table(["design", "F N", "frame", "frame max mm", "continuum max mm", "max deflection", "RMS / max"], nonlinear)]
+    return "\n".join(out)
+
+
+def _strip(data: dict) -> str:
+    reference = data.get("reference", {})
+    rows = []
+    for t, run in data["runs"].items():
+        table = run["table"]
+        for i, R in enumerate(data["radii"]):
+            solid, law = table["ratio"][i], table["law"][i]
+            ref = reference.get(t, {}).get(str(float(R)))
+            rows.append([f"{float(t):g}", f"{R:g}", f"{solid:.4f}", f"{law:.4f}", _pct(law / solid - 1, True),
+                         "" if ref is None else f"{ref:.3f}"])
+    return "\n".join([
+        f"M / (E I kappa) of a strip b = {data['depth']:g} mm deep bent to radius R (E = {data['E']:g} MPa, nu = {data['nu']}): "
+        "our 3D continuum (quarter model, 27-node hexahedra, St Venant-Kirchhoff), the beam's law, and the issue's reference:",
+        "",
+        _table(["t mm", "R mm", "3D continuum", "beam law", "law - 3D", "reference"], rows),
+    ])
+
+
+def _frame_models(data: dict) -> str:
+    rows = [[r["model"], f"{r['travel_ratio']:.3f}", f"{r['capacity_ratio']:.3f} ({r['capacity_cases']})", _pct(r["status_changed"]),
+             _pct(r["failed"])] for r in data["cases"]]
+    optima: dict[tuple, dict] = {}
+    for r in data["optima"]:
+        optima.setdefault((r["object"], r["F"]), {})[r["frame"]] = r
+    opt_rows = [[f"{name} at {F:g} N"] + [f"a = {v['a']:.2f}, h = {v['h']:.1f} (w_G {v['quality']:.3f})" for v in (d["classic"], d["default"])]
+                for (name, F), d in optima.items()]
+    return "\n".join([
+        f"{data['n']} Sobol cases over the dataset's box (seed {data['seed']}), each refinement alone and all three, "
+        "as medians of the ratio to the classic frame (base travel where both grasps hold; capacity where both measured it):",
+        "",
+        _table(["frame", "base travel", "capacity (cases)", "status changed", "failed"], rows),
+        "",
+        "The FE optimum of the paper's three cases on a grid over the design box:",
+        "",
+        _table(["case", "classic frame", "refined frame (default)"], opt_rows),
+    ])
+
+
+def _design_box(data: dict) -> str:
+    rows = [[r["object"], f"{r['F']:g}", f"{r['a']:.2f}", f"{r['h']:.1f}", f"{r['quality']:.3f}",
+             "" if r["best_h_le_16"] is None else f"{r['best_h_le_16']:.3f}", ", ".join(r["bounds"])] for r in data["rows"]]
+    box = data["box"]
+    counts = ", ".join(f"{k} {v}" for k, v in data["counts"].items())
+    return "\n".join([
+        f"FE optimum of every library object at 1, 2 and 3 N on a {data['grid'][0]} x {data['grid'][1]} grid over a in {box['a']}, "
+        f"h in {box['h']} mm, with the best quality that h <= 16 mm (the box before) allowed:",
+        "",
+        _table(["object", "F N", "a mm", "h mm", "w_G", "best w_G, h <= 16", "on the bound"], rows),
+        "",
+        f"Counts: {counts}.",
+    ])
+
+
+def _fe(data: dict) -> str:
+    rows = [[name, f"{m['median_ms']:.1f}", f"{m['mean_ms']:.1f}", f"{m['evaluations_median']:.0f}", _pct(m["ok"]), _pct(m["overshot"]),
+             _pct(m["failed"])] for name, m in data["models"].items()]
+    return "\n".join([
+        f"simulate_grasp over {data['n']} Sobol cases (seed {data['seed']}), the two frames alternating on one core:",
+        "",
+        _table(["frame", "median ms", "mean ms", "Newton evaluations", "ok", "over-shot", "failed"], rows),
+        "",
+        f"Median time, refined / classic: {data['median_ratio']:.2f}. solve_frame on a 50-element cantilever: "
+        f"{data['cantilever_median_ms']:.2f} ms.",
+    ])
+
+
+SECTIONS: list[tuple[str, str, Callable[[dict], str]]] = [
+    ("continuum", "The frame against a plane-stress continuum of the finger", _continuum),
+    ("strip", "The wide-strip law against a 3D continuum of a strip", _strip),
+    ("frame_models", "What the refined frame changes", _frame_models),
+    ("design_box", "The design box", _design_box),
+    ("fe", "Speed", _fe),
+]
+
+INTRO = """# The physics and its validation
+
+The finger is a plane frame of co-rotational beams (exact for large rotations as the mesh refines).
+Three refinements over a centre-line Euler-Bernoulli frame are on in the frames that `build_frame`
+makes (`FingerGeometry.joints`, `shear`, `strip`; `FingerGeometry().classic()` turns them off, and a
+`Frame` built by hand is classic unless it asks for them):
+
+- **Rigid joint zones.** Where a rib meets a flank the members overlap, and the material there is
+  nearly rigid where a centre-line frame counts it as flexible. Each member gets a rigid end zone of
+  `joint_zone` = 0.5 of the other member's half-width, measured along its axis ((w/2) / sin of the
+  angle between them): one rule from the geometry for every design. The zone is rigid in bending
+  only: along the member's axis the stress flows through the joint in the member's own section, so
+  the joint stretches with it.
+- **Timoshenko shear** (shear factor 5/6), exact in linear theory for any element length; it matters
+  for stubby flank segments between dense thick ribs.
+- **The wide-strip law.** Members are 20 mm deep and 0.4-1.6 mm thick; a wide strip bent hard cannot
+  curl sideways (anticlastic curvature), so it stiffens from E I towards E I / (1 - nu^2) (1.30 at
+  nu = 0.48). The law is Ashwell's (1950) plate-strip solution, M = E I kappa f(beta) with
+  beta = b^2 kappa / t, on each element's mean curvature with its exact tangent
+  (`surrogate.fe.strip`), for members at least 4 thicknesses deep.
+
+Each table below comes from a benchmark's JSON in `reports/benchmarks/`; the command that makes
+it is named with it, and `python -m surrogate.report` rewrites this page from them.
+"""
+
+
+def physics_page(reports: Path) -> str:
+    """The page's Markdown from the JSON figures in `reports` (reports/benchmarks)."""
+    parts = [INTRO]
+    for key, title, render in SECTIONS:
+        path = reports / f"{key}.json"
+        parts.append(f"## {title}\n\n`{SOURCES[key]}`\n")
+        if path.exists():
+            parts.append(render(json.loads(path.read_text())) + "\n")
+        else:
+            parts.append(f"Not run yet: `{SOURCES[key]}` writes {path}.\n")
+    return "\n".join(parts)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m surrogate.report", description=__doc__.splitlines()[0])
+    parser.add_argument("--reports", default="reports/benchmarks", help="folder of the benchmarks' JSON figures")
+    parser.add_argument("--out", default="docs/physics.md", help="the page to write")
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(physics_page(Path(args.reports)))
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
