@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: env train test demo data repro bench bench-physics docs clean
+.PHONY: env train test test-fast demo data repro bench bench-physics docs clean
 
 env: $(STAMP)
 
@@ -19,8 +19,15 @@ $(STAMP): pyproject.toml
 train: $(STAMP)
 	$(BIN)/python train.py +experiment=tpu95a
 
+# Lint and format check first (ruff, configured in pyproject.toml), then the whole suite.
 test: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -q
+
+# The loop while editing: everything but the tests marked slow (under a minute).
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
 
 demo: $(STAMP)
 	$(BIN)/surrogate solve --a 0.8 --h 10 --force 3 --a1 37.5 --a2 37.5 --e2 1 --plot reports/demo_grasp.png
@@ -44,7 +51,7 @@ bench: $(STAMP)
 # then the page itself; `make docs` alone redraws it from reports/benchmarks/*.json.
 bench-physics: $(STAMP)
 	$(BIN)/python benchmarks/continuum.py
-	$(BIN)/python benchmarks/strip.py --json reports/benchmarks/strip.json
+	$(BIN)/python benchmarks/strip.py --rigid
 	$(BIN)/python benchmarks/frame_models.py
 	$(BIN)/python benchmarks/design_box.py
 	$(BIN)/python benchmarks/fe.py

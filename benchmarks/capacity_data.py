@@ -58,20 +58,31 @@ def main() -> None:
     corner = exact & (inputs[:, 3] < 22.0) & (inputs[:, 5] > 1.2)
 
     model_cfg = dict(cfg["model"]) | {"n_stations": int(tensors[1].shape[1]), "finger_length": finger_length}
-    kw = dict(epochs=int(cfg["trainer"]["max_epochs"]), batch_size=cfg["data"]["batch_size"], optim=dict(cfg["train"]["optim"]),
-              clip=cfg["trainer"].get("gradient_clip_val"))
+    kw = dict(
+        epochs=int(cfg["trainer"]["max_epochs"]),
+        batch_size=cfg["data"]["batch_size"],
+        optim=dict(cfg["train"]["optim"]),
+        clip=cfg["trainer"].get("gradient_clip_val"),
+    )
     train_cells = np.unique(cells[train])
     np.random.default_rng(0).shuffle(train_cells)
     subsets = [train[np.isin(cells[train], train_cells[: max(1, round(f * len(train_cells)))])] for f in args.fractions]
     jobs = [(model_cfg, tuple(t[torch.from_numpy(rows)] for t in tensors), x, 0, kw) for rows in subsets]
-    print(f"experiment {args.experiment}: {len(train)} training rows in {len(train_cells)} object cells; "
-          f"test: {exact.sum()} exact capacities ({near.sum()} within 20% of F, {corner.sum()} in the corner)")
+    print(
+        f"experiment {args.experiment}: {len(train)} training rows in {len(train_cells)} object cells; "
+        f"test: {exact.sum()} exact capacities ({near.sum()} within 20% of F, {corner.sum()} in the corner)"
+    )
     with ProcessPoolExecutor(max_workers=args.jobs, mp_context=get_context("spawn")) as pool:
         for f, rows, (mean, _) in zip(args.fractions, subsets, pool.map(fit_and_predict, jobs)):
             err = (mean.mean(0) - capacity[:, 0]).numpy()  # of the ensemble mean
-            rms = {name: float(np.sqrt(np.mean(err[sel] ** 2))) for name, sel in (("all", exact), ("near F", near), ("corner", corner))}
-            print(f"  {f:4.0%} of the cells ({len(rows)} rows): rms log-capacity error "
-                  + ", ".join(f"{name} {value:.4f}" for name, value in rms.items()))
+            rms = {
+                name: float(np.sqrt(np.mean(err[sel] ** 2)))
+                for name, sel in (("all", exact), ("near F", near), ("corner", corner))
+            }
+            print(
+                f"  {f:4.0%} of the cells ({len(rows)} rows): rms log-capacity error "
+                + ", ".join(f"{name} {value:.4f}" for name, value in rms.items())
+            )
 
 
 if __name__ == "__main__":

@@ -72,14 +72,19 @@ def print_comparisons(title: str, rows: list[tuple]) -> None:
     print(title)
     print(f"   {'a':>4} {'h':>5} {'frame':>22} {'frame mm':>10} {'cont. mm':>10} {'max err':>8} {'RMS/max':>8}")
     for a, h, name, c in rows:
-        print(f"   {a:4.2f} {h:5.1f} {name:>22} {c.frame_max:10.5f} {c.continuum_max:10.5f} {c.max_error:+8.2%} {c.rms:8.2%}")
+        print(
+            f"   {a:4.2f} {h:5.1f} {name:>22} {c.frame_max:10.5f} {c.continuum_max:10.5f} {c.max_error:+8.2%} "
+            f"{c.rms:8.2%}"
+        )
 
 
 def bench_frames(g: FingerGeometry, refs: dict, zones: list[float]) -> tuple[list, list]:
     rows = []
     for (a, h), runs in refs.items():
         for name, fg in frames(g, nonlinear=False).items():
-            rows.append((a, h, name, compare(FinRayDesign(a, h), g, TPU95A, frame_geometry=fg, reference=runs[-1]["result"])))
+            rows.append(
+                (a, h, name, compare(FinRayDesign(a, h), g, TPU95A, frame_geometry=fg, reference=runs[-1]["result"]))
+            )
     finest = refs[DESIGNS[0]][-1]["across"]
     print_comparisons(f"2. Frame vs continuum at F = {FORCE} N (continuum at across = {finest:g})", rows)
     held = []
@@ -121,8 +126,10 @@ def bench_nonlinear(g: FingerGeometry, forces: list[float], across: float) -> li
             wall = time.perf_counter() - t0
             last = ", ".join(f"{x:.1e}" for x in ref.residuals[-1])
             its = sum(len(s) - 1 for s in ref.residuals)
-            print(f"   a = {a}, h = {h}, F = {force} N: {ref.dofs} dofs, {len(ref.residuals)} load steps, "
-                  f"{its} Newton iterations, {wall:.0f} s; last step |R| (N): {last}")
+            print(
+                f"   a = {a}, h = {h}, F = {force} N: {ref.dofs} dofs, {len(ref.residuals)} load steps, "
+                f"{its} Newton iterations, {wall:.0f} s; last step |R| (N): {last}"
+            )
             for name, fg in frames(g, nonlinear=True).items():
                 try:
                     c = compare(d, g, TPU95A, frame_geometry=fg, reference=ref, steps=10)
@@ -130,22 +137,52 @@ def bench_nonlinear(g: FingerGeometry, forces: list[float], across: float) -> li
                     print(f"   {name}: frame failed ({err})")
                     continue
                 rows.append((a, h, f"{name} @ {force:g} N", c))
-                table.append({"a": a, "h": h, "force": force, "frame": name, "dofs": ref.dofs, "time_s": wall,
-                              "newton_last_step": list(ref.residuals[-1]), **_figures(c)})
+                table.append(
+                    {
+                        "a": a,
+                        "h": h,
+                        "force": force,
+                        "frame": name,
+                        "dofs": ref.dofs,
+                        "time_s": wall,
+                        "newton_last_step": list(ref.residuals[-1]),
+                        **_figures(c),
+                    }
+                )
     print_comparisons("", rows)
     return table
 
 
 def _figures(c) -> dict:
-    return {"frame_max": c.frame_max, "continuum_max": c.continuum_max, "max_error": c.max_error, "rms": c.rms, "y_load": c.y_load}
+    return {
+        "frame_max": c.frame_max,
+        "continuum_max": c.continuum_max,
+        "max_error": c.max_error,
+        "rms": c.rms,
+        "y_load": c.y_load,
+    }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--across", type=floats, default=[2.0, 3.0, 4.0], help="mesh refinements, elements across a member (default 2,3,4)")
-    parser.add_argument("--forces", type=floats, default=[1.0, 1.5], help="nonlinear forces, N (default 1,1.5; empty to skip)")
-    parser.add_argument("--nl-across", type=float, default=3.0, help="elements across a member in the nonlinear continuum (default 3)")
-    parser.add_argument("--joint-zones", type=floats, default=[0.0, 0.25, 0.5, 0.75, 1.0], help="joint_zone values (default 0,0.25,0.5,0.75,1)")
+    parser.add_argument(
+        "--across",
+        type=floats,
+        default=[2.0, 3.0, 4.0],
+        help="mesh refinements, elements across a member (default 2,3,4)",
+    )
+    parser.add_argument(
+        "--forces", type=floats, default=[1.0, 1.5], help="nonlinear forces, N (default 1,1.5; empty to skip)"
+    )
+    parser.add_argument(
+        "--nl-across", type=float, default=3.0, help="elements across a member in the nonlinear continuum (default 3)"
+    )
+    parser.add_argument(
+        "--joint-zones",
+        type=floats,
+        default=[0.0, 0.25, 0.5, 0.75, 1.0],
+        help="joint_zone values (default 0,0.25,0.5,0.75,1)",
+    )
     parser.add_argument("--json", default="reports/benchmarks/continuum.json", help="where to write the figures")
     args = parser.parse_args()
     print(f"machine: {os.cpu_count()} cores; one process")
@@ -158,7 +195,11 @@ def main() -> None:
     if args.json:
         out = {
             "force": FORCE,
-            "refinement": [{"a": a, "h": h, **{k: v for k, v in r.items() if k != "result"}} for (a, h), rs in refs.items() for r in rs],
+            "refinement": [
+                {"a": a, "h": h, **{k: v for k, v in r.items() if k != "result"}}
+                for (a, h), rs in refs.items()
+                for r in rs
+            ],
             "linear": [{"a": a, "h": h, "frame": name, **_figures(c)} for a, h, name, c in rows + zone_rows],
             "nonlinear": nonlinear,
         }

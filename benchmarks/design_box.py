@@ -49,13 +49,26 @@ def main() -> None:
     material, geometry, grasp, physics_hash = physics_from_config(cfg)  # type: ignore[arg-type]
     box = {"a": tuple(args.a or cfg["generate"]["design"]["a"]), "h": tuple(args.h or cfg["generate"]["design"]["h"])}
     a_values, h_values = np.linspace(*box["a"], args.grid_a), np.linspace(*box["h"], args.grid_h)
-    print(f"machine: {os.cpu_count()} cores; physics {physics_hash}; grid a {box['a']} x {args.grid_a}, h {box['h']} x {args.grid_h}")
+    print(
+        f"machine: {os.cpu_count()} cores; physics {physics_hash}; grid a {box['a']} x {args.grid_a}, h {box['h']} x "
+        f"{args.grid_h}"
+    )
     print(f"{'object':18s} {'F N':>4s} {'a mm':>5s} {'h mm':>5s} {'w_G':>6s} {'best h <= 16':>13s}  bounds hit")
     counts = {"a low": 0, "a high": 0, "h low": 0, "h high": 0, "none feasible": 0, "total": 0}
     rows = []
     for name, obj in load_library().items():
         for F in args.forces:
-            q = fe_quality_map(obj, F, a_values, h_values, material=material, geometry=geometry, grasp=grasp, n_jobs=args.jobs, progress=False)
+            q = fe_quality_map(
+                obj,
+                F,
+                a_values,
+                h_values,
+                material=material,
+                geometry=geometry,
+                grasp=grasp,
+                n_jobs=args.jobs,
+                progress=False,
+            )
             counts["total"] += 1
             if not np.any(q > 0):
                 counts["none feasible"] += 1
@@ -74,10 +87,22 @@ def main() -> None:
             for hit in hits:
                 counts[hit] += 1
             print(f"{name:18s} {F:4.1f} {a:5.2f} {h:5.1f} {q[i, j]:6.3f} {best_old}  {', '.join(hits)}")
-            rows.append({"object": name, "F": F, "a": float(a), "h": float(h), "quality": float(q[i, j]),
-                         "best_h_le_16": float(q[:, old_box].max()) if old_box.any() else None, "bounds": hits})
+            rows.append(
+                {
+                    "object": name,
+                    "F": F,
+                    "a": float(a),
+                    "h": float(h),
+                    "quality": float(q[i, j]),
+                    "best_h_le_16": float(q[:, old_box].max()) if old_box.any() else None,
+                    "bounds": hits,
+                }
+            )
     print("counts:", counts)
-    write_json(args.json, {"physics_hash": physics_hash, "box": box, "grid": [args.grid_a, args.grid_h], "rows": rows, "counts": counts})
+    write_json(
+        args.json,
+        {"physics_hash": physics_hash, "box": box, "grid": [args.grid_a, args.grid_h], "rows": rows, "counts": counts},
+    )
 
 
 if __name__ == "__main__":

@@ -27,8 +27,13 @@ def main() -> None:
     args = parser.parse_args()
     net, meta = load_selector_model(args.model)
     rng = np.random.default_rng(0)
-    queries = [({"a1": float(rng.uniform(18, 48)), "a2": float(rng.uniform(18, 48)), "e2": float(rng.uniform(0.2, 1.4))},
-                float(rng.uniform(1, 4.5))) for _ in range(args.queries)]
+    queries = [
+        (
+            {"a1": float(rng.uniform(18, 48)), "a2": float(rng.uniform(18, 48)), "e2": float(rng.uniform(0.2, 1.4))},
+            float(rng.uniform(1, 4.5)),
+        )
+        for _ in range(args.queries)
+    ]
     predict_design(*queries[0], model=args.model)  # warm-up: first-call allocations
     times = []
     for obj, F in queries:
@@ -38,8 +43,14 @@ def main() -> None:
     ms = np.array(times) * 1e3
     fe = select_fe("chips_can", 3.0, meta=meta, grid=args.fe_grid, n_jobs=args.jobs)
     print(f"machine: {os.cpu_count()} cores; model {args.model}")
-    print(f"predict_design, model loaded, {args.queries} queries: median {np.median(ms):.1f} ms, min {ms.min():.1f} ms, max {ms.max():.1f} ms")
-    print(f"FE brute force, {args.fe_grid} x {args.fe_grid} designs, chips can at 3 N, {args.jobs} workers: {fe['wall_time']:.1f} s")
+    print(
+        f"predict_design, model loaded, {args.queries} queries: median {np.median(ms):.1f} ms, min {ms.min():.1f} "
+        f"ms, max {ms.max():.1f} ms"
+    )
+    print(
+        f"FE brute force, {args.fe_grid} x {args.fe_grid} designs, chips can at 3 N, {args.jobs} workers: "
+        f"{fe['wall_time']:.1f} s"
+    )
     print(f"speed-up: {fe['wall_time'] / (np.median(ms) / 1e3):.0f}x")
 
 

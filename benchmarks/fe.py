@@ -35,23 +35,39 @@ def sobol_cases(n: int, seed: int) -> list[dict[str, float]]:
 
 def bench_grasp(n: int, seed: int) -> dict:
     cases = sobol_cases(n, seed)
-    models = {"frame model (joints, shear, strip)": FingerGeometry(), "classic centre-line frame": FingerGeometry().classic()}
+    models = {
+        "frame model (joints, shear, strip)": FingerGeometry(),
+        "classic centre-line frame": FingerGeometry().classic(),
+    }
     for g in models.values():
         simulate_grasp(FinRayDesign(0.8, 10), Superquadric(30, 30, 1.0), 2.0, geometry=g)  # warm caches and imports
     runs: dict[str, list] = {name: [] for name in models}
     for c in cases:
         for name, g in models.items():
-            runs[name].append(simulate_grasp(FinRayDesign(c["a"], c["h"]), Superquadric(c["a1"], c["a2"], c["e2"]), c["F"], geometry=g))
+            runs[name].append(
+                simulate_grasp(
+                    FinRayDesign(c["a"], c["h"]), Superquadric(c["a1"], c["a2"], c["e2"]), c["F"], geometry=g
+                )
+            )
     medians, table = {}, {}
     for name, results in runs.items():
         ms = np.array([r.wall_time for r in results]) * 1e3
         statuses = [r.status for r in results]
         iters = [r.iterations for r in results]
         medians[name] = np.median(ms)
-        table[name] = {"median_ms": float(np.median(ms)), "mean_ms": float(ms.mean()), "min_ms": float(ms.min()), "max_ms": float(ms.max()),
-                       "evaluations_median": float(np.median(iters)), **{s: statuses.count(s) / n for s in ("ok", "overshot", "failed")}}
+        table[name] = {
+            "median_ms": float(np.median(ms)),
+            "mean_ms": float(ms.mean()),
+            "min_ms": float(ms.min()),
+            "max_ms": float(ms.max()),
+            "evaluations_median": float(np.median(iters)),
+            **{s: statuses.count(s) / n for s in ("ok", "overshot", "failed")},
+        }
         print(f"simulate_grasp over {n} Sobol cases (seed {seed}), {name}:")
-        print(f"  wall time per case: median {np.median(ms):.1f} ms, min {ms.min():.1f} ms, max {ms.max():.1f} ms, mean {ms.mean():.1f} ms")
+        print(
+            f"  wall time per case: median {np.median(ms):.1f} ms, min {ms.min():.1f} ms, max {ms.max():.1f} ms, "
+            f"mean {ms.mean():.1f} ms"
+        )
         print(f"  Newton evaluations: median {int(np.median(iters))}, max {max(iters)}")
         for status in ("ok", "overshot", "failed"):
             print(f"  {status:9s} {statuses.count(status) / n:6.1%}")

@@ -43,28 +43,54 @@ def main() -> None:
         p = net(x[valid])
     feasible = (scalars[valid, 1] < 0.5).numpy()
     near = np.abs(np.log(p.capacity.numpy() / x[valid, 2].numpy())) < np.log(1.2)
-    print(f"model {args.model}; test rows {int(valid.sum())} (not failed), of which {int(near.sum())} within 20% of their capacity")
+    print(
+        f"model {args.model}; test rows {int(valid.sum())} (not failed), of which {int(near.sum())} within 20% of "
+        "their capacity"
+    )
     for name, prob in (("capacity head", p.feasible.numpy()), ("over-shot logit", 1.0 - p.overshot.numpy())):
         for label, rows in (("all", np.ones_like(near)), ("near", near)):
             pr, y = prob[rows], feasible[rows]
-            print(json.dumps({"estimate": name, "rows": label, "accuracy": round(float(np.mean((pr > 0.5) == y)), 4),
-                              "brier": round(float(np.mean((pr - y) ** 2)), 4),
-                              "overshot_called_feasible": round(float(np.mean((pr > 0.9) & ~y)), 4)}))
+            print(
+                json.dumps(
+                    {
+                        "estimate": name,
+                        "rows": label,
+                        "accuracy": round(float(np.mean((pr > 0.5) == y)), 4),
+                        "brier": round(float(np.mean((pr - y) ** 2)), 4),
+                        "overshot_called_feasible": round(float(np.mean((pr > 0.9) & ~y)), 4),
+                    }
+                )
+            )
     prob = p.feasible.numpy()
     for lo, hi in ((0.0, 0.1), (0.1, 0.5), (0.5, 0.9), (0.9, 0.99), (0.99, 1.01)):
         rows = (prob >= lo) & (prob < hi)
         if rows.any():
-            print(json.dumps({"predicted P(feasible)": [lo, min(hi, 1.0)], "rows": int(rows.sum()),
-                              "mean predicted": round(float(prob[rows].mean()), 4), "observed feasible": round(float(feasible[rows].mean()), 4)}))
+            print(
+                json.dumps(
+                    {
+                        "predicted P(feasible)": [lo, min(hi, 1.0)],
+                        "rows": int(rows.sum()),
+                        "mean predicted": round(float(prob[rows].mean()), 4),
+                        "observed feasible": round(float(feasible[rows].mean()), 4),
+                    }
+                )
+            )
     held = unseen_object_rows(parts)
     hx, *_, hmasks, hcap = (t[held] for t in tensors)
     exact = (hcap[:, 1] > 0) & (hmasks[:, 1] > 0)
     with torch.no_grad():
         h = net(hx[exact])
     z = (torch.log(h.capacity) - hcap[exact, 0]) / h.capacity_std
-    print(json.dumps({"held-out objects, exact capacities": int(exact.sum()), "capacity_scale": round(float(net.capacity_scale), 3),
-                      "rms error / predicted spread": round(float(z.pow(2).mean().sqrt()), 3),
-                      "share over-predicted by > 2 spreads": round(float((z > 2).float().mean()), 4)}))
+    print(
+        json.dumps(
+            {
+                "held-out objects, exact capacities": int(exact.sum()),
+                "capacity_scale": round(float(net.capacity_scale), 3),
+                "rms error / predicted spread": round(float(z.pow(2).mean().sqrt()), 3),
+                "share over-predicted by > 2 spreads": round(float((z > 2).float().mean()), 4),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -23,9 +23,9 @@ from omegaconf import OmegaConf
 from scipy.stats import qmc
 
 from surrogate import FingerGeometry, FinRayDesign, Superquadric, simulate_grasp
+from surrogate.materials import TPU95A
 from surrogate.objects import load_library
 from surrogate.select import fe_quality_map
-from surrogate.materials import TPU95A
 
 _GENERATE = OmegaConf.load(Path(__file__).resolve().parents[1] / "conf" / "generate" / "default.yaml")
 BOX = {**_GENERATE.design, "F": _GENERATE.force, **_GENERATE.object}
@@ -47,23 +47,46 @@ def models() -> dict[str, FingerGeometry]:
 
 def compare_cases(n: int, seed: int) -> list[dict]:
     lo, hi = np.array([v[0] for v in BOX.values()]), np.array([v[1] for v in BOX.values()])
-    cases = [dict(zip(BOX, row)) for row in qmc.scale(qmc.Sobol(d=len(BOX), scramble=True, seed=seed).random(n), lo, hi)]
-    runs = {name: [simulate_grasp(FinRayDesign(c["a"], c["h"]), Superquadric(c["a1"], c["a2"], c["e2"]), c["F"], geometry=g,
-                                  probe_force=PROBE * c["F"]) for c in cases] for name, g in models().items()}
+    cases = [
+        dict(zip(BOX, row)) for row in qmc.scale(qmc.Sobol(d=len(BOX), scramble=True, seed=seed).random(n), lo, hi)
+    ]
+    runs = {
+        name: [
+            simulate_grasp(
+                FinRayDesign(c["a"], c["h"]),
+                Superquadric(c["a1"], c["a2"], c["e2"]),
+                c["F"],
+                geometry=g,
+                probe_force=PROBE * c["F"],
+            )
+            for c in cases
+        ]
+        for name, g in models().items()
+    }
     base = runs["classic"]
     print(f"{n} Sobol cases (seed {seed}), probe {PROBE} F; ratios to the classic frame, medians:")
     print(f"{'model':22s} {'base travel':>11s} {'capacity':>9s} {'(cases)':>8s} {'status changed':>15s} {'failed':>7s}")
     table = []
     for name, results in runs.items():
-        both_ok = [(r.base_displacement, b.base_displacement) for r, b in zip(results, base) if r.status == b.status == "ok"]
+        both_ok = [
+            (r.base_displacement, b.base_displacement) for r, b in zip(results, base) if r.status == b.status == "ok"
+        ]
         travel = np.median([x / y for x, y in both_ok]) if both_ok else float("nan")
         caps = [(r.capacity, b.capacity) for r, b in zip(results, base) if r.capacity_exact and b.capacity_exact]
         capacity = np.median([x / y for x, y in caps]) if caps else float("nan")
         changed = np.mean([r.status != b.status for r, b in zip(results, base)])
         failed = np.mean([r.status == "failed" for r in results])
         print(f"{name:22s} {travel:11.3f} {capacity:9.3f} {len(caps):8d} {changed:15.1%} {failed:7.1%}")
-        table.append({"model": name, "travel_ratio": float(travel), "capacity_ratio": float(capacity), "capacity_cases": len(caps),
-                      "status_changed": float(changed), "failed": float(failed)})
+        table.append(
+            {
+                "model": name,
+                "travel_ratio": float(travel),
+                "capacity_ratio": float(capacity),
+                "capacity_cases": len(caps),
+                "status_changed": float(changed),
+                "failed": float(failed),
+            }
+        )
     return table
 
 
@@ -71,15 +94,28 @@ def compare_optima(grid_a: int, grid_h: int, jobs: int) -> list[dict]:
     library = load_library()
     a_values = np.linspace(*BOX["a"], grid_a)
     h_values = np.linspace(*BOX["h"], grid_h)
-    print(f"FE optimum of the paper's cases on a {grid_a} x {grid_h} grid over a {list(BOX['a'])}, h {list(BOX['h'])} mm:")
+    print(
+        f"FE optimum of the paper's cases on a {grid_a} x {grid_h} grid over a {list(BOX['a'])}, h {list(BOX['h'])} mm:"
+    )
     table = []
     for name, F in PAPER_CASES:
         line = [f"  {name:15s} {F:g} N:"]
         for label, g in (("classic", FingerGeometry().classic()), ("default", FingerGeometry())):
-            q = fe_quality_map(library[name], F, a_values, h_values, material=TPU95A, geometry=g, grasp={}, n_jobs=jobs, progress=False)
+            q = fe_quality_map(
+                library[name], F, a_values, h_values, material=TPU95A, geometry=g, grasp={}, n_jobs=jobs, progress=False
+            )
             i, j = np.unravel_index(int(np.argmax(q)), q.shape)
             line.append(f"{label} a = {a_values[i]:.2f}, h = {h_values[j]:.1f} (w_G {q[i, j]:.3f})")
-            table.append({"object": name, "F": F, "frame": label, "a": float(a_values[i]), "h": float(h_values[j]), "quality": float(q[i, j])})
+            table.append(
+                {
+                    "object": name,
+                    "F": F,
+                    "frame": label,
+                    "a": float(a_values[i]),
+                    "h": float(h_values[j]),
+                    "quality": float(q[i, j]),
+                }
+            )
         print(" ".join(line[:1]) + " " + "; ".join(line[1:]))
     return table
 
@@ -94,8 +130,12 @@ def main() -> None:
     parser.add_argument("--json", default="reports/benchmarks/frame_models.json", help="where to write the figures")
     args = parser.parse_args()
     print(f"machine: {os.cpu_count()} cores")
-    out = {"n": args.n, "seed": args.seed, "cases": compare_cases(args.n, args.seed),
-           "optima": compare_optima(args.grid_a, args.grid_h, args.jobs)}
+    out = {
+        "n": args.n,
+        "seed": args.seed,
+        "cases": compare_cases(args.n, args.seed),
+        "optima": compare_optima(args.grid_a, args.grid_h, args.jobs),
+    }
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json).write_text(json.dumps(out, indent=2))
     print(f"figures written to {args.json}")

@@ -27,8 +27,17 @@ CONF = Path(__file__).resolve().parents[1] / "conf"
 
 def run(n: int, jobs: int, out: Path, *extra: str) -> float:
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose("config", overrides=["+experiment=small", f"generate.out={out}", f"generate.n_samples={n}", f"generate.n_jobs={jobs}",
-                                           "generate.chunk_size=16", *extra])
+        cfg = compose(
+            "config",
+            overrides=[
+                "+experiment=small",
+                f"generate.out={out}",
+                f"generate.n_samples={n}",
+                f"generate.n_jobs={jobs}",
+                "generate.chunk_size=16",
+                *extra,
+            ],
+        )
     start = time.perf_counter()
     generate(OmegaConf.to_container(cfg, resolve=True), progress=False)
     return n / (time.perf_counter() - start)
@@ -43,11 +52,17 @@ def main() -> None:
         one = run(args.n, 1, Path(tmp) / "one")
         many = run(args.n, args.jobs, Path(tmp) / "many")
         plain = run(args.n, args.jobs, Path(tmp) / "plain", "generate.probe=1")
-    print(f"machine: {os.cpu_count()} cores; {args.n} Sobol cases of the small experiment per run; python {sys.version.split()[0]}")
+    print(
+        f"machine: {os.cpu_count()} cores; {args.n} Sobol cases of the small experiment per run; python "
+        f"{sys.version.split()[0]}"
+    )
     print(f"  1 worker : {one:6.1f} cases/s")
     print(f"  {args.jobs} workers: {many:6.1f} cases/s")
     print(f"  parallel efficiency: {many / one / args.jobs:.0%} (speed-up {many / one:.2f}x on {args.jobs} workers)")
-    print(f"  {args.jobs} workers without the capacity probe (generate.probe=1): {plain:6.1f} cases/s; the probe costs {plain / many - 1:.0%}")
+    print(
+        f"  {args.jobs} workers without the capacity probe (generate.probe=1): {plain:6.1f} cases/s; the probe costs "
+        f"{plain / many - 1:.0%}"
+    )
 
 
 if __name__ == "__main__":

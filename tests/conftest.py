@@ -50,7 +50,13 @@ def small_dataset(tmp_path_factory) -> Path:
     from surrogate.generate import generate
 
     out = tmp_path_factory.mktemp("data") / "small"
-    cfg = compose_config("+experiment=small", f"generate.out={out}", "generate.n_samples=64", "generate.n_jobs=1", "generate.chunk_size=16")
+    cfg = compose_config(
+        "+experiment=small",
+        f"generate.out={out}",
+        "generate.n_samples=64",
+        "generate.n_jobs=1",
+        "generate.chunk_size=16",
+    )
     generate(cfg, progress=False)
     return out
 
@@ -63,9 +69,16 @@ def trained(small_dataset, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("run")
     uri = f"sqlite:///{tmp / 'mlflow.db'}"
     cfg = compose_config(
-        "+experiment=small", f"generate.out={small_dataset}", "generate.n_samples=64", "generate.chunk_size=16",
-        "trainer.max_epochs=1", "+trainer.limit_train_batches=2", f"mlflow.tracking_uri={uri}",
-        f"train.model_dir={tmp / 'models'}", f"train.report_dir={tmp / 'reports'}", f"train.checkpoint_dir={tmp / 'ckpt'}",
+        "+experiment=small",
+        f"generate.out={small_dataset}",
+        "generate.n_samples=64",
+        "generate.chunk_size=16",
+        "trainer.max_epochs=1",
+        "+trainer.limit_train_batches=2",
+        f"mlflow.tracking_uri={uri}",
+        f"train.model_dir={tmp / 'models'}",
+        f"train.report_dir={tmp / 'reports'}",
+        f"train.checkpoint_dir={tmp / 'ckpt'}",
         "train.progress=false",
     )
     results = run(cfg)

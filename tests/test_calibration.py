@@ -12,6 +12,8 @@ from surrogate.data import load_dataset
 from surrogate.model import Surrogate, one_cycle, spread_scale
 from surrogate.training import object_cells, to_tensors
 
+pytestmark = pytest.mark.slow  # trains capacity heads
+
 
 def test_spread_scale_recovers_a_known_miscalibration():
     # Three members that agree, errors of std 0.2 where each member claims 0.1: the scale is 2.
@@ -67,7 +69,9 @@ def test_out_of_fold_predicts_every_exact_row_once_and_workers_change_nothing(sm
     cfg, df, data = small
     cells = object_cells(df, cfg["data"], cfg["generate"])
     model = {"width": 32, "depth": 2, "ensemble": 2}
-    kw = dict(folds=3, epochs=5, batch_size=32, optim={"lr": 3e-3, "weight_decay": 1e-5}, seed=0, clip=1.0, progress=False)
+    kw = dict(
+        folds=3, epochs=5, batch_size=32, optim={"lr": 3e-3, "weight_decay": 1e-5}, seed=0, clip=1.0, progress=False
+    )
     serial = out_of_fold(model, data, cells, n_jobs=1, **kw)
     *_, masks, capacity = data
     n_exact = int(((capacity[:, 1] > 0) & (masks[:, 1] > 0)).sum())

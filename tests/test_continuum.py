@@ -9,7 +9,15 @@ from skfem import FacetBasis, LinearForm, MeshTri, condense, solve
 
 from surrogate import TPU95A, FingerGeometry, FinRayDesign, Material, build_frame
 from surrogate.continuum.compare import compare
-from surrogate.continuum.linear import basis_of, centre_line, finger_linear, patch_load, plane_lame, solve_linear, stiffness
+from surrogate.continuum.linear import (
+    basis_of,
+    centre_line,
+    finger_linear,
+    patch_load,
+    plane_lame,
+    solve_linear,
+    stiffness,
+)
 from surrogate.continuum.mesh import finger_mesh, finger_polygon, load_height, members, mesh_polygon
 from surrogate.continuum.nonlinear import internal_force, solve_nonlinear, tangent_stiffness
 
@@ -61,7 +69,9 @@ def test_large_deflection_strip_matches_the_elastica():
     mat = Material("stiff", E=1000.0, nu=0.3, yield_strength=1e9, breaking_strength=1e9)
     EI = mat.E * depth * height**3 / 12
     force = 2.0 * EI / length**2
-    basis, u, history = solve_nonlinear(strip_mesh(length, height, height / 3), mat, depth, np.array([0.0, -force]), steps=4)
+    basis, u, history = solve_nonlinear(
+        strip_mesh(length, height, height / 3), mat, depth, np.array([0.0, -force]), steps=4
+    )
     tip = centre_line(basis, u, np.array([[length * (1 - 1e-9), 0.0]]))[0]
     assert -tip[1] / length == pytest.approx(0.49346, rel=1e-2)
     assert -tip[0] / length == pytest.approx(0.16064, rel=2e-2)
@@ -81,7 +91,9 @@ def test_svk_tangent_is_the_derivative_of_the_internal_force():
     u += 0.01 * rng.standard_normal(basis.N)
     du = rng.standard_normal(basis.N)
     eps = 1e-6
-    numeric = (internal_force(basis, u + eps * du, lam, mu, 2.0) - internal_force(basis, u - eps * du, lam, mu, 2.0)) / (2 * eps)
+    numeric = (
+        internal_force(basis, u + eps * du, lam, mu, 2.0) - internal_force(basis, u - eps * du, lam, mu, 2.0)
+    ) / (2 * eps)
     exact = tangent_stiffness(basis, u, lam, mu, 2.0) @ du
     assert np.linalg.norm(numeric - exact) < 1e-7 * np.linalg.norm(exact)
 

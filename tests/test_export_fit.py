@@ -58,10 +58,16 @@ def test_superellipse_recovered_within_5_percent_with_noise_and_outliers(a1, a2,
 def _surface(a, e1, e2, rng, n=1500):
     eta, om = rng.uniform(-math.pi / 2, math.pi / 2, n), rng.uniform(-math.pi, math.pi, n)
     f = lambda w, e: np.sign(w) * np.abs(w) ** e  # noqa: E731
-    return np.column_stack([a[0] * f(np.cos(eta), e1) * f(np.cos(om), e2), a[1] * f(np.cos(eta), e1) * f(np.sin(om), e2),
-                            a[2] * f(np.sin(eta), e1)])
+    return np.column_stack(
+        [
+            a[0] * f(np.cos(eta), e1) * f(np.cos(om), e2),
+            a[1] * f(np.cos(eta), e1) * f(np.sin(om), e2),
+            a[2] * f(np.sin(eta), e1),
+        ]
+    )
 
 
+@pytest.mark.slow
 @settings(max_examples=8, deadline=None)
 @given(a=st.tuples(sizes, sizes, sizes), e1=exps, e2=exps, seed=st.integers(0, 1000))
 def test_superquadric_recovered_from_a_point_cloud(a, e1, e2, seed):
@@ -107,7 +113,9 @@ def test_from_mesh_fits_a_box(tmp_path):
     assert fit.shape.e2 < 0.4  # box-like in the grasp plane
 
 
-@pytest.mark.parametrize("design", [FinRayDesign(0.8, 10.0), FinRayDesign(1.2, 5.0), FinRayDesign(0.5, 15.5, rib_angle=0.2)])
+@pytest.mark.parametrize(
+    "design", [FinRayDesign(0.8, 10.0), FinRayDesign(1.2, 5.0), FinRayDesign(0.5, 15.5, rib_angle=0.2)]
+)
 def test_dxf_round_trip(tmp_path, design):
     import ezdxf
     from shapely.geometry import Polygon
@@ -149,6 +157,7 @@ def test_cli_export_and_fit(tmp_path, capsys):
     assert fitted["a1"] == pytest.approx(30.0, rel=0.01) and fitted["e2"] == pytest.approx(1.0, rel=0.01)
 
 
+@pytest.mark.slow
 def test_predict_design_and_superquadric_accept_scans(tmp_path, trained):
     import trimesh
 
@@ -164,6 +173,7 @@ def test_predict_design_and_superquadric_accept_scans(tmp_path, trained):
     assert c.objects == ["can"] and 0.4 <= c.a <= 1.6
 
 
+@pytest.mark.slow
 @settings(max_examples=6, deadline=None)
 @given(a=st.tuples(sizes, sizes, sizes), e1=exps, e2=exps, seed=st.integers(0, 1000))
 def test_superquadric_recovered_within_5_percent_with_noise_and_outliers(a, e1, e2, seed):

@@ -36,7 +36,9 @@ def test_timoshenko_cantilever_adds_the_shear_deflection_exactly():
     EI, GA = TPU.E * b * t**3 / 12, TPU.G * b * t
     P = 1e-6 * EI / L**2
     for n_el in (1, 4):
-        result = solve_frame(cantilever(n_el, L, t, b, shear=True), TPU, tip_load(cantilever(n_el, L, t, b), P), steps=1)
+        result = solve_frame(
+            cantilever(n_el, L, t, b, shear=True), TPU, tip_load(cantilever(n_el, L, t, b), P), steps=1
+        )
         assert result.displacements[-1, 1] == pytest.approx(P * L**3 / (3 * EI) + P * L / (SHEAR_FACTOR * GA), rel=1e-5)
     euler = solve_frame(cantilever(4, L, t, b), TPU, tip_load(cantilever(4, L, t, b), P), steps=1)
     assert euler.displacements[-1, 1] == pytest.approx(P * L**3 / (3 * EI), rel=1e-5)
@@ -116,7 +118,9 @@ def test_the_strip_law_is_off_for_shallow_members():
 def test_element_tangent_is_the_derivative_of_its_forces(shear, strip, zones, rng):
     nodes = np.array([[0.0, 0.0], [2.3, 0.7]])
     elements = np.array([[0, 1]])
-    sec = Sections.of(nodes, elements, np.array([0.8]), 20.0, TPU.E, TPU.nu, offsets=np.array([zones]), shear=shear, strip=strip)
+    sec = Sections.of(
+        nodes, elements, np.array([0.8]), 20.0, TPU.E, TPU.nu, offsets=np.array([zones]), shear=shear, strip=strip
+    )
     for _ in range(3):
         u = rng.normal(size=(2, 3)) * [0.3, 0.3, 0.4]
         es = element_state(nodes, elements, sec, u)

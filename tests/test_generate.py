@@ -66,18 +66,35 @@ def test_small_dataset_schema_and_manifest(small_dataset):
 
 
 def test_rerun_of_a_finished_dataset_does_nothing(small_dataset):
-    cfg = compose_config("+experiment=small", f"generate.out={small_dataset}", "generate.n_samples=64", "generate.n_jobs=1", "generate.chunk_size=16")
+    cfg = compose_config(
+        "+experiment=small",
+        f"generate.out={small_dataset}",
+        "generate.n_samples=64",
+        "generate.n_jobs=1",
+        "generate.chunk_size=16",
+    )
     before = {p.name: p.stat().st_mtime_ns for p in small_dataset.glob("*.parquet")}
     summary = generate(cfg, progress=False)
     assert summary.computed == 0
     assert {p.name: p.stat().st_mtime_ns for p in small_dataset.glob("*.parquet")} == before
 
 
+@pytest.mark.slow
 def test_sigkill_then_rerun_gives_exactly_the_uninterrupted_rows(small_dataset, tmp_path):
     out = tmp_path / "killed"
-    args = [sys.executable, "-m", "surrogate.generate", "+experiment=small", f"generate.out={out}",
-            "generate.n_samples=64", "generate.n_jobs=2", "generate.chunk_size=16"]
-    proc = subprocess.Popen(args, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    args = [
+        sys.executable,
+        "-m",
+        "surrogate.generate",
+        "+experiment=small",
+        f"generate.out={out}",
+        "generate.n_samples=64",
+        "generate.n_jobs=2",
+        "generate.chunk_size=16",
+    ]
+    proc = subprocess.Popen(
+        args, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     deadline = time.time() + 120
     while time.time() < deadline and len(list(out.glob("chunk_*.parquet"))) < 1:
         time.sleep(0.05)
@@ -92,10 +109,17 @@ def test_sigkill_then_rerun_gives_exactly_the_uninterrupted_rows(small_dataset, 
     assert_same_rows(load_dataset(out), load_dataset(small_dataset))
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_the_same_rows(small_dataset, tmp_path):
     out = tmp_path / "dask"
-    cfg = compose_config("+experiment=small", f"generate.out={out}", "generate.n_samples=64", "generate.chunk_size=16",
-                         "generate.scheduler=dask", "generate.n_jobs=2")
+    cfg = compose_config(
+        "+experiment=small",
+        f"generate.out={out}",
+        "generate.n_samples=64",
+        "generate.chunk_size=16",
+        "generate.scheduler=dask",
+        "generate.n_jobs=2",
+    )
     generate(cfg, progress=False)
     assert_same_rows(load_dataset(out), load_dataset(small_dataset))
 
@@ -122,16 +146,32 @@ def test_bad_config_fails_before_any_work(tmp_path, override, word):
 
 
 def test_cli_reports_bad_config_in_one_line(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "surrogate.generate", "+experiment=small", f"generate.out={tmp_path}",
-                           "generate.n_jobs=0"], cwd=ROOT, capture_output=True, text=True)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "surrogate.generate",
+            "+experiment=small",
+            f"generate.out={tmp_path}",
+            "generate.n_jobs=0",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2
     assert "generate.n_jobs = 0: must be an integer >= 1" in proc.stderr
     assert "Traceback" not in proc.stderr
 
 
 def test_output_folder_of_another_plan_is_refused(small_dataset):
-    cfg = compose_config("+experiment=small", f"generate.out={small_dataset}", "generate.n_samples=64", "generate.chunk_size=16",
-                         "generate.seed=7")
+    cfg = compose_config(
+        "+experiment=small",
+        f"generate.out={small_dataset}",
+        "generate.n_samples=64",
+        "generate.chunk_size=16",
+        "generate.seed=7",
+    )
     with pytest.raises(ValueError, match="another plan or physics"):
         generate(cfg, progress=False)
 
@@ -159,10 +199,16 @@ def test_load_dataset_errors(small_dataset, tmp_path):
         load_dataset(retyped)
 
 
+@pytest.mark.slow
 def test_dvc_repro_builds_the_dataset_on_a_fresh_clone(tmp_path):
     clone = tmp_path / "clone"
-    files = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard"], cwd=ROOT,
-                           capture_output=True, text=True, check=True).stdout.split()
+    files = subprocess.run(
+        ["git", "ls-files", "--cached", "--others", "--exclude-standard"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
     for f in files:
         if (ROOT / f).is_file():
             (clone / f).parent.mkdir(parents=True, exist_ok=True)
@@ -170,8 +216,13 @@ def test_dvc_repro_builds_the_dataset_on_a_fresh_clone(tmp_path):
     (clone / "params.yaml").write_text("experiment: small\n")
     subprocess.run(["git", "init", "-q"], cwd=clone, check=True)
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ['PATH']}")
-    proc = subprocess.run([str(Path(sys.executable).parent / "dvc"), "repro", "generate"], cwd=clone, env=env,
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [str(Path(sys.executable).parent / "dvc"), "repro", "generate"],
+        cwd=clone,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 0, proc.stderr + proc.stdout
     df = load_dataset(clone / "data" / "fe" / "small")
     assert len(df) == compose_config("+experiment=small")["generate"]["n_samples"]

@@ -1,6 +1,5 @@
 """The fin-ray frame: ribs, shared joints, and what invalid designs get."""
 
-
 import numpy as np
 import pytest
 
@@ -109,8 +108,15 @@ def test_the_classic_frame_has_no_zones_shear_or_strip_law():
     assert np.array_equal(frame.nodes, same_mesh.nodes) and np.array_equal(frame.elements, same_mesh.elements)
 
 
-@pytest.mark.parametrize("kwargs, word", [({"joint_zone": 1.5}, "joint_zone"), ({"joint_zone": -0.1}, "joint_zone"),
-                                          ({"shear": "yes"}, "shear"), ({"joints": 1}, "joints")])
+@pytest.mark.parametrize(
+    "kwargs, word",
+    [
+        ({"joint_zone": 1.5}, "joint_zone"),
+        ({"joint_zone": -0.1}, "joint_zone"),
+        ({"shear": "yes"}, "shear"),
+        ({"joints": 1}, "joints"),
+    ],
+)
 def test_bad_frame_model_options_raise(kwargs, word):
     with pytest.raises(ValueError, match=word):
         FingerGeometry(**kwargs)

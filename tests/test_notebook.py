@@ -4,7 +4,10 @@ import os
 from pathlib import Path
 
 import nbformat
+import pytest
 from nbclient import NotebookClient
+
+pytestmark = pytest.mark.slow  # executes the notebook on a trained model
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -114,8 +114,21 @@ def test_the_library_holds_the_issue_objects_with_sources_and_aliases():
 
     library, aliases = load_library(), load_aliases()
     assert len(library) >= 12
-    for name in ("chips_can", "tomato_soup_can", "master_chef_can", "tuna_fish_can", "mustard_bottle", "bleach_cleanser",
-                 "sugar_box", "cracker_box", "gelatin_box", "pudding_box", "potted_meat_can", "toothpaste_box", "juice_bottle"):
+    for name in (
+        "chips_can",
+        "tomato_soup_can",
+        "master_chef_can",
+        "tuna_fish_can",
+        "mustard_bottle",
+        "bleach_cleanser",
+        "sugar_box",
+        "cracker_box",
+        "gelatin_box",
+        "pudding_box",
+        "potted_meat_can",
+        "toothpaste_box",
+        "juice_bottle",
+    ):
         assert name in library
     assert aliases["pringles"] == "chips_can" and aliases["tuna_can"] == "tuna_fish_can"
     assert set(aliases.values()) <= set(library) and not set(aliases) & set(library)

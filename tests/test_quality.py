@@ -23,7 +23,9 @@ def _far_from(curve: np.ndarray, p: np.ndarray, eps: float = 1e-3) -> bool:
 
 
 @settings(max_examples=200, deadline=None)
-@given(cx=coords, cy=coords, r=st.floats(0.5, 30), n=st.integers(3, 40), turns=st.integers(1, 3), phase=st.floats(0, 6.3))
+@given(
+    cx=coords, cy=coords, r=st.floats(0.5, 30), n=st.integers(3, 40), turns=st.integers(1, 3), phase=st.floats(0, 6.3)
+)
 def test_closed_loops_wind_an_integer_number_of_times(cx, cy, r, n, turns, phase):
     t = phase + np.linspace(0, 2 * np.pi * turns, n * turns + 1)
     loop = np.column_stack([cx + r * np.cos(t), cy + r * np.sin(t)])
@@ -80,8 +82,12 @@ def test_point_on_the_curve_is_an_error():
 
 @pytest.mark.parametrize(
     "curve, point, word",
-    [(np.zeros((1, 2)), np.zeros(2), "curve of shape"), (np.zeros((3, 3)), np.zeros(2), "curve of shape"),
-     (np.array([[0.0, np.nan], [1.0, 1.0]]), np.zeros(2), "NaN"), (np.zeros((3, 2)), np.zeros(3), "point of shape")],
+    [
+        (np.zeros((1, 2)), np.zeros(2), "curve of shape"),
+        (np.zeros((3, 3)), np.zeros(2), "curve of shape"),
+        (np.array([[0.0, np.nan], [1.0, 1.0]]), np.zeros(2), "NaN"),
+        (np.zeros((3, 2)), np.zeros(3), "point of shape"),
+    ],
 )
 def test_bad_input(curve, point, word):
     with pytest.raises(ValueError, match=word):
@@ -104,7 +110,9 @@ def test_self_intersection_detects_a_crossing_front_flank():
     nodes[3] = [-1.0, 5.0]
     assert not self_intersects(nodes, elements, np.array([0]))
     # members sharing a joint do not count as crossing
-    assert not self_intersects(np.array([[0.0, 0.0], [0.0, 10.0], [-5.0, 10.0]]), np.array([[0, 1], [1, 2]]), np.array([0]))
+    assert not self_intersects(
+        np.array([[0.0, 0.0], [0.0, 10.0], [-5.0, 10.0]]), np.array([[0, 1], [1, 2]]), np.array([0])
+    )
 
 
 def test_overshot_rules():

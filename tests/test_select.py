@@ -12,6 +12,8 @@ from surrogate import Superquadric
 from surrogate.cli import main
 from surrogate.select import DesignChoice, _inputs, _printed, load_selector_model, predict_design, select_lookup
 
+pytestmark = pytest.mark.slow  # on a trained model
+
 IN_RANGE = {"a1": 30.0, "a2": 25.0, "e2": 0.8}
 
 
@@ -37,7 +39,16 @@ def test_choice_is_inside_the_space_at_print_resolution(model_dir):
     with torch.no_grad():
         from surrogate.select import _objective
 
-        scan = _objective(net, torch.tensor(a.ravel(), dtype=torch.float32), torch.tensor(h.ravel(), dtype=torch.float32), obj, [2.0], 1.0, 0.9, "min")
+        scan = _objective(
+            net,
+            torch.tensor(a.ravel(), dtype=torch.float32),
+            torch.tensor(h.ravel(), dtype=torch.float32),
+            obj,
+            [2.0],
+            1.0,
+            0.9,
+            "min",
+        )
         mine = _objective(net, torch.tensor([c.a]), torch.tensor([c.h]), obj, [2.0], 1.0, 0.9, "min")
     assert float(mine["objective"][0]) >= float(scan["objective"].max()) - 2e-3
     if float(scan["feasible"].max()) >= 0.9:  # the chance constraint holds where it can
@@ -68,7 +79,9 @@ def test_a_set_of_objects_gets_a_finger_no_worse_in_its_worst_case(model_dir):
     def worst(a: float, h: float) -> float:
         # The documented score from the full forward pass: w_G as mean - std over the members,
         # worst over the objects (min_feasible=0 below leaves the constraint out).
-        x = _inputs(torch.tensor([a]), torch.tensor([h]), [("o", Superquadric(**o)) for o in objects], [2.0, 2.0]).reshape(-1, 6)
+        x = _inputs(
+            torch.tensor([a]), torch.tensor([h]), [("o", Superquadric(**o)) for o in objects], [2.0, 2.0]
+        ).reshape(-1, 6)
         with torch.no_grad():
             _, s, _ = net.members_physical(x)
         q = s[..., 0].mean(0) - s[..., 0].std(0, unbiased=False)
@@ -131,11 +144,17 @@ def test_the_model_can_come_from_the_mlflow_registry(trained):
 
 
 def test_lookup_picks_the_stored_best_design_of_the_nearest_object():
-    stored = pd.DataFrame({
-        "a": [0.5, 0.8, 0.5, 0.8], "h": [10.0, 10.0, 10.0, 10.0], "F": [2.0] * 4,
-        "a1": [30.0, 30.0, 45.0, 45.0], "a2": [25.0, 25.0, 40.0, 40.0], "e2": [0.8, 0.8, 0.3, 0.3],
-        "quality": [0.70, 0.72, 0.75, 0.71],
-    })
+    stored = pd.DataFrame(
+        {
+            "a": [0.5, 0.8, 0.5, 0.8],
+            "h": [10.0, 10.0, 10.0, 10.0],
+            "F": [2.0] * 4,
+            "a1": [30.0, 30.0, 45.0, 45.0],
+            "a2": [25.0, 25.0, 40.0, 40.0],
+            "e2": [0.8, 0.8, 0.3, 0.3],
+            "quality": [0.70, 0.72, 0.75, 0.71],
+        }
+    )
     r = select_lookup(IN_RANGE, 2.0, stored, sigma=1.0)
     assert (r["a"], r["h"]) == (0.8, 10.0) and r["Q"] == 0.0 and r["known"]
     far = select_lookup({"a1": 44.0, "a2": 41.0, "e2": 0.3}, 3.0, stored, sigma=1.0)
@@ -143,7 +162,9 @@ def test_lookup_picks_the_stored_best_design_of_the_nearest_object():
 
 
 def test_cli_design_json(model_dir, capsys):
-    assert main(["design", "--a1", "30", "--a2", "25", "--e2", "0.8", "--force", "2", "--model", model_dir, "--json"]) == 0
+    assert (
+        main(["design", "--a1", "30", "--a2", "25", "--e2", "0.8", "--force", "2", "--model", model_dir, "--json"]) == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out["in_distribution"] and 0.4 <= out["a"] <= 1.6 and len(out["alternatives"]) == 5
     # the example: `surrogate design --object pringles --force 3` (the YCB chips can)

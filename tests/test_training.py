@@ -14,7 +14,18 @@ from torch.utils.data import DataLoader, TensorDataset
 
 from surrogate.data import load_dataset
 from surrogate.model import INPUTS, Surrogate, SurrogateModule
-from surrogate.training import ModelFileError, load_model, metrics, predict_surrogate, save_model, split, to_tensors, unseen_object_rows
+from surrogate.training import (
+    ModelFileError,
+    load_model,
+    metrics,
+    predict_surrogate,
+    save_model,
+    split,
+    to_tensors,
+    unseen_object_rows,
+)
+
+pytestmark = pytest.mark.slow  # trains models
 
 
 def test_run_writes_metrics_model_and_reports(trained):
@@ -85,7 +96,11 @@ def test_save_then_load_is_exact_and_weights_only(tmp_path):
     x = torch.tensor([[0.8, 10.0, 3.0, 37.5, 37.5, 1.0], [1.2, 6.0, 1.0, 20.0, 40.0, 0.3]])
     with torch.no_grad():
         a, b = net(x), loaded(x)
-    assert torch.equal(a.flank, b.flank) and torch.equal(a.quality, b.quality) and torch.equal(a.feasible_std, b.feasible_std)
+    assert (
+        torch.equal(a.flank, b.flank)
+        and torch.equal(a.quality, b.quality)
+        and torch.equal(a.feasible_std, b.feasible_std)
+    )
 
 
 class _Exploit:
@@ -121,7 +136,11 @@ def test_other_format_or_dataset_gives_a_clear_error(tmp_path):
 def test_split_keeps_test_objects_and_held_out_designs_out_of_training(small_dataset):
     cfg = compose_config("+experiment=small")
     df = load_dataset(small_dataset)
-    parts = split(df, cfg["data"] | {"object_bins": [2, 2, 2]}, {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
+    parts = split(
+        df,
+        cfg["data"] | {"object_bins": [2, 2, 2]},
+        {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]},
+    )
     assert len(set(parts["train"]) & set(parts["test"])) == 0 and len(set(parts["train"]) & set(parts["val"])) == 0
     box = cfg["generate"]["object"]
 
@@ -143,13 +162,21 @@ def test_both_heads_learn_on_small_data(small_dataset, kind):
     model = dict(cfg["model"]) | {"n_stations": 64, "finger_length": cfg["geometry"]["L"]}
     module = SurrogateModule(model, {"lr": 3e-3, "weight_decay": 0.0}, dict(cfg["train"]["loss_weights"]))
     module.net.fit_scalers(*tensors)
-    loader = DataLoader(TensorDataset(*tensors), batch_size=32, shuffle=True, generator=torch.Generator().manual_seed(0))
+    loader = DataLoader(
+        TensorDataset(*tensors), batch_size=32, shuffle=True, generator=torch.Generator().manual_seed(0)
+    )
     with torch.no_grad():
         start = module.losses(tensors)
         before = float(start["total"])
     L.seed_everything(0)
-    trainer = L.Trainer(max_epochs=40, logger=False, enable_checkpointing=False, enable_progress_bar=False,
-                        enable_model_summary=False, deterministic=True)
+    trainer = L.Trainer(
+        max_epochs=40,
+        logger=False,
+        enable_checkpointing=False,
+        enable_progress_bar=False,
+        enable_model_summary=False,
+        deterministic=True,
+    )
     trainer.fit(module, loader, DataLoader(TensorDataset(*tensors), batch_size=64))
     module.eval()
     with torch.no_grad():
@@ -175,7 +202,9 @@ def test_both_heads_learn_on_small_data(small_dataset, kind):
         # The evaluation pass (all members stacked, for the MLP) is the members' own, one by one.
         net = module.net.eval()
         z = (tensors[0][:16] - net.x_mean) / net.x_std
-        for stacked, own in zip(net.normalised(tensors[0][:16]), (torch.stack([m(z)[i] for m in net.members]) for i in range(3))):
+        for stacked, own in zip(
+            net.normalised(tensors[0][:16]), (torch.stack([m(z)[i] for m in net.members]) for i in range(3))
+        ):
             assert torch.allclose(stacked, own, atol=1e-5)
         # ... and in bfloat16, for screening, the same to bfloat16's 3 digits, in float32
         fast, (fast_mean, _) = module.net.search_heads(tensors[0][:16], torch.bfloat16)

@@ -3,6 +3,7 @@
 The public API; everything else is reached through its module.
 """
 
+from ._version import __version__ as __version__
 from .fe import FrameResult, solve_frame
 from .geometry import FingerGeometry, FinRayDesign, Frame, build_frame
 from .materials import TPU95A, Material
@@ -11,7 +12,7 @@ from .quality import grasp_quality, winding_number
 from .simulate import GraspResult, simulate_grasp
 
 
-def predict_design(*args, **kwargs):  # noqa: ANN002, ANN003, ANN201 - see surrogate.select.predict_design
+def predict_design(*args, **kwargs):  # see surrogate.select.predict_design
     """The finger to print for an object and a force (surrogate.select.predict_design).
 
     Imported on first use: it brings in torch, which the FE core does not need.
@@ -20,7 +21,6 @@ def predict_design(*args, **kwargs):  # noqa: ANN002, ANN003, ANN201 - see surro
 
     return _predict_design(*args, **kwargs)
 
-__version__ = "0.1.0"
 
 __all__ = [
     "FingerGeometry",

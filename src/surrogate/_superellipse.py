@@ -65,7 +65,9 @@ def _slope(phi: float, px: float, py: float, a1: float, a2: float, q: float) -> 
 
 
 @njit(cache=True)
-def _bracketed_newton(px: float, py: float, lo: float, hi: float, phi: float, a1: float, a2: float, q: float, max_iter: int) -> tuple[float, bool]:
+def _bracketed_newton(
+    px: float, py: float, lo: float, hi: float, phi: float, a1: float, a2: float, q: float, max_iter: int
+) -> tuple[float, bool]:
     """Safeguarded Newton for the closest angle in [lo, hi]; (phi, True) when the bracket holds it."""
     f_lo, _ = _slope(lo, px, py, a1, a2, q)
     f_hi, _ = _slope(hi, px, py, a1, a2, q)
@@ -93,7 +95,9 @@ def _bracketed_newton(px: float, py: float, lo: float, hi: float, phi: float, a1
 
 
 @njit(cache=True)
-def _warm_newton(px: float, py: float, phi: float, spacing: float, a1: float, a2: float, q: float) -> tuple[float, bool]:
+def _warm_newton(
+    px: float, py: float, phi: float, spacing: float, a1: float, a2: float, q: float
+) -> tuple[float, bool]:
     """Plain Newton from a nearby earlier answer; (phi, True) when it settles within one spacing."""
     ftol = 1e-14 * max(a1, a2) ** 2
     start = phi

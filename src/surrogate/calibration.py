@@ -20,8 +20,16 @@ from .model import CAPACITY_COLUMNS, Surrogate, linear_layers, one_cycle, run_st
 __all__ = ["fit_capacity_heads", "fit_and_predict", "out_of_fold", "cross_validated_scale"]
 
 
-def fit_capacity_heads(net: Surrogate, data: tuple[torch.Tensor, ...], *, epochs: int, batch_size: int, optim: dict,
-                       seed: int, clip: float | None = None) -> Surrogate:
+def fit_capacity_heads(
+    net: Surrogate,
+    data: tuple[torch.Tensor, ...],
+    *,
+    epochs: int,
+    batch_size: int,
+    optim: dict,
+    seed: int,
+    clip: float | None = None,
+) -> Surrogate:
     """Train only the capacity heads of `net` by their censored likelihood, as training does.
 
     data: the tensors of `training.to_tensors` (x (N, 6), disp, scalars, masks (N, 4), capacity
@@ -75,9 +83,20 @@ def fit_and_predict(args: tuple) -> tuple[torch.Tensor, torch.Tensor]:
         return net.log_capacity(x_held)
 
 
-def out_of_fold(model_cfg: dict, data: tuple[torch.Tensor, ...], groups: np.ndarray, *, folds: int, epochs: int,
-                batch_size: int, optim: dict, seed: int, clip: float | None = None, n_jobs: int = 1,
-                progress: bool = True) -> dict[str, torch.Tensor]:
+def out_of_fold(
+    model_cfg: dict,
+    data: tuple[torch.Tensor, ...],
+    groups: np.ndarray,
+    *,
+    folds: int,
+    epochs: int,
+    batch_size: int,
+    optim: dict,
+    seed: int,
+    clip: float | None = None,
+    n_jobs: int = 1,
+    progress: bool = True,
+) -> dict[str, torch.Tensor]:
     """Out-of-fold log capacities over object cells.
 
     data: training tensors (as `fit_capacity_heads`); groups (N,): each row's object cell, whole
@@ -108,17 +127,23 @@ def out_of_fold(model_cfg: dict, data: tuple[torch.Tensor, ...], groups: np.ndar
     pool = ProcessPoolExecutor(max_workers=min(n_jobs, folds), mp_context=get_context("spawn")) if n_jobs > 1 else None
     with pool or nullcontext():
         results = []
-        for out in (pool.map(fit_and_predict, jobs) if pool else map(fit_and_predict, jobs)):
+        for out in pool.map(fit_and_predict, jobs) if pool else map(fit_and_predict, jobs):
             results.append(out)
             bar.update(1)
     torch.set_num_threads(threads)
     bar.close()
-    return {"x": torch.cat([x[r] for r in rows]), "mean": torch.cat([m for m, _ in results], 1),
-            "spread": torch.cat([s for _, s in results], 1), "truth": torch.cat([capacity[r, 0] for r in rows]),
-            "fold": torch.cat([torch.full((int(r.sum()),), k) for k, r in enumerate(rows)])}
+    return {
+        "x": torch.cat([x[r] for r in rows]),
+        "mean": torch.cat([m for m, _ in results], 1),
+        "spread": torch.cat([s for _, s in results], 1),
+        "truth": torch.cat([capacity[r, 0] for r in rows]),
+        "fold": torch.cat([torch.full((int(r.sum()),), k) for k, r in enumerate(rows)]),
+    }
 
 
-def cross_validated_scale(model_cfg: dict, data: tuple[torch.Tensor, ...], groups: np.ndarray, **kw) -> tuple[float, list[float]]:
+def cross_validated_scale(
+    model_cfg: dict, data: tuple[torch.Tensor, ...], groups: np.ndarray, **kw
+) -> tuple[float, list[float]]:
     """The capacity spread scale from out-of-fold predictions (see `out_of_fold` for the
     arguments): (over all out-of-fold rows, of each fold; NaN where too few rows are exact);
     see `spread_scale`."""

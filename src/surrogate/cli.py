@@ -23,13 +23,16 @@ def _solve(args: argparse.Namespace) -> int:
     geometry = FingerGeometry(element_size=args.element_size)
     if args.classic:
         geometry = geometry.classic()
-    result = simulate_grasp(
-        design, obj, args.force, geometry=geometry, keep_state=args.plot is not None, gap=args.gap
-    )
+    result = simulate_grasp(design, obj, args.force, geometry=geometry, keep_state=args.plot is not None, gap=args.gap)
     if args.plot:
         from .plotting import plot_grasp
 
-        plot_grasp(result, obj, args.plot, title=f"a = {args.a} mm, h = {args.h} mm, object {args.a1} x {args.a2}, e2 = {args.e2}")
+        plot_grasp(
+            result,
+            obj,
+            args.plot,
+            title=f"a = {args.a} mm, h = {args.h} mm, object {args.a1} x {args.a2}, e2 = {args.e2}",
+        )
     fields = {
         "status": result.status,
         "reason": result.reason,
@@ -47,11 +50,23 @@ def _solve(args: argparse.Namespace) -> int:
     }
     if args.json:
         fields["flank"] = np.round(result.flank, 6).tolist()
-        json.dump({k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in fields.items()}, sys.stdout, indent=2)
+        json.dump(
+            {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in fields.items()},
+            sys.stdout,
+            indent=2,
+        )
         sys.stdout.write("\n")
     else:
-        units = {"force": "N", "contact_force": "N", "base_displacement": "mm", "max_deflection": "mm", "max_stress": "MPa",
-                 "contact_length": "mm", "max_penetration": "mm", "wall_time": "s"}
+        units = {
+            "force": "N",
+            "contact_force": "N",
+            "base_displacement": "mm",
+            "max_deflection": "mm",
+            "max_stress": "MPa",
+            "contact_length": "mm",
+            "max_penetration": "mm",
+            "wall_time": "s",
+        }
         for key, value in fields.items():
             if key == "reason" and not value:
                 continue
@@ -77,15 +92,30 @@ def _design(args: argparse.Namespace) -> int:
         raise ValueError("give --object NAME (see data/objects/ycb.csv) or --a1 and --a2 (mm) [--e2]")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        choice = predict_design(obj, args.force, model=args.model, risk=args.risk, min_feasible=args.min_feasible,
-                                verify=args.verify, top_k=args.top_k)
+        choice = predict_design(
+            obj,
+            args.force,
+            model=args.model,
+            risk=args.risk,
+            min_feasible=args.min_feasible,
+            verify=args.verify,
+            top_k=args.top_k,
+        )
     for w in caught:
         sys.stderr.write(f"warning: {w.message}\n")
     out = {
-        "object": choice.objects[0], "force": choice.forces[0], "a": choice.a, "h": choice.h,
-        "quality": choice.quality, "quality_std": choice.quality_std, "feasible_prob": choice.feasible_prob,
-        "max_stress": choice.max_stress, "contact_force": choice.contact_force, "in_distribution": choice.in_distribution,
-        "reasons": choice.reasons, "latency_ms": round(choice.latency_s * 1e3, 2),
+        "object": choice.objects[0],
+        "force": choice.forces[0],
+        "a": choice.a,
+        "h": choice.h,
+        "quality": choice.quality,
+        "quality_std": choice.quality_std,
+        "feasible_prob": choice.feasible_prob,
+        "max_stress": choice.max_stress,
+        "contact_force": choice.contact_force,
+        "in_distribution": choice.in_distribution,
+        "reasons": choice.reasons,
+        "latency_ms": round(choice.latency_s * 1e3, 2),
         "alternatives": choice.alternatives.to_dict("records"),
     }
     if args.verify:
@@ -93,13 +123,17 @@ def _design(args: argparse.Namespace) -> int:
         out["fe_choice"] = choice.fe_choice
     if args.plot:
         from .plotting import plot_grasp
-
         from .select import resolve_objects
 
         obj_sq = resolve_objects(obj)[0][1]
         design = FinRayDesign(choice.a, choice.h)
         r = simulate_grasp(design, obj_sq, choice.forces[0], keep_state=True)
-        plot_grasp(r, obj_sq, args.plot, title=f"{choice.objects[0]} at {choice.forces[0]:g} N: a = {choice.a:g} mm, h = {choice.h:g} mm (FE)")
+        plot_grasp(
+            r,
+            obj_sq,
+            args.plot,
+            title=f"{choice.objects[0]} at {choice.forces[0]:g} N: a = {choice.a:g} mm, h = {choice.h:g} mm (FE)",
+        )
         out["plot"] = args.plot
     if args.export:
         from .export import export
@@ -110,14 +144,20 @@ def _design(args: argparse.Namespace) -> int:
         sys.stdout.write("\n")
     else:
         print(f"{out['object']} at {out['force']:g} N: print a = {choice.a:g} mm, h = {choice.h:g} mm")
-        print(f"  predicted w_G {choice.quality:.4f} +- {choice.quality_std:.4f}, P(feasible) {choice.feasible_prob:.3f}, "
-              f"max stress {choice.max_stress:.2f} MPa ({out['latency_ms']} ms)")
+        print(
+            f"  predicted w_G {choice.quality:.4f} +- {choice.quality_std:.4f}, P(feasible) "
+            f"{choice.feasible_prob:.3f}, "
+            f"max stress {choice.max_stress:.2f} MPa ({out['latency_ms']} ms)"
+        )
         if not choice.in_distribution:
             print("  outside the training ranges: " + "; ".join(choice.reasons))
         if not args.verify and choice.feasible_prob < EDGE_OF_COLLAPSE:
             # The best designs sit at the edge of collapse: say what P(feasible) means for a print.
-            print(f"  near the edge of collapse: the surrogate gives it about {1 - choice.feasible_prob:.0%} odds of over-shooting; "
-                  f"--verify checks the top {args.top_k} with the FE (well under a second)")
+            print(
+                f"  near the edge of collapse: the surrogate gives it about {1 - choice.feasible_prob:.0%} odds of "
+                "over-shooting; "
+                f"--verify checks the top {args.top_k} with the FE (well under a second)"
+            )
         print("  alternatives:")
         print(choice.alternatives.to_string(index=False, float_format=lambda v: f"{v:.4f}"))
         if args.verify and choice.fe is not None:
@@ -142,8 +182,17 @@ def _fit(args: argparse.Namespace) -> int:
 
     fit = from_mesh(args.path, grasp_axis=args.grasp_axis) if args.mesh else fit_superquadric(load_points(args.path))
     s = fit.shape
-    out = {"a1": s.a1, "a2": s.a2, "e2": s.e2, "e1": s.e1, "a3": s.a3, "centre": fit.centre.tolist(),
-           "rotation": fit.rotation.tolist(), "residual_mm": fit.residual, "inliers": int(fit.inliers.sum())}
+    out = {
+        "a1": s.a1,
+        "a2": s.a2,
+        "e2": s.e2,
+        "e1": s.e1,
+        "a3": s.a3,
+        "centre": fit.centre.tolist(),
+        "rotation": fit.rotation.tolist(),
+        "residual_mm": fit.residual,
+        "inliers": int(fit.inliers.sum()),
+    }
     json.dump(out, sys.stdout, indent=2)
     sys.stdout.write("\n")
     return 0
@@ -160,15 +209,23 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--a2", type=float, required=True, help="object half-size along the finger, mm")
     solve.add_argument("--e2", type=float, default=1.0, help="superellipse exponent in (0, 2] (1 ellipse, ->0 box)")
     solve.add_argument("--gap", type=float, default=1.0, help="initial clearance to the object, mm")
-    solve.add_argument("--element-size", type=float, default=FingerGeometry.element_size, help="beam element length, mm")
-    solve.add_argument("--classic", action="store_true",
-                       help="the classic centre-line Euler-Bernoulli frame (no joint zones, shear or strip law), to compare")
+    solve.add_argument(
+        "--element-size", type=float, default=FingerGeometry.element_size, help="beam element length, mm"
+    )
+    solve.add_argument(
+        "--classic",
+        action="store_true",
+        help="the classic centre-line Euler-Bernoulli frame (no joint zones, shear or strip law), to compare",
+    )
     solve.add_argument("--json", action="store_true", help="print the result as JSON, flank included")
     solve.add_argument("--plot", metavar="OUT.png", help="save a picture of the grasp")
     solve.set_defaults(run=_solve)
 
     design = sub.add_parser("design", help="choose the finger to print for an object and a force (surrogate)")
-    design.add_argument("--object", help="a library object or alias (data/objects/ycb.csv), e.g. chips_can or pringles, or a point/mesh file")
+    design.add_argument(
+        "--object",
+        help="a library object or alias (data/objects/ycb.csv), e.g. chips_can or pringles, or a point/mesh file",
+    )
     design.add_argument("--a1", type=float, help="or the object's half-size along the closing direction, mm")
     design.add_argument("--a2", type=float, help="... and along the finger, mm")
     design.add_argument("--e2", type=float, default=1.0, help="... and its superellipse exponent")
@@ -190,7 +247,9 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("out", help="output file")
     exp.set_defaults(run=_export)
 
-    fit = sub.add_parser("fit", help="fit a superquadric to a point file (.npy, .xyz, .ply) or a mesh (.stl, .obj, .ply)")
+    fit = sub.add_parser(
+        "fit", help="fit a superquadric to a point file (.npy, .xyz, .ply) or a mesh (.stl, .obj, .ply)"
+    )
     fit.add_argument("path")
     fit.add_argument("--mesh", action="store_true", help="sample the mesh surface and fit in 3D")
     fit.add_argument("--grasp-axis", type=int, default=2, help="mesh axis normal to the grasp plane (default 2 = z)")

@@ -14,7 +14,17 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-__all__ = ["Column", "SCHEMA", "N_STATIONS", "arrow_schema", "write_table", "load_dataset", "flank_array", "read_manifest", "DatasetError"]
+__all__ = [
+    "Column",
+    "SCHEMA",
+    "N_STATIONS",
+    "arrow_schema",
+    "write_table",
+    "load_dataset",
+    "flank_array",
+    "read_manifest",
+    "DatasetError",
+]
 
 N_STATIONS = 64  # flank points per row
 
@@ -115,11 +125,14 @@ def load_dataset(folder: str | Path, *, physics_hash: str | None = None, require
     manifest = read_manifest(folder)
     if physics_hash is not None and manifest.get("physics_hash") != physics_hash:
         raise DatasetError(
-            f"{folder}: made with physics hash {manifest.get('physics_hash')} (material {manifest.get('material', {}).get('name')}), "
+            f"{folder}: made with physics hash {manifest.get('physics_hash')} (material "
+            f"{manifest.get('material', {}).get('name')}), "
             f"expected {physics_hash}: another material, geometry or grasp options"
         )
     if require_complete and not manifest.get("complete", False):
-        raise DatasetError(f"{folder}: generation not finished ({manifest.get('counts', {})}); rerun the generator to resume it")
+        raise DatasetError(
+            f"{folder}: generation not finished ({manifest.get('counts', {})}); rerun the generator to resume it"
+        )
     files = sorted(folder.glob("chunk_*.parquet"))
     if not files:
         raise DatasetError(f"{folder}: no parquet chunks")
@@ -129,10 +142,14 @@ def load_dataset(folder: str | Path, *, physics_hash: str | None = None, require
         table = pq.read_table(f)
         for field in expected:
             if field.name not in table.column_names:
-                raise DatasetError(f"{f}: column {field.name!r} is missing (made by an older version of the generator? "
-                                   f"delete {folder} and generate it again)")
+                raise DatasetError(
+                    f"{f}: column {field.name!r} is missing (made by an older version of the generator? "
+                    f"delete {folder} and generate it again)"
+                )
             if not table.schema.field(field.name).type.equals(field.type):
-                raise DatasetError(f"{f}: column {field.name!r} has type {table.schema.field(field.name).type}, expected {field.type}")
+                raise DatasetError(
+                    f"{f}: column {field.name!r} has type {table.schema.field(field.name).type}, expected {field.type}"
+                )
         tables.append(table.select(expected.names))
     df = pa.concat_tables(tables).to_pandas()
     df["flank"] = [np.column_stack([x, y]) for x, y in zip(df.pop("flank_x"), df.pop("flank_y"))]

@@ -47,8 +47,10 @@ def _queries(cfg: dict, df: pd.DataFrame, parts: dict[str, np.ndarray]) -> list[
     rows = df.iloc[unseen_object_rows(parts) if _split(cfg) == "test" else parts["val"]]
     rng = np.random.default_rng(cfg["evaluate"]["seed"])
     picks = rng.choice(len(rows), size=min(cfg["evaluate"]["n_queries"], len(rows)), replace=False)
-    return [{"a1": float(r.a1), "a2": float(r.a2), "e2": float(r.e2), "F": float(r.F), "name": f"held-out {i}"}
-            for i, (_, r) in enumerate(rows.iloc[picks].iterrows())]
+    return [
+        {"a1": float(r.a1), "a2": float(r.a2), "e2": float(r.e2), "F": float(r.F), "name": f"held-out {i}"}
+        for i, (_, r) in enumerate(rows.iloc[picks].iterrows())
+    ]
 
 
 def _split(cfg: dict) -> str:
@@ -67,10 +69,19 @@ def _suffix(cfg: dict, sep: str) -> str:
 def _lookup_store(cfg: dict) -> pd.DataFrame:
     """The paper's stored regular grid over the library objects inside the training ranges."""
     box = cfg["generate"]["object"]
-    objects = [{"name": n, "a1": o.a1, "a2": o.a2, "e2": o.e2} for n, o in load_library().items()
-               if box["a1"][0] <= o.a1 <= box["a1"][1] and box["a2"][0] <= o.a2 <= box["a2"][1] and box["e2"][0] <= o.e2 <= box["e2"][1]]
+    objects = [
+        {"name": n, "a1": o.a1, "a2": o.a2, "e2": o.e2}
+        for n, o in load_library().items()
+        if box["a1"][0] <= o.a1 <= box["a1"][1]
+        and box["a2"][0] <= o.a2 <= box["a2"][1]
+        and box["e2"][0] <= o.e2 <= box["e2"][1]
+    ]
     store_cfg = dict(cfg)
-    store_cfg["generate"] = dict(cfg["generate"]) | {"plan": "grid", "objects": objects, "out": cfg["evaluate"]["lookup"]["out"]}
+    store_cfg["generate"] = dict(cfg["generate"]) | {
+        "plan": "grid",
+        "objects": objects,
+        "out": cfg["evaluate"]["lookup"]["out"],
+    }
     generate(store_cfg)
     return load_dataset(cfg["evaluate"]["lookup"]["out"])
 
@@ -79,19 +90,43 @@ def _brute_force(obj: Superquadric, F: float, meta: dict, ev: dict) -> dict:
     """select_fe on the fine grid, cached on disk: the FE optimum of a query never changes."""
     import hashlib
 
-    key = json.dumps({"obj": [obj.a1, obj.a2, obj.e2], "F": F, "grid": ev["fe_grid"], "material": meta["material"],
-                      "geometry": meta["geometry"], "grasp": meta.get("grasp", {})}, sort_keys=True)
+    key = json.dumps(
+        {
+            "obj": [obj.a1, obj.a2, obj.e2],
+            "F": F,
+            "grid": ev["fe_grid"],
+            "material": meta["material"],
+            "geometry": meta["geometry"],
+            "grasp": meta.get("grasp", {}),
+        },
+        sort_keys=True,
+    )
     folder = Path(ev["cache"])
     file = folder / f"{hashlib.sha256(key.encode()).hexdigest()[:16]}.npz"
     if file.exists():
         z = np.load(file)
-        return {"a": float(z["a"]), "h": float(z["h"]), "fe_quality": float(z["q"]), "map": z["map"],
-                "a_values": z["a_values"], "h_values": z["h_values"], "wall_time": float(z["wall_time"])}
+        return {
+            "a": float(z["a"]),
+            "h": float(z["h"]),
+            "fe_quality": float(z["q"]),
+            "map": z["map"],
+            "a_values": z["a_values"],
+            "h_values": z["h_values"],
+            "wall_time": float(z["wall_time"]),
+        }
     truth = select_fe(obj, F, meta=meta, grid=ev["fe_grid"], n_jobs=ev["n_jobs"])
     folder.mkdir(parents=True, exist_ok=True)
     tmp = file.with_suffix(".tmp.npz")
-    np.savez(tmp, a=truth["a"], h=truth["h"], q=truth["fe_quality"], map=truth["map"], a_values=truth["a_values"],
-             h_values=truth["h_values"], wall_time=truth["wall_time"])
+    np.savez(
+        tmp,
+        a=truth["a"],
+        h=truth["h"],
+        q=truth["fe_quality"],
+        map=truth["map"],
+        a_values=truth["a_values"],
+        h_values=truth["h_values"],
+        wall_time=truth["wall_time"],
+    )
     tmp.replace(file)
     return truth
 
@@ -125,20 +160,39 @@ def evaluate(cfg: dict) -> dict:
         picks = {
             "surrogate": (choice.a, choice.h),
             "surrogate_verified": (fc["a"], fc["h"]),
-            "lookup": (lambda r: (r["a"], r["h"]))(select_lookup(obj, F, store, **{k: ev["lookup"][k] for k in ("alpha", "beta", "sigma")})),
-            "knn": (lambda r: (r["a"], r["h"]))(select_knn(obj, F, train_rows, k=ev["knn_k"], design_space=meta["input_ranges"]["design"])),
+            "lookup": (lambda r: (r["a"], r["h"]))(
+                select_lookup(obj, F, store, **{k: ev["lookup"][k] for k in ("alpha", "beta", "sigma")})
+            ),
+            "knn": (lambda r: (r["a"], r["h"]))(
+                select_knn(obj, F, train_rows, k=ev["knn_k"], design_space=meta["input_ranges"]["design"])
+            ),
         }
-        entry = {"query": q, "fe_optimum": {"a": truth["a"], "h": truth["h"], "quality": truth["fe_quality"]},
-                 "fe_grid_time_s": truth["wall_time"], "surrogate_latency_s": latency,
-                 "surrogate_verified_time_s": verified_time, "selectors": {}}
+        entry = {
+            "query": q,
+            "fe_optimum": {"a": truth["a"], "h": truth["h"], "quality": truth["fe_quality"]},
+            "fe_grid_time_s": truth["wall_time"],
+            "surrogate_latency_s": latency,
+            "surrogate_verified_time_s": verified_time,
+            "selectors": {},
+        }
         for name, (a, h) in picks.items():
             r = simulate_grasp(FinRayDesign(a, h), obj, F, material=material, geometry=geometry, **grasp)
-            entry["selectors"][name] = {"a": a, "h": h, "fe_quality": r.quality, "status": r.status,
-                                        "regret": regret(truth["fe_quality"], r.quality)}
+            entry["selectors"][name] = {
+                "a": a,
+                "h": h,
+                "fe_quality": r.quality,
+                "status": r.status,
+                "regret": regret(truth["fe_quality"], r.quality),
+            }
         entry["maps"] = {"fe": truth["map"], "a_values": truth["a_values"], "h_values": truth["h_values"]}
         results.append(entry)
-        log.info("%s F=%.2f: optimum %.4f; %s", q["name"], F, truth["fe_quality"],
-                 {k: round(v["regret"], 4) for k, v in entry["selectors"].items()})
+        log.info(
+            "%s F=%.2f: optimum %.4f; %s",
+            q["name"],
+            F,
+            truth["fe_quality"],
+            {k: round(v["regret"], 4) for k, v in entry["selectors"].items()},
+        )
     summary = _summarise(results)
     report = Path(cfg["train"]["report_dir"])
     report.mkdir(parents=True, exist_ok=True)
@@ -155,7 +209,11 @@ def _summarise(results: list[dict]) -> dict:
     out: dict = {}
     for name in results[0]["selectors"]:
         r = np.array([e["selectors"][name]["regret"] for e in results])
-        out[name] = {"median_regret": float(np.median(r)), "p95_regret": float(np.percentile(r, 95)), "mean_regret": float(np.mean(r))}
+        out[name] = {
+            "median_regret": float(np.median(r)),
+            "p95_regret": float(np.percentile(r, 95)),
+            "mean_regret": float(np.mean(r)),
+        }
     lat = np.array([e["surrogate_latency_s"] for e in results])
     fe = np.array([e["fe_grid_time_s"] for e in results])
     out["surrogate"]["median_latency_ms"] = float(np.median(lat) * 1e3)
@@ -170,7 +228,7 @@ def _summarise(results: list[dict]) -> dict:
     return out
 
 
-def _plot_maps(results: list[dict], net, path: Path) -> Path:  # noqa: ANN001
+def _plot_maps(results: list[dict], net, path: Path) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -179,14 +237,29 @@ def _plot_maps(results: list[dict], net, path: Path) -> Path:  # noqa: ANN001
 
     n = len(results)
     fig, axes = plt.subplots(n, 2, figsize=(9, 3.2 * n), squeeze=False)
-    markers = {"surrogate": ("*", "tab:red"), "surrogate_verified": ("P", "tab:orange"), "lookup": ("s", "tab:green"),
-               "knn": ("^", "tab:purple")}
+    markers = {
+        "surrogate": ("*", "tab:red"),
+        "surrogate_verified": ("P", "tab:orange"),
+        "lookup": ("s", "tab:green"),
+        "knn": ("^", "tab:purple"),
+    }
     for row, e in zip(axes, results):
         av, hv = e["maps"]["a_values"], e["maps"]["h_values"]
         A, H = np.meshgrid(av, hv, indexing="ij")
         q = e["query"]
-        x = torch.tensor(np.column_stack([A.ravel(), H.ravel(), np.full(A.size, q["F"]), np.full(A.size, q["a1"]),
-                                          np.full(A.size, q["a2"]), np.full(A.size, q["e2"])]), dtype=torch.float32)
+        x = torch.tensor(
+            np.column_stack(
+                [
+                    A.ravel(),
+                    H.ravel(),
+                    np.full(A.size, q["F"]),
+                    np.full(A.size, q["a1"]),
+                    np.full(A.size, q["a2"]),
+                    np.full(A.size, q["e2"]),
+                ]
+            ),
+            dtype=torch.float32,
+        )
         with torch.no_grad():
             p = net(x)
         sur = np.where(p.feasible.numpy() > 0.5, p.quality.numpy(), 0.0).reshape(A.shape)

@@ -18,7 +18,7 @@ __all__ = ["finger_profile", "export_dxf", "export_stl", "export"]
 DECIMALS = 2  # 0.01 mm
 
 
-def finger_profile(design: FinRayDesign, geometry: FingerGeometry | None = None):  # noqa: ANN201 - shapely Polygon
+def finger_profile(design: FinRayDesign, geometry: FingerGeometry | None = None):  # shapely Polygon
     """The finger's plane profile as a shapely Polygon (mm): outer boundary and the cells between ribs."""
     from shapely import set_precision
     from shapely.geometry import LineString, box
@@ -32,8 +32,13 @@ def finger_profile(design: FinRayDesign, geometry: FingerGeometry | None = None)
     run = g.W * (1 - front_y / g.L) / (math.cos(design.rib_angle) - slope * math.sin(design.rib_angle))
     back_y = front_y - run * math.sin(design.rib_angle)
     # Both flanks as one chain through the tip, so the tip joint is rounded, not notched.
-    flanks = LineString([(0.0, -g.t), (0.0, g.L), (-g.W - g.t * slope, -g.t)]).buffer(g.t / 2, cap_style="flat", join_style="round")
-    ribs = [LineString([(-g.W * (1 - yb / g.L), yb), (0.0, yf)]).buffer(design.a / 2, cap_style="flat") for yf, yb in zip(front_y, back_y)]
+    flanks = LineString([(0.0, -g.t), (0.0, g.L), (-g.W - g.t * slope, -g.t)]).buffer(
+        g.t / 2, cap_style="flat", join_style="round"
+    )
+    ribs = [
+        LineString([(-g.W * (1 - yb / g.L), yb), (0.0, yf)]).buffer(design.a / 2, cap_style="flat")
+        for yf, yb in zip(front_y, back_y)
+    ]
     shape = unary_union([flanks, *ribs]).intersection(box(-2 * g.W, 0.0, 2 * g.t, 2 * g.L))
     if shape.geom_type != "Polygon":
         raise ValueError(f"design {design}: the profile falls apart into {shape.geom_type}; check the geometry")
@@ -72,7 +77,9 @@ def export_stl(design: FinRayDesign, path: str | Path, geometry: FingerGeometry 
     return out
 
 
-def export(design: FinRayDesign, path: str | Path, *, fmt: str | None = None, geometry: FingerGeometry | None = None) -> Path:
+def export(
+    design: FinRayDesign, path: str | Path, *, fmt: str | None = None, geometry: FingerGeometry | None = None
+) -> Path:
     """Export as DXF or STL, by `fmt` or the file's suffix."""
     kind = (fmt or Path(path).suffix.lstrip(".")).lower()
     if kind == "dxf":

@@ -114,7 +114,9 @@ def fit_superquadric(points: np.ndarray, *, plane: str = "grasp", loss: str = "s
     fits = []
     for x0 in starts:
         x0 = np.clip(x0, np.array(lo) + 1e-9, np.array(hi) - 1e-9)
-        sol = least_squares(fun, x0, bounds=(lo, hi), args=(sub,), loss=loss, f_scale=f_scale, x_scale="jac", max_nfev=150)
+        sol = least_squares(
+            fun, x0, bounds=(lo, hi), args=(sub,), loss=loss, f_scale=f_scale, x_scale="jac", max_nfev=150
+        )
         fits.append((float(np.sum(_robust(sol.fun, f_scale))), sol.x))
     x0 = min(fits, key=lambda t: t[0])[1]
     sol = least_squares(fun, x0, bounds=(lo, hi), args=(p,), loss=loss, f_scale=f_scale, x_scale="jac", max_nfev=500)
@@ -134,7 +136,7 @@ def fit_superquadric(points: np.ndarray, *, plane: str = "grasp", loss: str = "s
     return SuperquadricFit(shape, x[5:8].copy(), _rot3(x[8:11]), rms, inliers)
 
 
-def _starts(p: np.ndarray, centre: np.ndarray, axes: np.ndarray):  # noqa: ANN202 - a generator of start vectors
+def _starts(p: np.ndarray, centre: np.ndarray, axes: np.ndarray):  # a generator of start vectors
     """Start vectors: principal axes in every order that matters, a few exponents."""
     from scipy.spatial.transform import Rotation
 

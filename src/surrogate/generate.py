@@ -22,7 +22,7 @@ from collections import Counter
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +31,7 @@ import pandas as pd
 from scipy.stats import qmc
 from tqdm.auto import tqdm
 
-from . import __version__
+from ._version import __version__
 from .data import N_STATIONS, write_table
 from .geometry import FingerGeometry, FinRayDesign
 from .materials import Material
@@ -45,8 +45,20 @@ __all__ = ["Settings", "plan_samples", "physics_from_config", "run_chunk", "gene
 PLANS = ("sobol", "lhs", "grid")
 SCHEDULERS = ("local", "dask")
 _RESULT_FIELDS = (
-    "status", "reason", "contact_force", "base_displacement", "max_deflection", "max_stress",
-    "contact_length", "quality", "raw_winding", "max_penetration", "iterations", "wall_time", "capacity", "capacity_exact",
+    "status",
+    "reason",
+    "contact_force",
+    "base_displacement",
+    "max_deflection",
+    "max_stress",
+    "contact_length",
+    "quality",
+    "raw_winding",
+    "max_penetration",
+    "iterations",
+    "wall_time",
+    "capacity",
+    "capacity_exact",
 )
 
 
@@ -108,7 +120,9 @@ class Settings:
             raise ValueError("generate.out = '': must name an output folder")
         a, h = _range(g, "generate.design.a"), _range(g, "generate.design.h")
         if a[1] >= h[0]:
-            raise ValueError(f"generate.design.a = {list(a)}: rib thickness must stay below the rib spacing h >= {h[0]}")
+            raise ValueError(
+                f"generate.design.a = {list(a)}: rib thickness must stay below the rib spacing h >= {h[0]}"
+            )
         objects = tuple(dict(o) for o in (gen.get("objects") or []))
         for i, o in enumerate(objects):
             missing = {"name", "a1", "a2", "e2"} - set(o)
@@ -119,7 +133,9 @@ class Settings:
             except ValueError as err:
                 raise ValueError(f"generate.objects[{i}] ({o['name']}): {err}") from None
         probe = gen.get("probe", 1.0)
-        if not (isinstance(probe, (int, float)) and not isinstance(probe, bool) and math.isfinite(probe) and probe >= 1):
+        if not (
+            isinstance(probe, (int, float)) and not isinstance(probe, bool) and math.isfinite(probe) and probe >= 1
+        ):
             raise ValueError(f"generate.probe = {probe!r}: must be a number >= 1 (1 = do not probe the capacity)")
         grid = {k: tuple(float(v) for v in gen.get("grid", {}).get(k, ())) for k in ("a", "h", "F")}
         if plan == "grid":
@@ -159,7 +175,12 @@ def physics_from_config(cfg: dict) -> tuple[Material, FingerGeometry, dict[str, 
     material = Material(**cfg["material"])
     geometry = FingerGeometry(**cfg["geometry"])
     grasp = dict(cfg.get("grasp") or {})
-    return material, geometry, grasp, _hash({"material": asdict(material), "geometry": asdict(geometry), "grasp": grasp})
+    return (
+        material,
+        geometry,
+        grasp,
+        _hash({"material": asdict(material), "geometry": asdict(geometry), "grasp": grasp}),
+    )
 
 
 def _hash(obj: Any) -> str:
@@ -203,8 +224,9 @@ def plan_samples(s: Settings) -> pd.DataFrame:
 
 
 # ---- one chunk of work (runs in a worker) -----------------------------------------------------
-def run_chunk(cases: list[dict], material: Material, geometry: FingerGeometry, grasp: dict, physics_hash: str,
-              probe: float = 1.0) -> list[dict]:
+def run_chunk(
+    cases: list[dict], material: Material, geometry: FingerGeometry, grasp: dict, physics_hash: str, probe: float = 1.0
+) -> list[dict]:
     """Simulate the cases of one chunk; a case that raises is recorded as failed, not fatal.
 
     probe > 1: each case keeps closing past its force F up to probe * F to measure the finger's
@@ -214,15 +236,22 @@ def run_chunk(cases: list[dict], material: Material, geometry: FingerGeometry, g
         row = dict(case, physics_hash=physics_hash)
         try:
             r = simulate_grasp(
-                FinRayDesign(case["a"], case["h"]), Superquadric(case["a1"], case["a2"], case["e2"]), case["F"],
-                material=material, geometry=geometry, probe_force=probe * case["F"] if probe > 1 else None, **grasp,
+                FinRayDesign(case["a"], case["h"]),
+                Superquadric(case["a1"], case["a2"], case["e2"]),
+                case["F"],
+                material=material,
+                geometry=geometry,
+                probe_force=probe * case["F"] if probe > 1 else None,
+                **grasp,
             )
             row.update({k: getattr(r, k) for k in _RESULT_FIELDS})
             row["flank_x"], row["flank_y"] = r.flank[:, 0], r.flank[:, 1]
         except Exception as err:  # noqa: BLE001 - one bad case must never stop a batch
             nan = float("nan")
             row.update({k: nan for k in _RESULT_FIELDS})
-            row.update(status="failed", reason=f"{type(err).__name__}: {err}", quality=0.0, iterations=0, capacity_exact=False)
+            row.update(
+                status="failed", reason=f"{type(err).__name__}: {err}", quality=0.0, iterations=0, capacity_exact=False
+            )
             row["flank_x"] = row["flank_y"] = np.full(N_STATIONS, nan)
         rows.append(row)
     return rows
@@ -317,7 +346,8 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
         if previous.get("plan_hash") != plan_hash or previous.get("physics_hash") != physics_hash:
             raise ValueError(
                 f"generate.out = {str(out)!r} holds a dataset of another plan or physics "
-                f"(plan {previous.get('plan_hash')} vs {plan_hash}, physics {previous.get('physics_hash')} vs {physics_hash}): "
+                f"(plan {previous.get('plan_hash')} vs {plan_hash}, physics {previous.get('physics_hash')} vs "
+                f"{physics_hash}): "
                 "choose another folder or remove it"
             )
     for stale in out.glob("*.tmp"):
@@ -333,7 +363,7 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
         "config": cfg,
         "n_samples": n,
         "n_chunks": len(chunks),
-        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "created": datetime.now(UTC).isoformat(timespec="seconds"),
     }
     old = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
     manifest["created"] = old.get("created", manifest["created"])
@@ -349,7 +379,9 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
     args = (material, geometry, grasp, physics_hash, s.probe)
     tasks = [(k, c.to_dict("records")) for k, c in todo]
     counts: Counter[str] = Counter()
-    bar = tqdm(total=sum(len(c) for _, c in tasks), unit="case", desc=f"FE cases -> {out}", disable=not progress, smoothing=0.1)
+    bar = tqdm(
+        total=sum(len(c) for _, c in tasks), unit="case", desc=f"FE cases -> {out}", disable=not progress, smoothing=0.1
+    )
     try:
         results = _run_dask(client, tasks, args) if client is not None else _run_local(s, tasks, args)
         for k, rows in results:
@@ -366,21 +398,25 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
                 cluster.close()
     total = _counts(out)
     elapsed = time.perf_counter() - start
-    _write_manifest(out, manifest | {"counts": total, "complete": True, "updated": _now(), "last_run_s": round(elapsed, 2)})
+    _write_manifest(
+        out, manifest | {"counts": total, "complete": True, "updated": _now(), "last_run_s": round(elapsed, 2)}
+    )
     computed = sum(counts.values())
-    log.info("%s: %d cases in %.1f s (%.1f cases/s); dataset: %s", out, computed, elapsed, computed / elapsed, _fmt(total))
+    log.info(
+        "%s: %d cases in %.1f s (%.1f cases/s); dataset: %s", out, computed, elapsed, computed / elapsed, _fmt(total)
+    )
     return Summary(out, n, computed, total, elapsed)
 
 
 def _now() -> str:
-    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+    return datetime.now(UTC).isoformat(timespec="seconds")
 
 
 def _fmt(counts: dict[str, int]) -> str:
     return ", ".join(f"{counts.get(k, 0)} {k}" for k in ("ok", "overshot", "failed"))
 
 
-def hydra_entry(job, prog: str) -> None:  # noqa: ANN001 - job: Callable[[dict], Any]
+def hydra_entry(job, prog: str) -> None:  # job: Callable[[dict], Any]
     """Run job(resolved config dict) as a Hydra app on conf/config.yaml; a ValueError (bad config
     or input) ends it with one line on stderr and exit code 2 instead of a traceback."""
     import hydra

@@ -101,7 +101,7 @@ class FingerGeometry:
         if not 0 <= zone <= 1:
             raise ValueError(f"joint_zone = {zone}: must be in [0, 1] (a fraction of the adjoining half-width)")
 
-    def classic(self) -> "FingerGeometry":
+    def classic(self) -> FingerGeometry:
         """The same finger as a classic centre-line Euler-Bernoulli frame (no joints, shear or strip law)."""
         return replace(self, joints=False, shear=False, strip=False)
 
@@ -205,9 +205,7 @@ def rib_heights(design: FinRayDesign, geometry: FingerGeometry) -> np.ndarray:
     top = geometry.L - geometry.tip_margin
     n = math.floor(top / design.h + 1e-9)
     if n < 1:
-        raise ValueError(
-            f"h = {design.h} mm: no rib fits below L - tip_margin = {top} mm; h must be in (a, {top}]"
-        )
+        raise ValueError(f"h = {design.h} mm: no rib fits below L - tip_margin = {top} mm; h must be in (a, {top}]")
     return design.h * np.arange(1, n + 1)
 
 
@@ -233,9 +231,7 @@ def build_frame(design: FinRayDesign, geometry: FingerGeometry | None = None) ->
     run = g.W * (1 - front_y / g.L) / denom
     back_y = front_y - run * math.sin(design.rib_angle)
     if np.any(back_y <= 0) or np.any(back_y >= g.L):
-        raise ValueError(
-            f"rib_angle = {design.rib_angle} rad: the lowest rib would meet the back flank outside (0, L)"
-        )
+        raise ValueError(f"rib_angle = {design.rib_angle} rad: the lowest rib would meet the back flank outside (0, L)")
 
     points: list[np.ndarray] = []
     elements: list[tuple[int, int]] = []
@@ -259,7 +255,11 @@ def build_frame(design: FinRayDesign, geometry: FingerGeometry | None = None) ->
         return chain
 
     def zone(along: tuple[int, int], across: tuple[int, int], width: float) -> float:
-        return joint_offset(points[along[1]] - points[along[0]], points[across[1]] - points[across[0]], width, g) if g.joints else 0.0
+        return (
+            joint_offset(points[along[1]] - points[along[0]], points[across[1]] - points[across[0]], width, g)
+            if g.joints
+            else 0.0
+        )
 
     # Joints first (so ribs and flanks share them), then the members between them.
     front_joints = [node((0.0, 0.0))] + [node((0.0, y)) for y in front_y]
@@ -309,5 +309,7 @@ def joint_offset(along: np.ndarray, across: np.ndarray, width: float, geometry: 
         along: (2,) direction of this member; across: (2,) direction of the other member.
         width: the other member's thickness, mm.
     """
-    sine = abs(float(along[0] * across[1] - along[1] * across[0])) / float(np.linalg.norm(along) * np.linalg.norm(across))
+    sine = abs(float(along[0] * across[1] - along[1] * across[0])) / float(
+        np.linalg.norm(along) * np.linalg.norm(across)
+    )
     return geometry.joint_zone * 0.5 * width / sine

@@ -8,12 +8,12 @@ from mlflow.pyfunc import PythonModel
 class SurrogatePyfunc(PythonModel):
     """Serves Surrogate predictions for a DataFrame with columns a, h, F, a1, a2, e2."""
 
-    def load_context(self, context) -> None:  # noqa: ANN001 - MLflow's PythonModelContext
+    def load_context(self, context) -> None:  # MLflow's PythonModelContext
         from surrogate.training import load_model
 
         self.net, self.meta = load_model(context.artifacts["model_dir"])
 
-    def predict(self, context, model_input, params=None):  # noqa: ANN001, ANN201 - typed by the logged signature
+    def predict(self, context, model_input, params=None):  # typed by the logged signature
         from surrogate.training import predict_frame
 
         return predict_frame(self.net, model_input)

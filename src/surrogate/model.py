@@ -21,8 +21,20 @@ import lightning as L
 import torch
 from torch import nn
 
-__all__ = ["INPUTS", "SCALARS", "CAPACITY_INPUTS", "CAPACITY_COLUMNS", "Surrogate", "SurrogateModule", "Prediction",
-           "linear_layers", "stack_layers", "run_stacked", "spread_scale", "one_cycle"]
+__all__ = [
+    "INPUTS",
+    "SCALARS",
+    "CAPACITY_INPUTS",
+    "CAPACITY_COLUMNS",
+    "Surrogate",
+    "SurrogateModule",
+    "Prediction",
+    "linear_layers",
+    "stack_layers",
+    "run_stacked",
+    "spread_scale",
+    "one_cycle",
+]
 
 INPUTS = ("a", "h", "F", "a1", "a2", "e2")
 SCALARS = ("quality", "overshot_logit", "max_stress", "contact_force")  # the quality head, in order
@@ -47,8 +59,13 @@ def linear_layers(heads: list[nn.Module]) -> list[list[nn.Linear]]:
 def stack_layers(linears: list[list[nn.Linear]]) -> list[tuple[torch.Tensor, torch.Tensor]]:
     """K heads' layers (`linear_layers`) as one stack for `run_stacked`: per layer the weights
     (K, n_in, n_out) and biases (K, 1, n_out), detached copies."""
-    return [(torch.stack([ls[i].weight.detach().T for ls in linears]), torch.stack([ls[i].bias.detach()[None, :] for ls in linears]))
-            for i in range(len(linears[0]))]
+    return [
+        (
+            torch.stack([ls[i].weight.detach().T for ls in linears]),
+            torch.stack([ls[i].bias.detach()[None, :] for ls in linears]),
+        )
+        for i in range(len(linears[0]))
+    ]
 
 
 def run_stacked(layers: list[tuple[torch.Tensor, torch.Tensor]], h: torch.Tensor) -> torch.Tensor:
@@ -119,7 +136,8 @@ class Prediction:
     flank: (B, S, 2) mm, finger frame; quality: (B,) w_G if feasible; feasible: (B,) probability
     that the target force is reachable, P(F < capacity); max_stress: (B,) MPa; contact_force: (B,)
     N; capacity: (B,) N, the median largest closing force on the object (its std is relative:
-    of the log, the members' own spread and their disagreement); overshot: (B,) probability of over-shooting from the over-shot logit; *_std alike.
+    of the log, the members' own spread and their disagreement); overshot: (B,) probability of
+    over-shooting from the over-shot logit; *_std alike.
     """
 
     flank: torch.Tensor
@@ -148,18 +166,39 @@ class Surrogate(nn.Module):
         n_frequencies: Fourier features of s (neural_field only).
     """
 
-    def __init__(self, kind: str = "mlp", width: int = 256, depth: int = 3, ensemble: int = 5,
-                 n_stations: int = 64, finger_length: float = 100.0, n_frequencies: int = 6) -> None:
+    def __init__(
+        self,
+        kind: str = "mlp",
+        width: int = 256,
+        depth: int = 3,
+        ensemble: int = 5,
+        n_stations: int = 64,
+        finger_length: float = 100.0,
+        n_frequencies: int = 6,
+    ) -> None:
         super().__init__()
         if ensemble < 1:
             raise ValueError(f"model.ensemble = {ensemble}: need at least one member")
-        self.config = dict(kind=kind, width=width, depth=depth, ensemble=ensemble, n_stations=n_stations,
-                            finger_length=finger_length, n_frequencies=n_frequencies)
+        self.config = dict(
+            kind=kind,
+            width=width,
+            depth=depth,
+            ensemble=ensemble,
+            n_stations=n_stations,
+            finger_length=finger_length,
+            n_frequencies=n_frequencies,
+        )
         self.members = nn.ModuleList(Member(kind, width, depth, n_stations, n_frequencies) for _ in range(ensemble))
         s = torch.linspace(0.0, 1.0, n_stations)
         self.register_buffer("straight", torch.stack([torch.zeros_like(s), s * finger_length], dim=1))
-        for name, size in (("x_mean", len(INPUTS)), ("x_std", len(INPUTS)), ("d_mean", 2), ("d_std", 2),
-                           ("s_mean", len(SCALARS)), ("s_std", len(SCALARS))):
+        for name, size in (
+            ("x_mean", len(INPUTS)),
+            ("x_std", len(INPUTS)),
+            ("d_mean", 2),
+            ("d_std", 2),
+            ("s_mean", len(SCALARS)),
+            ("s_std", len(SCALARS)),
+        ):
             self.register_buffer(name, torch.zeros(size) if "mean" in name else torch.ones(size))
         self.register_buffer("c_mean", torch.zeros(1))  # scaler of the log capacity
         self.register_buffer("c_std", torch.ones(1))
@@ -167,8 +206,14 @@ class Surrogate(nn.Module):
         # never saw after training (`surrogate.calibration`, or `calibrate_capacity`).
         self.register_buffer("capacity_scale", torch.ones(1))
 
-    def fit_scalers(self, x: torch.Tensor, disp: torch.Tensor, scalars: torch.Tensor, masks: torch.Tensor,
-                    capacity: torch.Tensor | None = None) -> None:
+    def fit_scalers(
+        self,
+        x: torch.Tensor,
+        disp: torch.Tensor,
+        scalars: torch.Tensor,
+        masks: torch.Tensor,
+        capacity: torch.Tensor | None = None,
+    ) -> None:
         """Set the scalers from training data: x (N, 6), disp (N, S, 2), scalars (N, 4) with masks
         (N, 4), capacity (N, 2) (log N bound, exact flag)."""
         self.x_mean.copy_(x.mean(0))
@@ -228,7 +273,9 @@ class Surrogate(nn.Module):
         z = (x - self.x_mean) / self.x_std
         return self._head("capacity", z[:, CAPACITY_COLUMNS])
 
-    def search_heads(self, x: torch.Tensor, dtype: torch.dtype = torch.float32) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
+    def search_heads(
+        self, x: torch.Tensor, dtype: torch.dtype = torch.float32
+    ) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
         """`quality_head(x)` and `log_capacity(x)` at once, what a design search evaluates.
 
         In eval mode both heads of all K members run as one chain of 2K batched matmuls (the
@@ -281,13 +328,15 @@ class Surrogate(nn.Module):
             wn = torch.cat([wn, wn.new_zeros(wn.shape[0], wn.shape[1], pad)], dim=2)
             bn = torch.cat([bn, bn.new_zeros(bn.shape[0], 1, pad)], dim=2)
             capacity = [(w0, b0), *capacity[1:-1], (wn, bn)]
-            self._stack_cache["search"] = [(torch.cat([wq, wc]), torch.cat([bq, bc])) for (wq, bq), (wc, bc) in zip(quality, capacity)]
+            self._stack_cache["search"] = [
+                (torch.cat([wq, wc]), torch.cat([bq, bc])) for (wq, bq), (wc, bc) in zip(quality, capacity)
+            ]
         key = f"search/{dtype}"
         if key not in self._stack_cache:
             self._stack_cache[key] = [(w.to(dtype), b.to(dtype)) for w, b in self._stack_cache["search"]]
         return self._stack_cache[key]
 
-    def train(self, mode: bool = True) -> "Surrogate":
+    def train(self, mode: bool = True) -> Surrogate:
         self._stack_cache = None  # the weights may change: restack on the next eval call
         return super().train(mode)
 
@@ -413,7 +462,14 @@ class SurrogateModule(L.LightningModule):
     def _loss(self, batch: tuple[torch.Tensor, ...], stage: str) -> torch.Tensor:
         losses = self.losses(batch)
         batch_size = batch[0].shape[0]
-        self.log(f"{stage}/loss", losses["total"], on_epoch=True, on_step=False, prog_bar=stage == "val", batch_size=batch_size)
+        self.log(
+            f"{stage}/loss",
+            losses["total"],
+            on_epoch=True,
+            on_step=False,
+            prog_bar=stage == "val",
+            batch_size=batch_size,
+        )
         for k, v in losses.items():
             if k != "total":
                 self.log(f"{stage}/loss_{k}", v, on_epoch=True, on_step=False, batch_size=batch_size)

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
+
 from ._superellipse import closest_points, polar_points
 
 __all__ = ["Superquadric", "ContourDistance", "load_library", "load_aliases", "find_object"]
@@ -112,16 +113,6 @@ class Superquadric:
         """Grasp-plane area, mm^2 (closed form with the gamma function)."""
         e = self.e2
         return 4.0 * self.a1 * self.a2 * math.gamma(1 + e / 2) ** 2 / math.gamma(1 + e)
-
-    @classmethod
-    def from_mesh(cls, path: str, *, grasp_axis: int = 2) -> Superquadric:
-        """The superquadric fitted to an STL, OBJ or PLY mesh (see surrogate.fitting.from_mesh).
-
-        grasp_axis is the mesh axis normal to the grasp plane (the object's height).
-        """
-        from .fitting import from_mesh
-
-        return from_mesh(path, grasp_axis=grasp_axis).shape
 
     @cached_property
     def min_curvature_radius(self) -> float:
@@ -256,8 +247,11 @@ def _objects(rows: list[dict[str, str]], path: str | None) -> dict[str, Superqua
     for row in rows:
         try:
             objects[row["name"]] = Superquadric(
-                float(row["a1"]), float(row["a2"]), float(row["e2"]),
-                e1=float(row.get("e1") or 1.0), a3=float(row["a3"]) if row.get("a3") else None,
+                float(row["a1"]),
+                float(row["a2"]),
+                float(row["e2"]),
+                e1=float(row.get("e1") or 1.0),
+                a3=float(row["a3"]) if row.get("a3") else None,
             )
         except (KeyError, ValueError) as err:
             raise ValueError(f"{_library_file(path)}: row {row.get('name', '?')!r}: {err}") from None
@@ -265,7 +259,9 @@ def _objects(rows: list[dict[str, str]], path: str | None) -> dict[str, Superqua
 
 
 def _aliases(rows: list[dict[str, str]]) -> dict[str, str]:
-    return {alias.strip(): row["name"] for row in rows for alias in (row.get("aliases") or "").split(";") if alias.strip()}
+    return {
+        alias.strip(): row["name"] for row in rows for alias in (row.get("aliases") or "").split(";") if alias.strip()
+    }
 
 
 def _name_key(name: str) -> str:

@@ -54,8 +54,16 @@ def plot_grasp(result: GraspResult, obj: Superquadric, path: str | Path, *, titl
         # Drawn at the contact surface, pointing along the force on the finger.
         tips = st.contact_points[shown]
         ax.quiver(
-            tips[:, 0], tips[:, 1], forces[shown, 0] * scale, forces[shown, 1] * scale,
-            angles="xy", scale_units="xy", scale=1.0, color="tab:red", width=0.004, label="contact force",
+            tips[:, 0],
+            tips[:, 1],
+            forces[shown, 0] * scale,
+            forces[shown, 1] * scale,
+            angles="xy",
+            scale_units="xy",
+            scale=1.0,
+            color="tab:red",
+            width=0.004,
+            label="contact force",
         )
     ax.axhline(0.0, color="k", lw=2)
     ax.set_aspect("equal")
@@ -64,7 +72,8 @@ def plot_grasp(result: GraspResult, obj: Superquadric, path: str | Path, *, titl
     status = result.status if not result.reason else f"{result.status}: {result.reason}"
     head = f"{title}\n" if title else ""
     ax.set_title(
-        f"{head}w_G = {result.quality:.4f} (raw w = {result.raw_winding:.4f}), F = {result.contact_force:.3g} N\n{status}",
+        f"{head}w_G = {result.quality:.4f} (raw w = {result.raw_winding:.4f}), F = {result.contact_force:.3g} "
+        f"N\n{status}",
         fontsize=9,
     )
     ax.legend(loc="lower left", fontsize=8)
@@ -116,7 +125,7 @@ def flank_examples(pred: dict, true: tuple, straight: np.ndarray, path: str | Pa
     return _save(fig, path, dpi=110)
 
 
-def _save(fig, path: str | Path, **savefig) -> Path:  # noqa: ANN001 - a matplotlib Figure
+def _save(fig, path: str | Path, **savefig) -> Path:  # a matplotlib Figure
     """Write a figure (creating its folder) and free it."""
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)

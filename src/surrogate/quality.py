@@ -8,7 +8,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["winding_number", "winding_number_eq2", "grasp_quality", "OvershotRules", "overshot_reason", "self_intersects"]
+__all__ = [
+    "winding_number",
+    "winding_number_eq2",
+    "grasp_quality",
+    "OvershotRules",
+    "overshot_reason",
+    "self_intersects",
+]
 
 
 def _curve(curve: np.ndarray) -> np.ndarray:
@@ -52,7 +59,9 @@ def winding_number(curve: np.ndarray, point: np.ndarray) -> float:
     # On a segment: collinear (cross ~ 0) with the point between its ends (dot <= 0).
     on = (np.abs(cross) <= 1e-12 * max(scale, 1.0) * np.maximum(seg, 1e-300)) & (dot <= 0.0)
     if np.any(np.linalg.norm(c, axis=1) <= 1e-12 * max(scale, 1.0)) or np.any(on):
-        raise ValueError(f"point = {np.asarray(point).tolist()} lies on the curve: the winding number is undefined there")
+        raise ValueError(
+            f"point = {np.asarray(point).tolist()} lies on the curve: the winding number is undefined there"
+        )
     return float(np.sum(np.arctan2(cross, dot)) / (2.0 * math.pi))
 
 

@@ -8,14 +8,15 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 __all__ = ["physics_page", "main"]
 
 SOURCES = {
     "continuum": "python benchmarks/continuum.py",
-    "strip": "python benchmarks/strip.py --json reports/benchmarks/strip.json",
+    "strip": "python benchmarks/strip.py --rigid",
     "frame_models": "python benchmarks/frame_models.py",
     "design_box": "python benchmarks/design_box.py",
     "fe": "python benchmarks/fe.py",
@@ -39,15 +40,45 @@ def _continuum(data: dict) -> str:
     rows = []
     for frame in ("classic", "default"):
         for r in by.get(frame, []):
-            rows.append([f"a = {r['a']:g}, h = {r['h']:g}", frame, f"{r['frame_max']:.5f}", f"{r['continuum_max']:.5f}",
-                         _pct(r["max_error"], True), _pct(r["rms"])])
+            rows.append(
+                [
+                    f"a = {r['a']:g}, h = {r['h']:g}",
+                    frame,
+                    f"{r['frame_max']:.5f}",
+                    f"{r['continuum_max']:.5f}",
+                    _pct(r["max_error"], True),
+                    _pct(r["rms"]),
+                ]
+            )
     rows.sort(key=lambda row: (row[1] != "classic", row[0]))
-    zones = [[f"a = {r['a']:g}, h = {r['h']:g}", r["frame"].split()[-1], _pct(r["max_error"], True), _pct(r["rms"])]
-             for frame, rs in by.items() if frame.startswith("joint_zone") for r in rs]
-    refine = [[f"a = {r['a']:g}, h = {r['h']:g}", f"{r['across']:g}", r["dofs"], f"{r['max']:.6f}",
-               "" if r["change"] is None else _pct(r["change"])] for r in data["refinement"]]
-    nonlinear = [[f"a = {r['a']:g}, h = {r['h']:g}", f"{r['force']:g}", r["frame"], f"{r['frame_max']:.3f}", f"{r['continuum_max']:.3f}",
-                  _pct(r["max_error"], True), _pct(r["rms"])] for r in data.get("nonlinear", [])]
+    zones = [
+        [f"a = {r['a']:g}, h = {r['h']:g}", r["frame"].split()[-1], _pct(r["max_error"], True), _pct(r["rms"])]
+        for frame, rs in by.items()
+        if frame.startswith("joint_zone")
+        for r in rs
+    ]
+    refine = [
+        [
+            f"a = {r['a']:g}, h = {r['h']:g}",
+            f"{r['across']:g}",
+            r["dofs"],
+            f"{r['max']:.6f}",
+            "" if r["change"] is None else _pct(r["change"]),
+        ]
+        for r in data["refinement"]
+    ]
+    nonlinear = [
+        [
+            f"a = {r['a']:g}, h = {r['h']:g}",
+            f"{r['force']:g}",
+            r["frame"],
+            f"{r['frame_max']:.3f}",
+            f"{r['continuum_max']:.3f}",
+            _pct(r["max_error"], True),
+            _pct(r["rms"]),
+        ]
+        for r in data.get("nonlinear", [])
+    ]
     out = [
         f"Linear, {data['force']} N at the front flank (0.55 L), front-flank deflection of the frame against the "
         "plane-stress continuum (max |u| and the RMS difference over the front-flank nodes / the continuum's max):",
@@ -59,12 +90,23 @@ def _continuum(data: dict) -> str:
         _table(["design", "across", "dofs", "max mm", "change"], refine),
     ]
     if zones:
-        out += ["", "The default frame against the joint zone's fraction of the adjoining half-width:", "",
-                _table(["design", "joint_zone", "max deflection", "RMS / max"], zones)]
+        out += [
+            "",
+            "The default frame against the joint zone's fraction of the adjoining half-width:",
+            "",
+            _table(["design", "joint_zone", "max deflection", "RMS / max"], zones),
+        ]
     if nonlinear:
-        out += ["", "Large deflection, a dead load at the same point, against the St Venant-Kirchhoff continuum (plane stress, so "
-                "without the wide-strip effect; the default frame is shown without its strip law too):", "",
-                _table(["design", "F N", "frame", "frame max mm", "continuum max mm", "max deflection", "RMS / max"], nonlinear)]
+        out += [
+            "",
+            "Large deflection, a dead load at the same point, against the St Venant-Kirchhoff continuum (plane "
+            "stress, so "
+            "without the wide-strip effect; the default frame is shown without its strip law too):",
+            "",
+            _table(
+                ["design", "F N", "frame", "frame max mm", "continuum max mm", "max deflection", "RMS / max"], nonlinear
+            ),
+        ]
     return "\n".join(out)
 
 
@@ -76,62 +118,115 @@ def _strip(data: dict) -> str:
         for i, R in enumerate(data["radii"]):
             solid, law = table["ratio"][i], table["law"][i]
             ref = reference.get(t, {}).get(str(float(R)))
-            rows.append([f"{float(t):g}", f"{R:g}", f"{solid:.4f}", f"{law:.4f}", _pct(law / solid - 1, True),
-                         "" if ref is None else f"{ref:.3f}"])
-    return "\n".join([
-        f"M / (E I kappa) of a strip b = {data['depth']:g} mm deep bent to radius R (E = {data['E']:g} MPa, nu = {data['nu']}): "
-        "our 3D continuum (quarter model, 27-node hexahedra, St Venant-Kirchhoff), the beam's law, and the issue's reference:",
-        "",
-        _table(["t mm", "R mm", "3D continuum", "beam law", "law - 3D", "reference"], rows),
-    ])
+            rows.append(
+                [
+                    f"{float(t):g}",
+                    f"{R:g}",
+                    f"{solid:.4f}",
+                    f"{law:.4f}",
+                    _pct(law / solid - 1, True),
+                    "" if ref is None else f"{ref:.3f}",
+                ]
+            )
+    return "\n".join(
+        [
+            f"M / (E I kappa) of a strip b = {data['depth']:g} mm deep bent to radius R (E = {data['E']:g} MPa, nu = "
+            f"{data['nu']}): "
+            "our 3D continuum (quarter model, 27-node hexahedra, St Venant-Kirchhoff), the beam's law, and the "
+            "issue's reference:",
+            "",
+            _table(["t mm", "R mm", "3D continuum", "beam law", "law - 3D", "reference"], rows),
+        ]
+    )
 
 
 def _frame_models(data: dict) -> str:
-    rows = [[r["model"], f"{r['travel_ratio']:.3f}", f"{r['capacity_ratio']:.3f} ({r['capacity_cases']})", _pct(r["status_changed"]),
-             _pct(r["failed"])] for r in data["cases"]]
+    rows = [
+        [
+            r["model"],
+            f"{r['travel_ratio']:.3f}",
+            f"{r['capacity_ratio']:.3f} ({r['capacity_cases']})",
+            _pct(r["status_changed"]),
+            _pct(r["failed"]),
+        ]
+        for r in data["cases"]
+    ]
     optima: dict[tuple, dict] = {}
     for r in data["optima"]:
         optima.setdefault((r["object"], r["F"]), {})[r["frame"]] = r
-    opt_rows = [[f"{name} at {F:g} N"] + [f"a = {v['a']:.2f}, h = {v['h']:.1f} (w_G {v['quality']:.3f})" for v in (d["classic"], d["default"])]
-                for (name, F), d in optima.items()]
-    return "\n".join([
-        f"{data['n']} Sobol cases over the dataset's box (seed {data['seed']}), each refinement alone and all three, "
-        "as medians of the ratio to the classic frame (base travel where both grasps hold; capacity where both measured it):",
-        "",
-        _table(["frame", "base travel", "capacity (cases)", "status changed", "failed"], rows),
-        "",
-        "The FE optimum of the paper's three cases on a grid over the design box:",
-        "",
-        _table(["case", "classic frame", "refined frame (default)"], opt_rows),
-    ])
+    opt_rows = [
+        [f"{name} at {F:g} N"]
+        + [f"a = {v['a']:.2f}, h = {v['h']:.1f} (w_G {v['quality']:.3f})" for v in (d["classic"], d["default"])]
+        for (name, F), d in optima.items()
+    ]
+    return "\n".join(
+        [
+            f"{data['n']} Sobol cases over the dataset's box (seed {data['seed']}), each refinement alone and all "
+            "three, "
+            "as medians of the ratio to the classic frame (base travel where both grasps hold; capacity where both "
+            "measured it):",
+            "",
+            _table(["frame", "base travel", "capacity (cases)", "status changed", "failed"], rows),
+            "",
+            "The FE optimum of the paper's three cases on a grid over the design box:",
+            "",
+            _table(["case", "classic frame", "refined frame (default)"], opt_rows),
+        ]
+    )
 
 
 def _design_box(data: dict) -> str:
-    rows = [[r["object"], f"{r['F']:g}", f"{r['a']:.2f}", f"{r['h']:.1f}", f"{r['quality']:.3f}",
-             "" if r["best_h_le_16"] is None else f"{r['best_h_le_16']:.3f}", ", ".join(r["bounds"])] for r in data["rows"]]
+    rows = [
+        [
+            r["object"],
+            f"{r['F']:g}",
+            f"{r['a']:.2f}",
+            f"{r['h']:.1f}",
+            f"{r['quality']:.3f}",
+            "" if r["best_h_le_16"] is None else f"{r['best_h_le_16']:.3f}",
+            ", ".join(r["bounds"]),
+        ]
+        for r in data["rows"]
+    ]
     box = data["box"]
     counts = ", ".join(f"{k} {v}" for k, v in data["counts"].items())
-    return "\n".join([
-        f"FE optimum of every library object at 1, 2 and 3 N on a {data['grid'][0]} x {data['grid'][1]} grid over a in {box['a']}, "
-        f"h in {box['h']} mm, with the best quality that h <= 16 mm (the box before) allowed:",
-        "",
-        _table(["object", "F N", "a mm", "h mm", "w_G", "best w_G, h <= 16", "on the bound"], rows),
-        "",
-        f"Counts: {counts}.",
-    ])
+    return "\n".join(
+        [
+            f"FE optimum of every library object at 1, 2 and 3 N on a {data['grid'][0]} x {data['grid'][1]} grid "
+            f"over a in {box['a']}, "
+            f"h in {box['h']} mm, with the best quality that h <= 16 mm (the box before) allowed:",
+            "",
+            _table(["object", "F N", "a mm", "h mm", "w_G", "best w_G, h <= 16", "on the bound"], rows),
+            "",
+            f"Counts: {counts}.",
+        ]
+    )
 
 
 def _fe(data: dict) -> str:
-    rows = [[name, f"{m['median_ms']:.1f}", f"{m['mean_ms']:.1f}", f"{m['evaluations_median']:.0f}", _pct(m["ok"]), _pct(m["overshot"]),
-             _pct(m["failed"])] for name, m in data["models"].items()]
-    return "\n".join([
-        f"simulate_grasp over {data['n']} Sobol cases (seed {data['seed']}), the two frames alternating on one core:",
-        "",
-        _table(["frame", "median ms", "mean ms", "Newton evaluations", "ok", "over-shot", "failed"], rows),
-        "",
-        f"Median time, refined / classic: {data['median_ratio']:.2f}. solve_frame on a 50-element cantilever: "
-        f"{data['cantilever_median_ms']:.2f} ms.",
-    ])
+    rows = [
+        [
+            name,
+            f"{m['median_ms']:.1f}",
+            f"{m['mean_ms']:.1f}",
+            f"{m['evaluations_median']:.0f}",
+            _pct(m["ok"]),
+            _pct(m["overshot"]),
+            _pct(m["failed"]),
+        ]
+        for name, m in data["models"].items()
+    ]
+    return "\n".join(
+        [
+            f"simulate_grasp over {data['n']} Sobol cases (seed {data['seed']}), the two frames alternating on one "
+            "core:",
+            "",
+            _table(["frame", "median ms", "mean ms", "Newton evaluations", "ok", "over-shot", "failed"], rows),
+            "",
+            f"Median time, refined / classic: {data['median_ratio']:.2f}. solve_frame on a 50-element cantilever: "
+            f"{data['cantilever_median_ms']:.2f} ms.",
+        ]
+    )
 
 
 SECTIONS: list[tuple[str, str, Callable[[dict], str]]] = [

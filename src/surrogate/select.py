@@ -12,11 +12,12 @@ from __future__ import annotations
 import math
 import time
 import warnings
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -29,7 +30,16 @@ from .objects import Superquadric, find_object
 from .simulate import simulate_grasp
 from .training import load_model
 
-__all__ = ["DesignChoice", "predict_design", "resolve_objects", "load_selector_model", "select_lookup", "select_knn", "select_fe", "fe_quality_map"]
+__all__ = [
+    "DesignChoice",
+    "predict_design",
+    "resolve_objects",
+    "load_selector_model",
+    "select_lookup",
+    "select_knn",
+    "select_fe",
+    "fe_quality_map",
+]
 
 DEFAULT_MODEL = Path("models") / "tpu95a"
 RESOLUTION = 0.05  # mm, what a printer resolves
@@ -92,10 +102,16 @@ def resolve_objects(object_params: Any) -> list[tuple[str, Superquadric]]:
             missing = {"a1", "a2", "e2"} - set(item)
             if missing:
                 raise ValueError(f"object_params = {item}: missing {sorted(missing)} (a1, a2 mm; e2 in (0, 2])")
-            out.append((str(item.get("name", f"object_{i}")), Superquadric(
-                item["a1"], item["a2"], item["e2"], e1=item.get("e1", 1.0), a3=item.get("a3"))))
+            out.append(
+                (
+                    str(item.get("name", f"object_{i}")),
+                    Superquadric(item["a1"], item["a2"], item["e2"], e1=item.get("e1", 1.0), a3=item.get("a3")),
+                )
+            )
         else:
-            raise ValueError(f"object_params = {item!r}: expected a library name, a dict (a1, a2, e2) or a Superquadric")
+            raise ValueError(
+                f"object_params = {item!r}: expected a library name, a dict (a1, a2, e2) or a Superquadric"
+            )
     return out
 
 
@@ -138,7 +154,9 @@ def _check_distribution(meta: dict, objects: list[tuple[str, Superquadric]], for
 
 
 # ---- the search ---------------------------------------------------------------------------------
-def _inputs(a: torch.Tensor, h: torch.Tensor, objects: list[tuple[str, Superquadric]], forces: list[float]) -> torch.Tensor:
+def _inputs(
+    a: torch.Tensor, h: torch.Tensor, objects: list[tuple[str, Superquadric]], forces: list[float]
+) -> torch.Tensor:
     """(n_objects, B, 6) inputs for designs (a, h) of shape (B,)."""
     rows = []
     for (_, o), F in zip(objects, forces):
@@ -147,15 +165,27 @@ def _inputs(a: torch.Tensor, h: torch.Tensor, objects: list[tuple[str, Superquad
     return torch.stack(rows)
 
 
-def _objective(net: Surrogate, a: torch.Tensor, h: torch.Tensor, objects, forces, risk: float, min_feasible: float,
-               aggregate: str, dtype: torch.dtype = torch.float32) -> dict[str, torch.Tensor]:
+def _objective(
+    net: Surrogate,
+    a: torch.Tensor,
+    h: torch.Tensor,
+    objects,
+    forces,
+    risk: float,
+    min_feasible: float,
+    aggregate: str,
+    dtype: torch.dtype = torch.float32,
+) -> dict[str, torch.Tensor]:
     x = _inputs(a, h, objects, forces)  # (n_obj, B, 6)
     flat = x.reshape(-1, 6)
     scalars, (cap_mean, cap_spread) = net.search_heads(flat, dtype)
     q = scalars[..., 0].reshape(-1, x.shape[0], x.shape[1])  # (K, n_obj, B) w_G
     # (K, n_obj, B): each member's P(F < capacity), the target force within reach
     pk = net.feasibility((cap_mean.reshape(q.shape), cap_spread.reshape(q.shape)), x[..., 2])
-    spread = (lambda t: t.std(0, unbiased=False) if t.shape[0] > 1 else torch.zeros_like(t[0]))
+
+    def spread(t: torch.Tensor) -> torch.Tensor:
+        return t.std(0, unbiased=False) if t.shape[0] > 1 else torch.zeros_like(t[0])
+
     # Risk applies to feasibility too: the best designs sit at the edge of collapse, where a
     # confident-looking mean hides members that disagree.
     p = (pk.mean(0) - risk * spread(pk)).clamp(0.0, 1.0)
@@ -170,7 +200,13 @@ def _objective(net: Surrogate, a: torch.Tensor, h: torch.Tensor, objects, forces
     else:
         agg, qa, qs = score.mean(0), q_mean.mean(0), q_std.mean(0)
     p_min = p.min(0).values
-    return {"objective": _penalised(agg, p_min, min_feasible), "score": agg, "quality": qa, "quality_std": qs, "feasible": p_min}
+    return {
+        "objective": _penalised(agg, p_min, min_feasible),
+        "score": agg,
+        "quality": qa,
+        "quality_std": qs,
+        "feasible": p_min,
+    }
 
 
 def _penalised(score: torch.Tensor, feasible: torch.Tensor, min_feasible: float) -> torch.Tensor:
@@ -210,7 +246,10 @@ def _space(meta: dict, design_space: dict | None) -> dict[str, tuple[float, floa
             raise ValueError(f"design_space[{key!r}] = [{lo}, {hi}]: need 0 < low < high")
         out[key] = (lo, hi)
     if out["a"][1] >= out["h"][0]:
-        raise ValueError(f"design_space: a up to {out['a'][1]} mm reaches h from {out['h'][0]} mm; ribs must be thinner than their spacing")
+        raise ValueError(
+            f"design_space: a up to {out['a'][1]} mm reaches h from {out['h'][0]} mm; ribs must be thinner than "
+            "their spacing"
+        )
     return out
 
 
@@ -260,8 +299,11 @@ def predict_design(
     start = time.perf_counter()
     if aggregate not in ("min", "mean"):
         raise ValueError(f"aggregate = {aggregate!r}: must be 'min' or 'mean'")
-    for name, value, ok, allowed in (("risk", risk, lambda v: v >= 0, ">= 0"), ("min_feasible", min_feasible, lambda v: 0 <= v < 1, "in [0, 1)"),
-                                     ("resolution", resolution, lambda v: v > 0, "> 0 mm")):
+    for name, value, ok, allowed in (
+        ("risk", risk, lambda v: v >= 0, ">= 0"),
+        ("min_feasible", min_feasible, lambda v: 0 <= v < 1, "in [0, 1)"),
+        ("resolution", resolution, lambda v: v > 0, "> 0 mm"),
+    ):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and ok(value)):
             raise ValueError(f"{name} = {value!r}: must be {allowed}")
     if not (isinstance(top_k, int) and top_k >= 1):
@@ -285,10 +327,16 @@ def predict_design(
         ga, gh = torch.meshgrid(torch.linspace(a_lo, a_hi, grid), torch.linspace(h_lo, h_hi, grid), indexing="ij")
         ga, gh = ga.reshape(-1), gh.reshape(-1)
         # The grid only screens: its best points are refined and all are ranked in float32.
-        res = _objective(net, ga, gh, objects, forces, risk, min_feasible, aggregate, _screening_dtype(net, len(ga) * len(objects)))
+        res = _objective(
+            net, ga, gh, objects, forces, risk, min_feasible, aggregate, _screening_dtype(net, len(ga) * len(objects))
+        )
     starts = torch.topk(res["objective"], k=min(3, len(ga))).indices
     # Gradient refinement in unit coordinates, clamped to the box.
-    u = torch.stack([(ga[starts] - a_lo) / (a_hi - a_lo), (gh[starts] - h_lo) / (h_hi - h_lo)], dim=1).clone().requires_grad_(True)
+    u = (
+        torch.stack([(ga[starts] - a_lo) / (a_hi - a_lo), (gh[starts] - h_lo) / (h_hi - h_lo)], dim=1)
+        .clone()
+        .requires_grad_(True)
+    )
     opt = torch.optim.Adam([u], lr=0.04)
     for _ in range(refine_steps):
         opt.zero_grad()
@@ -301,16 +349,30 @@ def predict_design(
     with torch.no_grad():
         a_ref = (a_lo + u[:, 0] * (a_hi - a_lo)).detach()
         h_ref = (h_lo + u[:, 1] * (h_hi - h_lo)).detach()
+
         # Candidates at the printable resolution: the corners around every refined point, and the
         # best grid points rounded (for the alternatives); all inside the box.
         def snap(v: torch.Tensor, lo: float, hi: float, up: bool) -> torch.Tensor:
             f = torch.ceil(v / resolution - 1e-9) if up else torch.floor(v / resolution + 1e-9)
-            return torch.clamp(f * resolution, math.ceil(lo / resolution - 1e-9) * resolution, math.floor(hi / resolution + 1e-9) * resolution)
+            return torch.clamp(
+                f * resolution,
+                math.ceil(lo / resolution - 1e-9) * resolution,
+                math.floor(hi / resolution + 1e-9) * resolution,
+            )
 
         best_grid = torch.topk(res["objective"], k=min(max(24, top_k), len(ga))).indices
-        ca = torch.cat([snap(a_ref, a_lo, a_hi, up) for up in (False, True) for _ in (0, 1)] + [snap(ga[best_grid], a_lo, a_hi, False)])
-        ch = torch.cat([snap(h_ref, h_lo, h_hi, up) for _ in (0, 1) for up in (False, True)] + [snap(gh[best_grid], h_lo, h_hi, False)])
-        cand = torch.unique(torch.round(torch.stack([ca, ch], 1) / resolution).to(torch.int64), dim=0).to(torch.float32) * resolution
+        ca = torch.cat(
+            [snap(a_ref, a_lo, a_hi, up) for up in (False, True) for _ in (0, 1)]
+            + [snap(ga[best_grid], a_lo, a_hi, False)]
+        )
+        ch = torch.cat(
+            [snap(h_ref, h_lo, h_hi, up) for _ in (0, 1) for up in (False, True)]
+            + [snap(gh[best_grid], h_lo, h_hi, False)]
+        )
+        cand = (
+            torch.unique(torch.round(torch.stack([ca, ch], 1) / resolution).to(torch.int64), dim=0).to(torch.float32)
+            * resolution
+        )
         settings = (objects, forces, risk, min_feasible, aggregate)
         contenders = _objective(net, cand[:, 0], cand[:, 1], *settings)
         keep = torch.topk(contenders["objective"], k=min(24, len(cand))).indices
@@ -323,11 +385,20 @@ def predict_design(
         full = net(_inputs(cand[best : best + 1, 0], cand[best : best + 1, 1], objects, forces).reshape(-1, 6))
     flank = full.flank.numpy()
     choice = DesignChoice(
-        a=a_best, h=h_best,
-        quality=float(r["quality"][best]), quality_std=float(r["quality_std"][best]), feasible_prob=float(r["feasible"][best]),
-        flank=flank[0] if len(objects) == 1 else flank, max_stress=float(full.max_stress.max()),
-        contact_force=float(full.contact_force[0]), score=float(r["score"][best]), alternatives=table,
-        in_distribution=not reasons, reasons=reasons, objects=[n for n, _ in objects], forces=forces,
+        a=a_best,
+        h=h_best,
+        quality=float(r["quality"][best]),
+        quality_std=float(r["quality_std"][best]),
+        feasible_prob=float(r["feasible"][best]),
+        flank=flank[0] if len(objects) == 1 else flank,
+        max_stress=float(full.max_stress.max()),
+        contact_force=float(full.contact_force[0]),
+        score=float(r["score"][best]),
+        alternatives=table,
+        in_distribution=not reasons,
+        reasons=reasons,
+        objects=[n for n, _ in objects],
+        forces=forces,
     )
     choice.latency_s = time.perf_counter() - start
     if verify:
@@ -338,13 +409,24 @@ def predict_design(
             cautious = (max(ta, CAUTIOUS_TOLERANCE[0]), max(th, CAUTIOUS_TOLERANCE[1]))
             with torch.no_grad():
                 safer, safer_order = _rank(net, cand, contenders, cautious, *settings)
-            fe, choice.fe_choice = _verify(_alternatives(cand, safer, safer_order, top_k, resolution), objects, forces, meta, aggregate)
+            fe, choice.fe_choice = _verify(
+                _alternatives(cand, safer, safer_order, top_k, resolution), objects, forces, meta, aggregate
+            )
             choice.fe = pd.concat([choice.fe, fe], ignore_index=True)
     return choice
 
 
-def _rank(net: Surrogate, cand: torch.Tensor, contenders: dict[str, torch.Tensor], tolerance: tuple[float, float], objects,
-          forces, risk: float, min_feasible: float, aggregate: str) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+def _rank(
+    net: Surrogate,
+    cand: torch.Tensor,
+    contenders: dict[str, torch.Tensor],
+    tolerance: tuple[float, float],
+    objects,
+    forces,
+    risk: float,
+    min_feasible: float,
+    aggregate: str,
+) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
     """The contenders' objective (and feasibility) under a print tolerance (da, dh) mm, and their
     order, best first. cand (n, 2) mm; contenders: `_objective` at cand, left unchanged."""
     ta, th = tolerance
@@ -365,21 +447,30 @@ def _printed(values: torch.Tensor, resolution: float) -> np.ndarray:
     return np.round(np.round(values.double().numpy() / resolution) * resolution, 9)
 
 
-def _alternatives(cand: torch.Tensor, r: dict[str, torch.Tensor], order: torch.Tensor, top_k: int, resolution: float) -> pd.DataFrame:
+def _alternatives(
+    cand: torch.Tensor, r: dict[str, torch.Tensor], order: torch.Tensor, top_k: int, resolution: float
+) -> pd.DataFrame:
     """The top k ranked designs with what the surrogate predicts for them."""
     top = order[:top_k]
-    return pd.DataFrame({
-        "a": _printed(cand[top, 0], resolution), "h": _printed(cand[top, 1], resolution),
-        "quality": r["quality"][top].numpy(), "quality_std": r["quality_std"][top].numpy(),
-        "feasible_prob": r["feasible"][top].numpy(), "score": r["score"][top].numpy(),
-    })
+    return pd.DataFrame(
+        {
+            "a": _printed(cand[top, 0], resolution),
+            "h": _printed(cand[top, 1], resolution),
+            "quality": r["quality"][top].numpy(),
+            "quality_std": r["quality_std"][top].numpy(),
+            "feasible_prob": r["feasible"][top].numpy(),
+            "score": r["score"][top].numpy(),
+        }
+    )
 
 
 def _physics(meta: dict) -> tuple[Material, FingerGeometry, dict]:
     return Material(**meta["material"]), FingerGeometry(**meta["geometry"]), dict(meta.get("grasp", {}))
 
 
-def _verify(alternatives: pd.DataFrame, objects, forces, meta: dict, aggregate: str) -> tuple[pd.DataFrame, dict | None]:
+def _verify(
+    alternatives: pd.DataFrame, objects, forces, meta: dict, aggregate: str
+) -> tuple[pd.DataFrame, dict | None]:
     """FE results of the alternatives on every object, and the best of those that hold on all
     of them ({a, h, fe_quality}, or None when none does)."""
     material, geometry, grasp = _physics(meta)
@@ -387,9 +478,22 @@ def _verify(alternatives: pd.DataFrame, objects, forces, meta: dict, aggregate: 
     for _, alt in alternatives.iterrows():
         qs, ok = [], True
         for (name, obj), F in zip(objects, forces):
-            r = simulate_grasp(FinRayDesign(float(alt.a), float(alt.h)), obj, F, material=material, geometry=geometry, **grasp)
-            rows.append({"a": alt.a, "h": alt.h, "object": name, "force": F, "status": r.status, "reason": r.reason,
-                         "fe_quality": r.quality, "surrogate_quality": alt.quality, "max_stress": r.max_stress})
+            r = simulate_grasp(
+                FinRayDesign(float(alt.a), float(alt.h)), obj, F, material=material, geometry=geometry, **grasp
+            )
+            rows.append(
+                {
+                    "a": alt.a,
+                    "h": alt.h,
+                    "object": name,
+                    "force": F,
+                    "status": r.status,
+                    "reason": r.reason,
+                    "fe_quality": r.quality,
+                    "surrogate_quality": alt.quality,
+                    "max_stress": r.max_stress,
+                }
+            )
             qs.append(r.quality)
             ok = ok and r.status == "ok"
         aggregated = min(qs) if aggregate == "min" else float(np.mean(qs))
@@ -403,8 +507,15 @@ def _verify(alternatives: pd.DataFrame, objects, forces, meta: dict, aggregate: 
 
 
 # ---- baselines with the same call shape ----------------------------------------------------------
-def select_lookup(object_params: Any, force: float, stored: pd.DataFrame, *, alpha: float = 1.0, beta: float = 1.0,
-                  sigma: float = math.inf) -> dict[str, Any]:
+def select_lookup(
+    object_params: Any,
+    force: float,
+    stored: pd.DataFrame,
+    *,
+    alpha: float = 1.0,
+    beta: float = 1.0,
+    sigma: float = math.inf,
+) -> dict[str, Any]:
     """The paper's selector: the nearest stored (object, force) by Eq. 4, then Algorithm 1.
 
     Q = alpha |F_o - F| + beta sum_k (|a_k - a_k'| + |e_k - e_k'|) over the grasp-plane a1, a2 and
@@ -412,7 +523,7 @@ def select_lookup(object_params: Any, force: float, stored: pd.DataFrame, *, alp
     quality over the designs stored for that (object, force). Q >= sigma flags the object as unknown
     (the paper then simulates; here the nearest is still used, and `known` is False).
     """
-    (_, obj), = resolve_objects(object_params)
+    ((_, obj),) = resolve_objects(object_params)
     (F,) = _forces(force, 1)
     keys = ["a1", "a2", "e2", "F"]
     groups = stored.groupby(keys, sort=False)
@@ -424,24 +535,41 @@ def select_lookup(object_params: Any, force: float, stored: pd.DataFrame, *, alp
             best_q, best_key = q, key
     rows = groups.get_group(best_key)
     top = rows.loc[rows.quality.idxmax()]  # Algorithm 1
-    return {"a": float(top.a), "h": float(top.h), "Q": float(best_q), "known": bool(best_q < sigma),
-            "stored_object": dict(zip(keys, best_key))}
+    return {
+        "a": float(top.a),
+        "h": float(top.h),
+        "Q": float(best_q),
+        "known": bool(best_q < sigma),
+        "stored_object": dict(zip(keys, best_key)),
+    }
 
 
-def select_knn(object_params: Any, force: float, train: pd.DataFrame, *, design_space: dict, k: int = 5,
-               grid: int = 41) -> dict[str, Any]:
+def select_knn(
+    object_params: Any, force: float, train: pd.DataFrame, *, design_space: dict, k: int = 5, grid: int = 41
+) -> dict[str, Any]:
     """k-nearest neighbours of the training rows predict w_G (0 when over-shot) on a design grid."""
     from sklearn.neighbors import KNeighborsRegressor
     from sklearn.preprocessing import StandardScaler
 
-    (_, obj), = resolve_objects(object_params)
+    ((_, obj),) = resolve_objects(object_params)
     (F,) = _forces(force, 1)
     data = train[train.status != "failed"]
     scaler = StandardScaler().fit(data[list(INPUTS)].to_numpy(float))
-    knn = KNeighborsRegressor(k, weights="distance").fit(scaler.transform(data[list(INPUTS)].to_numpy(float)), data.quality.to_numpy(float))
+    knn = KNeighborsRegressor(k, weights="distance").fit(
+        scaler.transform(data[list(INPUTS)].to_numpy(float)), data.quality.to_numpy(float)
+    )
     space = _space({}, design_space)
     a, h = np.meshgrid(np.linspace(*space["a"], grid), np.linspace(*space["h"], grid), indexing="ij")
-    x = np.column_stack([a.ravel(), h.ravel(), np.full(a.size, F), np.full(a.size, obj.a1), np.full(a.size, obj.a2), np.full(a.size, obj.e2)])
+    x = np.column_stack(
+        [
+            a.ravel(),
+            h.ravel(),
+            np.full(a.size, F),
+            np.full(a.size, obj.a1),
+            np.full(a.size, obj.a2),
+            np.full(a.size, obj.e2),
+        ]
+    )
     q = knn.predict(scaler.transform(x))
     i = int(np.argmax(q))
     return {"a": float(x[i, 0]), "h": float(x[i, 1]), "predicted_quality": float(q[i])}
@@ -453,8 +581,18 @@ def _fe_case(args: tuple) -> tuple[float, str]:
     return r.quality, r.status
 
 
-def fe_quality_map(obj: Superquadric, force: float, a_values: np.ndarray, h_values: np.ndarray, *, material: Material,
-                   geometry: FingerGeometry, grasp: dict, n_jobs: int = 2, progress: bool = True) -> np.ndarray:
+def fe_quality_map(
+    obj: Superquadric,
+    force: float,
+    a_values: np.ndarray,
+    h_values: np.ndarray,
+    *,
+    material: Material,
+    geometry: FingerGeometry,
+    grasp: dict,
+    n_jobs: int = 2,
+    progress: bool = True,
+) -> np.ndarray:
     """FE quality w_G (0 when over-shot or failed) on the grid a_values x h_values, in parallel."""
     from tqdm.auto import tqdm
 
@@ -475,10 +613,11 @@ def fe_quality_map(obj: Superquadric, force: float, a_values: np.ndarray, h_valu
     return np.array([q for q, _ in out]).reshape(len(a_values), len(h_values))
 
 
-def select_fe(object_params: Any, force: float, *, meta: dict, design_space: dict | None = None, grid: int = 41,
-              n_jobs: int = 2) -> dict[str, Any]:
+def select_fe(
+    object_params: Any, force: float, *, meta: dict, design_space: dict | None = None, grid: int = 41, n_jobs: int = 2
+) -> dict[str, Any]:
     """FE brute force on a grid x grid design grid: the ground truth for regret."""
-    (_, obj), = resolve_objects(object_params)
+    ((_, obj),) = resolve_objects(object_params)
     (F,) = _forces(force, 1)
     material, geometry, grasp = _physics(meta)
     space = _space(meta, design_space)
@@ -486,5 +625,12 @@ def select_fe(object_params: Any, force: float, *, meta: dict, design_space: dic
     start = time.perf_counter()
     q = fe_quality_map(obj, F, a_values, h_values, material=material, geometry=geometry, grasp=grasp, n_jobs=n_jobs)
     i, j = np.unravel_index(int(np.argmax(q)), q.shape)
-    return {"a": float(a_values[i]), "h": float(h_values[j]), "fe_quality": float(q[i, j]), "map": q,
-            "a_values": a_values, "h_values": h_values, "wall_time": time.perf_counter() - start}
+    return {
+        "a": float(a_values[i]),
+        "h": float(h_values[j]),
+        "fe_quality": float(q[i, j]),
+        "map": q,
+        "a_values": a_values,
+        "h_values": h_values,
+        "wall_time": time.perf_counter() - start,
+    }

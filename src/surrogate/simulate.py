@@ -209,7 +209,13 @@ def simulate_grasp(
         for _ in range(4):
             contact = RigidContact.on_flank(frame, obj, centre, penalty, opts.smoothing * g.t, spacing)
             result = press(
-                st, contact, force, steps=opts.steps, max_delta=max_delta, options=newton, path_smoothing=opts.path_smoothing,
+                st,
+                contact,
+                force,
+                steps=opts.steps,
+                max_delta=max_delta,
+                options=newton,
+                path_smoothing=opts.path_smoothing,
                 probe=probe_force,
             )
             penetration = max(0.0, -float(np.min(result.contact.gap)))

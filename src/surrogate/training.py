@@ -59,8 +59,13 @@ def to_tensors(df: pd.DataFrame, finger_length: float) -> tuple[torch.Tensor, ..
     exact = valid & df["capacity_exact"].to_numpy(bool)
     bound = np.nan_to_num(df["capacity"].to_numpy(float), nan=1.0)
     capacity = np.column_stack([np.log(np.clip(bound, 1e-6, None)), exact]).astype(float)
-    return (x, torch.tensor(disp, dtype=torch.float32), torch.tensor(np.nan_to_num(scalars), dtype=torch.float32),
-            torch.tensor(masks, dtype=torch.float32), torch.tensor(capacity, dtype=torch.float32))
+    return (
+        x,
+        torch.tensor(disp, dtype=torch.float32),
+        torch.tensor(np.nan_to_num(scalars), dtype=torch.float32),
+        torch.tensor(masks, dtype=torch.float32),
+        torch.tensor(capacity, dtype=torch.float32),
+    )
 
 
 def _cells(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, bins: list[int]) -> np.ndarray:
@@ -105,8 +110,12 @@ def split(df: pd.DataFrame, data_cfg: dict, box: dict) -> dict[str, np.ndarray]:
     test = test_obj | (held_design & ~val_obj)
     val = val_obj & ~held_design
     train = ~(test | val | held_design)
-    return {"train": np.flatnonzero(train), "val": np.flatnonzero(val), "test": np.flatnonzero(test),
-            "test_designs": np.flatnonzero(held_design & ~test_obj & ~val_obj)}
+    return {
+        "train": np.flatnonzero(train),
+        "val": np.flatnonzero(val),
+        "test": np.flatnonzero(test),
+        "test_designs": np.flatnonzero(held_design & ~test_obj & ~val_obj),
+    }
 
 
 def unseen_object_rows(parts: dict[str, np.ndarray]) -> np.ndarray:
@@ -119,8 +128,14 @@ def unseen_object_rows(parts: dict[str, np.ndarray]) -> np.ndarray:
 def save_model(net: Surrogate, folder: Path, meta: dict) -> Path:
     """Write folder/surrogate.pt (tensors and plain values only) and folder/metadata.json."""
     folder.mkdir(parents=True, exist_ok=True)
-    payload = {"format": CHECKPOINT_FORMAT, "config": net.config, "state_dict": net.state_dict(),
-               "inputs": list(INPUTS), "scalars": list(SCALARS), "manifest_hash": meta["data"]["manifest_hash"]}
+    payload = {
+        "format": CHECKPOINT_FORMAT,
+        "config": net.config,
+        "state_dict": net.state_dict(),
+        "inputs": list(INPUTS),
+        "scalars": list(SCALARS),
+        "manifest_hash": meta["data"]["manifest_hash"],
+    }
     path = folder / "surrogate.pt"
     tmp = path.with_suffix(".pt.tmp")
     torch.save(payload, tmp)
@@ -152,7 +167,9 @@ def load_model(path: str | Path, *, manifest_hash: str | None = None) -> tuple[S
         got = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
         raise ModelFileError(f"{file}: checkpoint format {got!r}, expected {CHECKPOINT_FORMAT!r}; retrain the model")
     if payload.get("inputs") != list(INPUTS) or payload.get("scalars") != list(SCALARS):
-        raise ModelFileError(f"{file}: inputs {payload.get('inputs')} / outputs {payload.get('scalars')} differ from this version's")
+        raise ModelFileError(
+            f"{file}: inputs {payload.get('inputs')} / outputs {payload.get('scalars')} differ from this version's"
+        )
     if manifest_hash is not None and payload.get("manifest_hash") != manifest_hash:
         raise ModelFileError(f"{file}: trained on dataset {payload.get('manifest_hash')}, expected {manifest_hash}")
     net = Surrogate(**payload["config"])
@@ -207,7 +224,10 @@ def predict_surrogate(net: Surrogate, x: torch.Tensor, batch: int = 4096) -> dic
     with torch.no_grad():
         for i in range(0, len(x), batch):
             outs.append(net(x[i : i + batch]))
-    cat = {k: torch.cat([getattr(o, k) for o in outs]).numpy() for k in ("flank", "quality", "feasible", "max_stress", "contact_force", "capacity")}
+    cat = {
+        k: torch.cat([getattr(o, k) for o in outs]).numpy()
+        for k in ("flank", "quality", "feasible", "max_stress", "contact_force", "capacity")
+    }
     cat["disp"] = cat.pop("flank") - net.straight.numpy()
     return cat
 
@@ -218,9 +238,21 @@ def predict_frame(net: Surrogate, frame: pd.DataFrame) -> pd.DataFrame:
     x = torch.tensor(frame[list(INPUTS)].to_numpy(float), dtype=torch.float32)
     with torch.no_grad():
         p = net(x)
-    out = {k: getattr(p, k).numpy().astype(float) for k in ("quality", "quality_std", "feasible", "feasible_std",
-                                                             "max_stress", "max_stress_std", "contact_force", "contact_force_std",
-                                                             "capacity", "capacity_std")}
+    out = {
+        k: getattr(p, k).numpy().astype(float)
+        for k in (
+            "quality",
+            "quality_std",
+            "feasible",
+            "feasible_std",
+            "max_stress",
+            "max_stress_std",
+            "contact_force",
+            "contact_force_std",
+            "capacity",
+            "capacity_std",
+        )
+    }
     flank = p.flank.numpy().astype(float)
     for i in range(flank.shape[1]):
         out[f"flank_x_{i:02d}"] = flank[:, i, 0]
@@ -258,9 +290,9 @@ def fit_baselines(train: tuple[torch.Tensor, ...], cfg: dict, seed: int) -> dict
         # then condition on up to gp_max_points with the kernel fixed.
         idx = rng.permutation(np.flatnonzero(mask))
         fit_idx, all_idx = idx[: int(cfg["gp_kernel_points"])], idx[: int(cfg["gp_max_points"])]
-        kernel = ConstantKernel(1.0) * RBF(length_scale=np.ones(z.shape[1]), length_scale_bounds=(1e-2, 1e3)) + WhiteKernel(
-            1e-3, noise_level_bounds=(1e-10, 1.0)
-        )
+        kernel = ConstantKernel(1.0) * RBF(
+            length_scale=np.ones(z.shape[1]), length_scale_bounds=(1e-2, 1e3)
+        ) + WhiteKernel(1e-3, noise_level_bounds=(1e-10, 1.0))
         with warnings.catch_warnings():  # a hyperparameter at its bound is fine for a baseline
             warnings.simplefilter("ignore", ConvergenceWarning)
             learned = GaussianProcessRegressor(kernel, normalize_y=True, random_state=seed).fit(z[fit_idx], y[fit_idx])
@@ -318,16 +350,29 @@ def _calibrate(net: Surrogate, cfg: dict, subset: dict, train_cells: np.ndarray,
     cv = cfg["train"].get("capacity_cv") or {}
     if cv.get("folds"):
         scale, per_fold = cross_validated_scale(
-            model_cfg, subset["train"], train_cells, folds=cv["folds"], epochs=int(cfg["trainer"]["max_epochs"]),
-            batch_size=cfg["data"]["batch_size"], optim=dict(cfg["train"]["optim"]), seed=cfg["train"]["seed"],
-            clip=cfg["trainer"].get("gradient_clip_val"), n_jobs=int(cv.get("n_jobs", 1)), progress=cfg["train"]["progress"])
+            model_cfg,
+            subset["train"],
+            train_cells,
+            folds=cv["folds"],
+            epochs=int(cfg["trainer"]["max_epochs"]),
+            batch_size=cfg["data"]["batch_size"],
+            optim=dict(cfg["train"]["optim"]),
+            seed=cfg["train"]["seed"],
+            clip=cfg["trainer"].get("gradient_clip_val"),
+            n_jobs=int(cv.get("n_jobs", 1)),
+            progress=cfg["train"]["progress"],
+        )
         if np.isfinite(scale):
             net.capacity_scale.fill_(scale)
             results.update({f"capacity_scale_fold{k}": v for k, v in enumerate(per_fold) if np.isfinite(v)})
         else:
             log.warning("too few exact capacities out of fold: the capacity spreads keep the validation scale")
     results["capacity_scale"] = float(net.capacity_scale)
-    log.info("capacity spread scale x %.3f (validation objects alone: x %.3f)", results["capacity_scale"], results["capacity_scale_val"])
+    log.info(
+        "capacity spread scale x %.3f (validation objects alone: x %.3f)",
+        results["capacity_scale"],
+        results["capacity_scale_val"],
+    )
     return results
 
 
@@ -352,19 +397,29 @@ def run(cfg: dict) -> dict[str, float]:
     box = {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]}
     parts = split(df, d_cfg, box)
     subset = {k: tuple(t[idx] for t in tensors) for k, idx in parts.items()}
-    log.info("rows: train %d, val %d, test %d (of which held-out designs %d)",
-             *(len(parts[k]) for k in ("train", "val", "test", "test_designs")))
+    log.info(
+        "rows: train %d, val %d, test %d (of which held-out designs %d)",
+        *(len(parts[k]) for k in ("train", "val", "test", "test_designs")),
+    )
 
     model_cfg = dict(cfg["model"]) | {"n_stations": int(tensors[1].shape[1]), "finger_length": finger_length}
     module = SurrogateModule(model_cfg, dict(t_cfg["optim"]), dict(t_cfg["loss_weights"]))
     module.net.fit_scalers(*subset["train"])
-    loaders = {k: DataLoader(TensorDataset(*subset[k]), batch_size=d_cfg["batch_size"], shuffle=(k == "train"),
-                             generator=torch.Generator().manual_seed(t_cfg["seed"]) if k == "train" else None)
-               for k in ("train", "val")}
+    loaders = {
+        k: DataLoader(
+            TensorDataset(*subset[k]),
+            batch_size=d_cfg["batch_size"],
+            shuffle=(k == "train"),
+            generator=torch.Generator().manual_seed(t_cfg["seed"]) if k == "train" else None,
+        )
+        for k in ("train", "val")
+    }
 
     ml = cfg["mlflow"]
     mlflow.set_tracking_uri(ml["tracking_uri"])
-    logger = MLFlowLogger(experiment_name=ml["experiment"], tracking_uri=ml["tracking_uri"], run_name=name, log_model=False)
+    logger = MLFlowLogger(
+        experiment_name=ml["experiment"], tracking_uri=ml["tracking_uri"], run_name=name, log_model=False
+    )
     logger.log_hyperparams(_flatten(cfg))
     ckpt_dir = Path(t_cfg["checkpoint_dir"])
     checkpoint = ModelCheckpoint(dirpath=ckpt_dir, filename="best", monitor="val/loss", mode="min", save_top_k=1)
@@ -397,8 +452,12 @@ def run(cfg: dict) -> dict[str, float]:
     box = {"design": cfg["generate"]["design"], "force": cfg["generate"]["force"], "object": cfg["generate"]["object"]}
     meta = {
         "name": name,
-        "data": {"path": str(data_dir), "manifest_hash": manifest_hash(data_dir), "rows": len(df),
-                 "split": {k: int(len(v)) for k, v in parts.items()}},
+        "data": {
+            "path": str(data_dir),
+            "manifest_hash": manifest_hash(data_dir),
+            "rows": len(df),
+            "split": {k: int(len(v)) for k, v in parts.items()},
+        },
         "input_ranges": box,
         "inputs": list(INPUTS),
         "material": cfg["material"],
@@ -411,8 +470,10 @@ def run(cfg: dict) -> dict[str, float]:
 
     from .plotting import flank_examples, parity_plots
 
-    plots = [parity_plots(pred, subset["test"], report_dir / "parity.png"),
-             flank_examples(pred, subset["test"], net.straight.numpy(), report_dir / "flanks.png")]
+    plots = [
+        parity_plots(pred, subset["test"], report_dir / "parity.png"),
+        flank_examples(pred, subset["test"], net.straight.numpy(), report_dir / "flanks.png"),
+    ]
     client = logger.experiment
     for k, v in results.items():
         client.log_metric(logger.run_id, k, float(v))
@@ -423,8 +484,13 @@ def run(cfg: dict) -> dict[str, float]:
     for f in [cfg_file, report_dir / "metrics.json", model_file, model_dir / "metadata.json", *plots]:
         client.log_artifact(logger.run_id, str(f))
     _register(logger.run_id, model_dir, ml, subset["test"][0][:5].numpy().astype(float))
-    log.info("done in %.0f s (dataset %.0f s, fit %.0f s): %s", time.perf_counter() - start, gen_time, fit_time,
-             {k: round(v, 4) for k, v in results.items() if k.startswith("test/")})
+    log.info(
+        "done in %.0f s (dataset %.0f s, fit %.0f s): %s",
+        time.perf_counter() - start,
+        gen_time,
+        fit_time,
+        {k: round(v, 4) for k, v in results.items() if k.startswith("test/")},
+    )
     return results
 
 
@@ -452,4 +518,3 @@ def experiment_config(cfg: Any) -> dict:
     from omegaconf import OmegaConf
 
     return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
-

@@ -20,8 +20,18 @@ from ..materials import TPU95A, Material
 from .mesh import finger_mesh, load_height
 
 __all__ = [
-    "plane_lame", "basis_of", "stiffness", "clamped", "patch_load", "solve_sparse", "solve_linear", "centre_line",
-    "ContinuumResult", "flank_heights", "probe_points", "finger_linear",
+    "plane_lame",
+    "basis_of",
+    "stiffness",
+    "clamped",
+    "patch_load",
+    "solve_sparse",
+    "solve_linear",
+    "centre_line",
+    "ContinuumResult",
+    "flank_heights",
+    "probe_points",
+    "finger_linear",
 ]
 
 
@@ -86,7 +96,9 @@ def solve_sparse(K: spmatrix, f: np.ndarray, fixed: np.ndarray) -> np.ndarray:
     return u
 
 
-def solve_linear(mesh: MeshTri, material: Material, depth: float, force: np.ndarray, *, state: str = "stress") -> tuple[Basis, np.ndarray]:
+def solve_linear(
+    mesh: MeshTri, material: Material, depth: float, force: np.ndarray, *, state: str = "stress"
+) -> tuple[Basis, np.ndarray]:
     """Displacements (mm) of the clamped region under a total patch force (2,) N.
 
     Returns:

@@ -17,7 +17,17 @@ from skfem.helpers import grad
 
 from ..geometry import FingerGeometry, FinRayDesign
 from ..materials import TPU95A, Material
-from .linear import ContinuumResult, basis_of, centre_line, clamped, flank_heights, patch_load, plane_lame, probe_points, solve_sparse
+from .linear import (
+    ContinuumResult,
+    basis_of,
+    centre_line,
+    clamped,
+    flank_heights,
+    patch_load,
+    plane_lame,
+    probe_points,
+    solve_sparse,
+)
 from .mesh import finger_mesh, load_height
 
 log = logging.getLogger(__name__)
@@ -58,7 +68,9 @@ def tangent_stiffness(basis: Basis, u: np.ndarray, lam: float, mu: float, depth:
         + mu * np.einsum("ik...,jl->ijkl...", FFt, eye)
         + mu * np.einsum("il...,kj...->ijkl...", F, F)
     )
-    return BilinearForm(lambda du, v, _: depth * np.einsum("ijkl...,kl...,ij...->...", A, grad(du), grad(v))).assemble(basis)
+    return BilinearForm(lambda du, v, _: depth * np.einsum("ijkl...,kl...,ij...->...", A, grad(du), grad(v))).assemble(
+        basis
+    )
 
 
 def solve_nonlinear(

@@ -3,4 +3,13 @@
 from .contact import ContactState, RigidContact
 from .solver import FrameResult, NewtonOptions, PressResult, Structure, press, solve_frame
 
-__all__ = ["ContactState", "FrameResult", "NewtonOptions", "PressResult", "RigidContact", "Structure", "press", "solve_frame"]
+__all__ = [
+    "ContactState",
+    "FrameResult",
+    "NewtonOptions",
+    "PressResult",
+    "RigidContact",
+    "Structure",
+    "press",
+    "solve_frame",
+]

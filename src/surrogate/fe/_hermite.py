@@ -65,7 +65,7 @@ def axis_points(
         for r in range(2):
             for c in range(2):
                 eye = 1.0 if r == c else 0.0
-                rot = (-1.0 if (r == 0 and c == 1) else (1.0 if (r == 1 and c == 0) else 0.0))
+                rot = -1.0 if (r == 0 and c == 1) else (1.0 if (r == 1 and c == 0) else 0.0)
                 nn = (nx if r == 0 else ny) * (nx if c == 0 else ny)
                 J[q, r, c] = (1.0 - s) * eye - h * rot + g * nn
                 J[q, r, 3 + c] = s * eye + h * rot - g * nn

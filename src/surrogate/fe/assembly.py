@@ -28,7 +28,10 @@ class BandedAssembler:
     def __init__(self, n_nodes: int, elements: np.ndarray, fixed_nodes: np.ndarray) -> None:
         self.n_nodes = n_nodes
         graph = coo_matrix(
-            (np.ones(2 * len(elements)), (np.r_[elements[:, 0], elements[:, 1]], np.r_[elements[:, 1], elements[:, 0]])),
+            (
+                np.ones(2 * len(elements)),
+                (np.r_[elements[:, 0], elements[:, 1]], np.r_[elements[:, 1], elements[:, 0]]),
+            ),
             shape=(n_nodes, n_nodes),
         ).tocsr()
         order = reverse_cuthill_mckee(graph, symmetric_mode=True)
@@ -50,7 +53,9 @@ class BandedAssembler:
         keep = (rows >= 0) & (cols >= 0)
         self.bw = int(np.max(np.abs(rows - cols)[keep])) if keep.any() else 0
         self._element_keep = keep.reshape(-1)
-        self._element_index = self._band_index(rows.reshape(-1)[self._element_keep], cols.reshape(-1)[self._element_keep])
+        self._element_index = self._band_index(
+            rows.reshape(-1)[self._element_keep], cols.reshape(-1)[self._element_keep]
+        )
 
     def _band_index(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         # LAPACK gbsv layout: row 2 bw + i - j holds A[i, j]; the top bw rows are LU workspace.

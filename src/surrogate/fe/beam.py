@@ -68,7 +68,7 @@ class Sections:
         offsets: np.ndarray | None = None,
         shear: bool = False,
         strip: bool = False,
-    ) -> "Sections":
+    ) -> Sections:
         """Rectangular sections b x t of modulus E (MPa) and Poisson ratio nu on the frame's elements."""
         d = nodes[elements[:, 1]] - nodes[elements[:, 0]]
         L0 = np.hypot(d[:, 0], d[:, 1])

@@ -138,7 +138,16 @@ class RigidContact:
         """Contact of `shape` with the frame's front flank, points at most `spacing` mm apart."""
         ids = frame.front_elements
         counts = np.maximum(1, np.ceil(frame.lengths[ids] / spacing - 1e-9)).astype(np.int64)
-        return cls(shape, np.asarray(centre, dtype=float), frame.elements[ids], ids, frame.thickness[ids] / 2, penalty, smoothing, counts)
+        return cls(
+            shape,
+            np.asarray(centre, dtype=float),
+            frame.elements[ids],
+            ids,
+            frame.thickness[ids] / 2,
+            penalty,
+            smoothing,
+            counts,
+        )
 
     @property
     def owner(self) -> np.ndarray:
@@ -183,7 +192,9 @@ class RigidContact:
         dist = self.shape.signed_distance(point - self.object_centre(delta), start=start, exact=exact)
         # A lower bound of each point's distance to the contour: exact where computed, else
         # carried over from the nearby state less how far the point moved.
-        clearance = np.abs(dist.distance) if exact is None else np.where(exact, np.abs(dist.distance), near.clearance - moved)
+        clearance = (
+            np.abs(dist.distance) if exact is None else np.where(exact, np.abs(dist.distance), near.clearance - moved)
+        )
         gap = dist.distance - radius
         n = dist.normal
         # Level sets of the distance have curvature kappa / (1 + kappa d): the normal turns by

@@ -118,8 +118,15 @@ class Structure:
         if self.fixed.min() < 0 or self.fixed.max() >= len(frame.nodes):
             raise ValueError(f"fixed refers to node ids outside [0, {len(frame.nodes) - 1}]")
         self.sections = Sections.of(
-            frame.nodes, frame.elements, frame.thickness, frame.depth, material.E, material.nu,
-            offsets=frame.offsets, shear=frame.shear, strip=frame.strip,
+            frame.nodes,
+            frame.elements,
+            frame.thickness,
+            frame.depth,
+            material.E,
+            material.nu,
+            offsets=frame.offsets,
+            shear=frame.shear,
+            strip=frame.strip,
         )
         self.asm = BandedAssembler(len(frame.nodes), frame.elements, self.fixed)
 
@@ -227,7 +234,9 @@ def solve_frame(
     return FrameResult(u.reshape(n, DOF), reactions, converged, iterations, st.stress(es))
 
 
-def _with_contact(st: Structure, es: ElementState, contact: RigidContact, cs: ContactState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _with_contact(
+    st: Structure, es: ElementState, contact: RigidContact, cs: ContactState
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Residual force (3 n,), band matrix and delta-coupling (n_eq,) of elements plus contact."""
     ids = contact.element_ids
     residual = st.internal_force(es) - st.asm.vector(cs.element_force, ids)
@@ -452,7 +461,9 @@ def press(
             evaluations += tight.evaluations
             if not ok:
                 # Rare: trace the whole path again with the real law.
-                again = press(st, contact, force, steps=steps, max_delta=max_delta, options=opts, path_smoothing=1.0, probe=probe)
+                again = press(
+                    st, contact, force, steps=steps, max_delta=max_delta, options=opts, path_smoothing=1.0, probe=probe
+                )
                 return replace(again, iterations=again.iterations + evaluations)
 
     fint = st.internal_force(final.es).reshape(n, DOF)
@@ -512,7 +523,9 @@ class _Trace:
                 # Where the flank turns against a pointed object the predictor can land deep in it,
                 # and a smaller increment, clipped by the same penetration cap, lands there again:
                 # start from the last equilibrium instead before cutting the increment.
-                p, ok, it = _newton(solver, solver.at(last.u.copy(), last.delta, target, near=last), target, self.tol, cap)
+                p, ok, it = _newton(
+                    solver, solver.at(last.u.copy(), last.delta, target, near=last), target, self.tol, cap
+                )
             if ok:
                 path.append(p)
                 levels.append(target)
@@ -521,7 +534,12 @@ class _Trace:
                     end = self.touch + self.max_delta
                     w = (end - path[-2].delta) / max(p.delta - path[-2].delta, 1e-300)
                     limit = levels[-2] + min(max(w, 0.0), 1.0) * (target - levels[-2])
-                    return "unreachable", f"stroke limit: delta = {p.delta - self.touch:.3g} mm > {self.max_delta:.3g} mm at F = {target:.3g} N", limit
+                    return (
+                        "unreachable",
+                        f"stroke limit: delta = {p.delta - self.touch:.3g} mm > {self.max_delta:.3g} mm at F = "
+                        f"{target:.3g} N",
+                        limit,
+                    )
                 if it <= 5:
                     self.dlevel *= 1.5
                 continue

@@ -1,0 +1,126 @@
+"""The import layers: nothing lower imports anything higher, and no module imports itself round a cycle.
+
+Imports inside functions count too: a local import hides a cycle from Python, not from the design.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "src" / "surrogate"
+
+# Bottom to top. A module may import its own layer or lower ones (acyclically), never a higher one.
+LAYERS: list[list[str]] = [
+    ["_version", "_superellipse", "materials", "geometry", "quality", "fe.strip", "fe._hermite", "fe.assembly"],
+    ["objects", "fe.beam"],
+    ["fe.contact", "fe.solver", "fe"],
+    ["simulate"],  # the physics ends here: numpy, scipy and numba only
+    [
+        "fitting",
+        "export",
+        "plotting",
+        "continuum",
+        "continuum.mesh",
+        "continuum.linear",
+        "continuum.nonlinear",
+        "continuum.compare",
+        "continuum.strip",
+    ],
+    ["data"],
+    ["generate"],
+    ["model"],
+    ["calibration"],
+    ["training"],
+    ["mlflow_model", "select"],
+    ["evaluate", "report"],
+    ["cli", ""],  # "" is the package root, the public API
+]
+
+
+def module_name(path: Path, root: Path) -> str:
+    parts = list(path.relative_to(root).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def import_graph(root: Path) -> dict[str, set[str]]:
+    """Module (dotted, relative to the package; "" the root) -> the package modules it imports."""
+    modules = {module_name(p, root) for p in root.rglob("*.py")}
+    graph: dict[str, set[str]] = {}
+    for path in root.rglob("*.py"):
+        name = module_name(path, root)
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        deps: set[str] = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            targets: list[str] = []
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = package.split(".") if package else []
+                    base = base[: len(base) - (node.level - 1)] if node.level > 1 else base
+                    target = ".".join(base + ([node.module] if node.module else []))
+                elif (node.module or "").split(".")[0] == "surrogate":
+                    target = node.module.partition(".")[2]
+                else:
+                    continue
+                targets = [target] + [f"{target}.{a.name}".lstrip(".") for a in node.names]
+            elif isinstance(node, ast.Import):
+                targets = [a.name.partition(".")[2] for a in node.names if a.name.split(".")[0] == "surrogate"]
+            deps |= {t for t in targets if t in modules}
+        graph[name] = deps - {name}
+    return graph
+
+
+def violations(graph: dict[str, set[str]], layers: list[list[str]]) -> list[str]:
+    """Upward imports, unplaced modules and cycles, one line each."""
+    level = {m: i for i, layer in enumerate(layers) for m in layer}
+    found = [f"{m or '(root)'} is in no layer" for m in sorted(graph) if m not in level]
+    for m, deps in sorted(graph.items()):
+        for d in sorted(deps):
+            if m in level and d in level and level[d] > level[m]:
+                found.append(f"{m or '(root)'} (layer {level[m]}) imports {d} (layer {level[d]})")
+    state: dict[str, int] = {}
+
+    def visit(m: str, stack: list[str]) -> None:
+        state[m] = 1
+        for d in sorted(graph.get(m, ())):
+            if state.get(d) == 1:
+                cycle = stack[stack.index(d) :] + [d] if d in stack else [m, d]
+                found.append("cycle: " + " -> ".join(c or "(root)" for c in cycle))
+            elif d not in state:
+                visit(d, stack + [d])
+        state[m] = 2
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [m])
+    return found
+
+
+def test_the_package_keeps_its_layers_and_has_no_cycles():
+    assert violations(import_graph(PACKAGE), LAYERS) == []
+
+
+@pytest.mark.parametrize(
+    "source, word",
+    [
+        ("from .training import run\n", "geometry (layer 0) imports training"),
+        ("def f():\n    from .select import predict_design\n", "geometry (layer 0) imports select"),
+        ("import surrogate.model\n", "geometry (layer 0) imports model"),
+    ],
+)
+def test_an_upward_import_is_caught_even_inside_a_function(tmp_path, source, word):
+    copy = tmp_path / "surrogate"
+    for path in PACKAGE.rglob("*.py"):
+        target = copy / path.relative_to(PACKAGE)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(path.read_text() + ("\n" + source if path.name == "geometry.py" else ""))
+    assert word in "\n".join(violations(import_graph(copy), LAYERS))
+
+
+def test_a_cycle_is_caught():
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}}
+    assert any(v.startswith("cycle: ") for v in violations(graph, [["a", "b", "c"]]))
