@@ -47,13 +47,15 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/feasibility.py
 	$(BIN)/python benchmarks/capacity_data.py
 
-# The physics checks behind docs/physics.md (about 35 min on 2 cores, the 3D strip most of it),
-# then the page itself; `make docs` alone redraws it from reports/benchmarks/*.json.
+# The physics checks behind docs/physics.md (about 35 min on 2 cores, the 3D strip most of it;
+# design_choices.py needs the trained model), then the page itself.
+# `make docs` alone redraws the page from reports/benchmarks/*.json.
 bench-physics: $(STAMP)
 	$(BIN)/python benchmarks/continuum.py
 	$(BIN)/python benchmarks/strip.py --rigid
 	$(BIN)/python benchmarks/frame_models.py
 	$(BIN)/python benchmarks/design_box.py
+	$(BIN)/python benchmarks/design_choices.py
 	$(BIN)/python benchmarks/fe.py
 	$(MAKE) docs
 

@@ -19,6 +19,7 @@ SOURCES = {
     "strip": "python benchmarks/strip.py --rigid",
     "frame_models": "python benchmarks/frame_models.py",
     "design_box": "python benchmarks/design_box.py",
+    "design_choices": "python benchmarks/design_choices.py",
     "fe": "python benchmarks/fe.py",
 }
 
@@ -203,6 +204,34 @@ def _design_box(data: dict) -> str:
     )
 
 
+def _design_choices(data: dict) -> str:
+    rows = [
+        [
+            r["object"],
+            f"{r['F']:g}",
+            f"{r['a']:.2f}",
+            f"{r['h']:.2f}",
+            f"{r['quality']:.3f}",
+            f"{r['feasible_prob']:.3f}",
+            "yes" if r["in_distribution"] else "no",
+            ", ".join(r["bounds"]),
+        ]
+        for r in data["rows"]
+    ]
+    counts = ", ".join(f"{k} {v}" for k, v in data["counts"].items())
+    return "\n".join(
+        [
+            f"`predict_design` with `{data['model']}` for every library object at 1, 2 and 3 N (box a in "
+            f"{data['box']['a']}, "
+            f'h in {data["box"]["h"]} mm; "in range": the object inside the training ranges):',
+            "",
+            _table(["object", "F N", "a mm", "h mm", "w_G", "P(feasible)", "in range", "on the bound"], rows),
+            "",
+            f"Counts: {counts}.",
+        ]
+    )
+
+
 def _fe(data: dict) -> str:
     rows = [
         [
@@ -234,6 +263,7 @@ SECTIONS: list[tuple[str, str, Callable[[dict], str]]] = [
     ("strip", "The wide-strip law against a 3D continuum of a strip", _strip),
     ("frame_models", "What the refined frame changes", _frame_models),
     ("design_box", "The design box", _design_box),
+    ("design_choices", "Where the surrogate's choices fall", _design_choices),
     ("fe", "Speed", _fe),
 ]
 
