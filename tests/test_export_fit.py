@@ -158,14 +158,14 @@ def test_cli_export_and_fit(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_predict_design_and_superquadric_accept_scans(tmp_path, trained):
+def test_predict_design_and_the_mesh_fit_accept_scans(tmp_path, trained):
     import trimesh
 
     from surrogate.select import predict_design
 
     mesh = tmp_path / "can.stl"
     trimesh.creation.cylinder(radius=30.0, height=100.0, sections=128).export(mesh)
-    sq = Superquadric.from_mesh(str(mesh))
+    sq = from_mesh(str(mesh)).shape
     assert [sq.a1, sq.a2] == pytest.approx([30.0, 30.0], rel=0.03)
     cloud = tmp_path / "can.npy"
     np.save(cloud, Superquadric(30.0, 25.0, 0.8).contour(300))
