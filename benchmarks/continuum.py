@@ -195,6 +195,7 @@ def main() -> None:
     if args.json:
         out = {
             "force": FORCE,
+            "held_out": [list(d) for d in HELD_OUT],
             "refinement": [
                 {"a": a, "h": h, **{k: v for k, v in r.items() if k != "result"}}
                 for (a, h), rs in refs.items()

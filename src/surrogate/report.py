@@ -38,12 +38,13 @@ def _continuum(data: dict) -> str:
     by = {}
     for r in data["linear"]:
         by.setdefault(r["frame"], []).append(r)
+    held_out = {tuple(d) for d in data.get("held_out", [])}
     rows = []
     for frame in ("classic", "default"):
         for r in by.get(frame, []):
             rows.append(
                 [
-                    f"a = {r['a']:g}, h = {r['h']:g}",
+                    f"a = {r['a']:g}, h = {r['h']:g}" + (" (held out)" if (r["a"], r["h"]) in held_out else ""),
                     frame,
                     f"{r['frame_max']:.5f}",
                     f"{r['continuum_max']:.5f}",
@@ -82,7 +83,8 @@ def _continuum(data: dict) -> str:
     ]
     out = [
         f"Linear, {data['force']} N at the front flank (0.55 L), front-flank deflection of the frame against the "
-        "plane-stress continuum (max |u| and the RMS difference over the front-flank nodes / the continuum's max):",
+        "plane-stress continuum (max |u| and the RMS difference over the front-flank nodes / the continuum's max; "
+        "joint_zone = 0.5 was not chosen on the designs marked held out):",
         "",
         _table(["design", "frame", "frame max mm", "continuum max mm", "max deflection", "RMS / max"], rows),
         "",
