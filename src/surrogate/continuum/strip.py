@@ -474,19 +474,6 @@ def bend_strip(
     return StripResult(tuple(states), dofs, m.edofs.shape[0], m)
 
 
-def _solve(A: sp.spmatrix, b: np.ndarray) -> np.ndarray:
-    """A x = b for the sparse symmetric tangent, LU after a reverse Cuthill-McKee ordering.
-
-    The quarter strip is a long thin band of dofs: RCM keeps the factor's profile to that band
-    (here some 10x less fill, and time, than SuperLU's own minimum-degree orderings).
-    """
-    A = A.tocsr()
-    p = reverse_cuthill_mckee(A, symmetric_mode=True)
-    x = np.empty_like(b)
-    x[p] = splu(A[p][:, p].tocsc(), permc_spec="NATURAL").solve(b[p])
-    return x
-
-
 def _local_deviation(X: np.ndarray, u: np.ndarray, kappa: float) -> np.ndarray:
     """(n, 3) the field u (3n,) less the bent_map at kappa, in the frame of each node's section, mm."""
     return _rotate_xz(u.reshape(-1, 3) - (bent_map(X, kappa) - X), -kappa * X[:, 0])
