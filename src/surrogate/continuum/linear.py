@@ -176,12 +176,42 @@ def finger_linear(
         across: elements across every member (mesh refinement).
         state: "stress" or "strain" (plane_lame).
     """
+    g, mat, yc, mesh = pushed_finger(design, geometry, material, force, y_load, across)
+    basis, u = solve_linear(mesh, mat, g.b, np.array([-force, 0.0]), state=state)
+    return read_flank(basis, u, design, g, heights, yc, force)
+
+
+def pushed_finger(
+    design: FinRayDesign,
+    geometry: FingerGeometry | None,
+    material: Material | None,
+    force: float,
+    y_load: float | None,
+    across: float,
+) -> tuple[FingerGeometry, Material, float, MeshTri]:
+    """The finger's defaults filled in, the force checked, the load height snapped and the mesh made.
+
+    Returns (geometry, material, load height mm, mesh with the load patch at that height).
+    """
     g = geometry or FingerGeometry()
     mat = material or TPU95A
     if not force > 0:
         raise ValueError(f"force = {force!r} N: must be > 0")
     yc = load_height(design, g, y_load)
-    mesh = finger_mesh(design, g, across=across, y_load=yc)
-    basis, u = solve_linear(mesh, mat, g.b, np.array([-force, 0.0]), state=state)
-    y = flank_heights(design, g) if heights is None else np.asarray(heights, dtype=float)
-    return ContinuumResult(y, centre_line(basis, u, probe_points(y, g)), yc, float(force), int(basis.N))
+    return g, mat, yc, finger_mesh(design, g, across=across, y_load=yc)
+
+
+def read_flank(
+    basis: Basis,
+    u: np.ndarray,
+    design: FinRayDesign,
+    geometry: FingerGeometry,
+    heights: np.ndarray | None,
+    y_load: float,
+    force: float,
+    residuals: tuple[tuple[float, ...], ...] = (),
+) -> ContinuumResult:
+    """The solved field u read on the front centre line (the frame's front-node heights when None)."""
+    y = flank_heights(design, geometry) if heights is None else np.asarray(heights, dtype=float)
+    points = probe_points(y, geometry)
+    return ContinuumResult(y, centre_line(basis, u, points), y_load, float(force), int(basis.N), residuals)

@@ -16,19 +16,17 @@ from skfem import Basis, BilinearForm, LinearForm, MeshTri
 from skfem.helpers import grad
 
 from ..geometry import FingerGeometry, FinRayDesign
-from ..materials import TPU95A, Material
+from ..materials import Material
 from .linear import (
     ContinuumResult,
     basis_of,
-    centre_line,
     clamped,
-    flank_heights,
     patch_load,
     plane_lame,
-    probe_points,
+    pushed_finger,
+    read_flank,
     solve_sparse,
 )
-from .mesh import finger_mesh, load_height
 
 log = logging.getLogger(__name__)
 
@@ -166,13 +164,6 @@ def finger_nonlinear(
 
     Args as finger_linear; steps: initial load increments (solve_nonlinear).
     """
-    g = geometry or FingerGeometry()
-    mat = material or TPU95A
-    if not force > 0:
-        raise ValueError(f"force = {force!r} N: must be > 0")
-    yc = load_height(design, g, y_load)
-    mesh = finger_mesh(design, g, across=across, y_load=yc)
+    g, mat, yc, mesh = pushed_finger(design, geometry, material, force, y_load, across)
     basis, u, history = solve_nonlinear(mesh, mat, g.b, np.array([-force, 0.0]), state=state, steps=steps)
-    y = flank_heights(design, g) if heights is None else np.asarray(heights, dtype=float)
-    residuals = tuple(tuple(h) for h in history)
-    return ContinuumResult(y, centre_line(basis, u, probe_points(y, g)), yc, float(force), int(basis.N), residuals)
+    return read_flank(basis, u, design, g, heights, yc, force, tuple(tuple(h) for h in history))
