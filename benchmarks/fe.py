@@ -18,19 +18,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-from omegaconf import OmegaConf
-from scipy.stats import qmc
+from _cases import sobol_cases
 
 from surrogate import FingerGeometry, FinRayDesign, Frame, Material, Superquadric, simulate_grasp, solve_frame
-
-_GENERATE = OmegaConf.load(Path(__file__).resolve().parents[1] / "conf" / "generate" / "default.yaml")
-BOX = {**_GENERATE.design, "F": _GENERATE.force, **_GENERATE.object}  # the dataset's box, [low, high]
-
-
-def sobol_cases(n: int, seed: int) -> list[dict[str, float]]:
-    lo, hi = np.array([v[0] for v in BOX.values()]), np.array([v[1] for v in BOX.values()])
-    x = qmc.scale(qmc.Sobol(d=len(BOX), scramble=True, seed=seed).random(n), lo, hi)
-    return [dict(zip(BOX, row)) for row in x]
 
 
 def bench_grasp(n: int, seed: int) -> dict:

@@ -19,17 +19,13 @@ import os
 from pathlib import Path
 
 import numpy as np
-from omegaconf import OmegaConf
-from scipy.stats import qmc
+from _cases import BOX, PROBE, sobol_cases
 
 from surrogate import FingerGeometry, FinRayDesign, Superquadric, simulate_grasp
 from surrogate.materials import TPU95A
 from surrogate.objects import load_library
 from surrogate.select import fe_quality_map
 
-_GENERATE = OmegaConf.load(Path(__file__).resolve().parents[1] / "conf" / "generate" / "default.yaml")
-BOX = {**_GENERATE.design, "F": _GENERATE.force, **_GENERATE.object}
-PROBE = float(_GENERATE.probe)
 PAPER_CASES = (("juice_bottle", 2.0), ("chips_can", 3.0), ("toothpaste_box", 3.0))
 
 
@@ -46,10 +42,7 @@ def models() -> dict[str, FingerGeometry]:
 
 
 def compare_cases(n: int, seed: int) -> list[dict]:
-    lo, hi = np.array([v[0] for v in BOX.values()]), np.array([v[1] for v in BOX.values()])
-    cases = [
-        dict(zip(BOX, row)) for row in qmc.scale(qmc.Sobol(d=len(BOX), scramble=True, seed=seed).random(n), lo, hi)
-    ]
+    cases = sobol_cases(n, seed)
     runs = {
         name: [
             simulate_grasp(
