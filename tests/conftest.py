@@ -46,16 +46,16 @@ def stiff_design() -> FinRayDesign:
 
 @pytest.fixture(scope="session")
 def small_dataset(tmp_path_factory) -> Path:
-    """A 64-case dataset of the `small` experiment, made once per session with one worker."""
+    """A 64-row dataset of the `small` experiment (16 cases of 4 forces), made once per session with one worker."""
     from surrogate.generate import generate
 
     out = tmp_path_factory.mktemp("data") / "small"
     cfg = compose_config(
         "+experiment=small",
         f"generate.out={out}",
-        "generate.n_samples=64",
+        "generate.n_cases=16",
         "generate.n_jobs=1",
-        "generate.chunk_size=16",
+        "generate.chunk_size=4",
     )
     generate(cfg, progress=False)
     return out
@@ -63,7 +63,7 @@ def small_dataset(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def trained(small_dataset, tmp_path_factory):
-    """One real run of train.py's job on the 64-case dataset: 1 epoch, everything to tmp."""
+    """One real run of train.py's job on the 64-row dataset: 1 epoch, everything to tmp."""
     from surrogate.training import run
 
     tmp = tmp_path_factory.mktemp("run")
@@ -71,8 +71,8 @@ def trained(small_dataset, tmp_path_factory):
     cfg = compose_config(
         "+experiment=small",
         f"generate.out={small_dataset}",
-        "generate.n_samples=64",
-        "generate.chunk_size=16",
+        "generate.n_cases=16",
+        "generate.chunk_size=4",
         "trainer.max_epochs=1",
         "+trainer.limit_train_batches=2",
         f"mlflow.tracking_uri={uri}",

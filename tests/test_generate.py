@@ -31,11 +31,20 @@ def test_plans_are_deterministic_and_cover_the_box():
     s = Settings.from_config(gen)
     a, b = plan_samples(s), plan_samples(s)
     pd.testing.assert_frame_equal(a, b)
-    assert list(a.sample_id) == list(range(s.n_samples))
+    K = s.forces_per_case
+    assert list(a.sample_id) == list(range(s.n_cases * K))
+    assert list(a.case_id) == list(np.repeat(np.arange(s.n_cases), K))
+    # a case's rows share its design and object; its forces spread over the range, one in each
+    # of K equal strata, and shifted per case: no two cases share a force grid
+    per_case = a.groupby("case_id")
+    assert (per_case[["a", "h", "a1", "a2", "e2"]].nunique() == 1).all().all()
+    strata = np.floor((a["F"] - s.force[0]) / (s.force[1] - s.force[0]) * K).astype(int)
+    assert (strata.groupby(a.case_id).nunique() == K).all()
+    assert a.groupby("case_id")["F"].min().nunique() == s.n_cases
     for key, (lo, hi) in {"a": s.a, "h": s.h, "F": s.force, "a1": s.a1, "a2": s.a2, "e2": s.e2}.items():
         assert a[key].between(lo, hi).all()
-    lhs = plan_samples(Settings.from_config(gen | {"plan": "lhs"}))
-    # a Latin hypercube puts exactly one sample in each of n equal strata of every axis
+    lhs = plan_samples(Settings.from_config(gen | {"plan": "lhs"})).drop_duplicates("case_id")
+    # a Latin hypercube puts exactly one case in each of n equal strata of every axis
     strata = np.floor((lhs["a"] - s.a[0]) / (s.a[1] - s.a[0]) * len(lhs)).astype(int)
     assert sorted(strata) == list(range(len(lhs)))
     other = plan_samples(Settings.from_config(gen | {"seed": 1}))
@@ -48,6 +57,8 @@ def test_grid_plan_is_the_papers_regular_grid():
     s = Settings.from_config(gen | {"plan": "grid", "objects": objects})
     df = plan_samples(s)
     assert len(df) == 2 * len(s.grid["a"]) * len(s.grid["h"]) * len(s.grid["F"])
+    assert df.case_id.nunique() == 2 * len(s.grid["a"]) * len(s.grid["h"])  # one trace per (object, a, h)
+    assert (df.groupby("case_id")["F"].apply(list) == [list(s.grid["F"])] * df.case_id.nunique()).all()
     assert set(df.object) == {"pringles", "box"}
     assert sorted(set(df.a)) == list(s.grid["a"]) and sorted(set(df.F)) == list(s.grid["F"])
 
@@ -59,6 +70,10 @@ def test_small_dataset_schema_and_manifest(small_dataset):
     assert df.flank.iloc[0].shape == (64, 2)
     m = read_manifest(small_dataset)
     assert m["complete"] and sum(m["counts"].values()) == 64
+    assert m["n_rows"] == 64 and m["n_cases"] == 16 == df.case_id.nunique()
+    # the rows of a case come from one trace: one capacity, one Newton count
+    per_case = df.groupby("case_id")
+    assert (per_case[["capacity", "capacity_exact", "iterations"]].nunique(dropna=False) == 1).all().all()
     assert m["material"]["name"] == "TPU 95A" and m["package_version"]
     assert (df.physics_hash == m["physics_hash"]).all()
     ok = df[df.status == "ok"]
@@ -69,9 +84,9 @@ def test_rerun_of_a_finished_dataset_does_nothing(small_dataset):
     cfg = compose_config(
         "+experiment=small",
         f"generate.out={small_dataset}",
-        "generate.n_samples=64",
+        "generate.n_cases=16",
         "generate.n_jobs=1",
-        "generate.chunk_size=16",
+        "generate.chunk_size=4",
     )
     before = {p.name: p.stat().st_mtime_ns for p in small_dataset.glob("*.parquet")}
     summary = generate(cfg, progress=False)
@@ -88,9 +103,9 @@ def test_sigkill_then_rerun_gives_exactly_the_uninterrupted_rows(small_dataset, 
         "surrogate.generate",
         "+experiment=small",
         f"generate.out={out}",
-        "generate.n_samples=64",
+        "generate.n_cases=16",
         "generate.n_jobs=2",
-        "generate.chunk_size=16",
+        "generate.chunk_size=4",
     ]
     proc = subprocess.Popen(
         args, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
@@ -115,8 +130,8 @@ def test_dask_local_cluster_gives_the_same_rows(small_dataset, tmp_path):
     cfg = compose_config(
         "+experiment=small",
         f"generate.out={out}",
-        "generate.n_samples=64",
-        "generate.chunk_size=16",
+        "generate.n_cases=16",
+        "generate.chunk_size=4",
         "generate.scheduler=dask",
         "generate.n_jobs=2",
     )
@@ -129,7 +144,9 @@ def test_dask_local_cluster_gives_the_same_rows(small_dataset, tmp_path):
     [
         ("generate.plan=foo", "generate.plan = 'foo'"),
         ("generate.scheduler=ray", "generate.scheduler = 'ray'"),
-        ("generate.n_samples=0", "generate.n_samples = 0"),
+        ("generate.n_cases=0", "generate.n_cases = 0"),
+        ("generate.forces_per_case=0", "generate.forces_per_case = 0"),
+        ("+generate.n_samples=64", "generate.n_samples: renamed"),
         ("generate.force=[-1.0,2.0]", r"generate.force = \[-1.0, 2.0\]"),
         ("generate.design.h=[8.0,4.0]", r"generate.design.h = \[8.0, 4.0\]"),
         ("generate.object.e2=[0.5,3.0]", "generate.object.e2"),
@@ -168,8 +185,8 @@ def test_output_folder_of_another_plan_is_refused(small_dataset):
     cfg = compose_config(
         "+experiment=small",
         f"generate.out={small_dataset}",
-        "generate.n_samples=64",
-        "generate.chunk_size=16",
+        "generate.n_cases=16",
+        "generate.chunk_size=4",
         "generate.seed=7",
     )
     with pytest.raises(ValueError, match="another plan or physics"):
@@ -225,7 +242,8 @@ def test_dvc_repro_builds_the_dataset_on_a_fresh_clone(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr + proc.stdout
     df = load_dataset(clone / "data" / "fe" / "small")
-    assert len(df) == compose_config("+experiment=small")["generate"]["n_samples"]
+    gen = compose_config("+experiment=small")["generate"]
+    assert len(df) == gen["n_cases"] * gen["forces_per_case"]
     assert (clone / "dvc.lock").exists()
 
 

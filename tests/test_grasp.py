@@ -4,7 +4,7 @@ the fin-ray effect and the shape of the design map."""
 import numpy as np
 import pytest
 
-from surrogate import FingerGeometry, FinRayDesign, Superquadric, simulate_grasp, winding_number
+from surrogate import FingerGeometry, FinRayDesign, Superquadric, simulate_forces, simulate_grasp, winding_number
 
 CASES = {
     "can": (Superquadric(37.5, 37.5, 1.0), FinRayDesign(1.0, 13.0), 3.0),
@@ -109,6 +109,40 @@ def test_a_probe_that_reaches_its_force_gives_a_lower_bound(can):
     assert r.status == "ok" and not r.capacity_exact and r.capacity == pytest.approx(1.5)
     with pytest.raises(ValueError, match="force = -1"):
         simulate_grasp(FinRayDesign(1.6, 4.0), can, 1.0, probe_force=-1.0)
+
+
+def test_one_trace_through_many_forces_matches_each_force_alone(can):
+    soft = FinRayDesign(0.5, 12.0)
+    over = simulate_grasp(soft, can, 6.0)
+    forces = [0.9 * over.capacity, 0.2 * over.capacity, 1.3 * over.capacity, 0.55 * over.capacity]  # any order
+    many = simulate_forces(soft, can, forces, probe_force=6.0)
+    assert [r.force for r in many] == forces
+    for r, F in zip(many, forces):
+        alone = simulate_grasp(soft, can, F)
+        assert r.status == alone.status
+        assert r.capacity_exact and r.capacity == pytest.approx(over.capacity, rel=5e-3)  # shared by the rows
+        if F < over.capacity:
+            # The penalty is set by the highest force, so the states differ by at most the
+            # penetration allowance (1% of t); the flank and the quality agree far closer.
+            assert r.status == "ok" and r.contact_force == pytest.approx(F, rel=1e-6)
+            assert np.max(np.abs(r.flank - alone.flank)) < 1e-2
+            assert r.quality == pytest.approx(alone.quality, abs=1e-3)
+        else:
+            assert r.status == "overshot" and "limit point" in r.reason
+    assert len({r.iterations for r in many}) == 1 and many[0].iterations < sum(
+        simulate_grasp(soft, can, F).iterations for F in forces
+    )
+
+
+def test_many_forces_bad_input_names_the_value(can):
+    for bad, word in [
+        ([], "non-empty"),
+        (3.0, "non-empty"),
+        ([1.0, float("nan")], "forces = nan"),
+        ([0.0], "forces = 0"),
+    ]:
+        with pytest.raises(ValueError, match=word):
+            simulate_forces(FinRayDesign(1.0, 10.0), can, bad)
 
 
 def test_stress_over_the_allowed_limit_is_overshot(can):

@@ -16,7 +16,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "surrogate"
 LAYERS: list[list[str]] = [
     ["_version", "_superellipse", "materials", "geometry", "quality", "fe.strip", "fe._hermite", "fe.assembly"],
     ["objects", "fe.beam"],
-    ["fe.contact", "fe.solver", "fe"],
+    ["fe.contact", "fe.solver"],
+    ["fe.closing", "fe"],
     ["simulate"],  # the physics ends here: numpy, scipy and numba only
     [
         "fitting",

@@ -152,6 +152,11 @@ def test_split_keeps_test_objects_and_held_out_designs_out_of_training(small_dat
     test_only = set(parts["test"]) - set(parts["test_designs"])
     assert all(cell(i) not in train_cells for i in test_only)
     assert list(unseen_object_rows(parts)) == sorted(test_only)
+    # the rows of one case (one trace, several forces) never straddle splits
+    where = {i: k for k in ("train", "val", "test") for i in parts[k]}
+    held = set(parts["test_designs"])
+    for _, rows in df.groupby("case_id").groups.items():
+        assert len({where.get(i, "held") for i in rows}) == 1 and len({i in held for i in rows}) == 1
 
 
 @pytest.mark.parametrize("kind", ["mlp", "neural_field"])

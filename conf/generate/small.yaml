@@ -1,7 +1,8 @@
-# A small dataset for tests and quick looks (at most 200 cases)
+# A small dataset for tests and quick looks (40 cases, 160 rows)
 defaults:
   - default
   - _self_
-n_samples: 160
+n_cases: 40
+forces_per_case: 4
 out: data/fe/small
-chunk_size: 32
+chunk_size: 8

@@ -9,7 +9,7 @@ from .geometry import FingerGeometry, FinRayDesign, Frame, build_frame
 from .materials import TPU95A, Material
 from .objects import Superquadric
 from .quality import grasp_quality, winding_number
-from .simulate import GraspResult, simulate_grasp
+from .simulate import GraspResult, simulate_forces, simulate_grasp
 
 
 def predict_design(*args, **kwargs):  # see surrogate.select.predict_design
@@ -34,6 +34,7 @@ __all__ = [
     "build_frame",
     "grasp_quality",
     "predict_design",
+    "simulate_forces",
     "simulate_grasp",
     "solve_frame",
     "winding_number",

@@ -47,7 +47,8 @@ _F64, _I64, _STR = pa.float64(), pa.int64(), pa.string()
 _FLANK = pa.list_(pa.float64(), N_STATIONS)
 
 SCHEMA: tuple[Column, ...] = (
-    Column("sample_id", _I64, "", "stable id of the case in its sampling plan"),
+    Column("sample_id", _I64, "", "stable id of the row in its sampling plan"),
+    Column("case_id", _I64, "", "the (design, object) case: its rows are the forces of one FE trace"),
     Column("a", _F64, "mm", "rib thickness"),
     Column("h", _F64, "mm", "rib spacing"),
     Column("F", _F64, "N", "target grasp (closing) force"),
@@ -66,9 +67,13 @@ SCHEMA: tuple[Column, ...] = (
     Column("quality", _F64, "", "w_G = 2|w|, 0 when over-shot or failed"),
     Column("raw_winding", _F64, "", "winding number w of one finger"),
     Column("max_penetration", _F64, "mm", "deepest penetration of the object into the flank"),
-    Column("iterations", _I64, "", "Newton evaluations"),
-    Column("wall_time", _F64, "s", "FE wall time of the case (a measurement: not reproducible)"),
-    Column("capacity", _F64, "N", "largest closing force on the object if capacity_exact, else a lower bound"),
+    Column("iterations", _I64, "", "Newton evaluations of the case's trace (shared by its rows)"),
+    Column(
+        "wall_time", _F64, "s", "FE wall time of the case's trace, shared by its rows (a measurement: not reproducible)"
+    ),
+    Column(
+        "capacity", _F64, "N", "largest closing force on the object if capacity_exact, else a lower bound (per case)"
+    ),
     Column("capacity_exact", pa.bool_(), "", "capacity measured (a limit point or the stroke limit was met)"),
     Column("flank_x", _FLANK, "mm", "deformed front flank x at 64 equal arc-length stations, base to tip"),
     Column("flank_y", _FLANK, "mm", "deformed front flank y at the same stations"),

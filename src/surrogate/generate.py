@@ -2,8 +2,11 @@
 
     python -m surrogate.generate +experiment=tpu95a [generate.n_jobs=2 generate.scheduler=dask ...]
 
-Cases are numbered in plan order (stable sample ids) and grouped in fixed chunks; each chunk is
-computed by a worker and written atomically as chunk_NNNNN.parquet. The FE is deterministic, so
+A case is a (design, object): one FE trace closes the finger on the object once and yields a row
+at each of the case's `forces_per_case` forces (drawn per case) and the capacity. Cases are
+numbered in plan order (stable case ids; rows have stable sample ids) and grouped in fixed chunks
+of `chunk_size` cases; each chunk is computed by a worker and written atomically as
+chunk_NNNNN.parquet. The FE is deterministic, so
 rows do not depend on the scheduler, the number of workers or interruptions; a rerun skips the
 chunks on disk, so a killed job resumes where it stopped and a finished one does nothing.
 """
@@ -36,11 +39,11 @@ from .data import N_STATIONS, write_table
 from .geometry import FingerGeometry, FinRayDesign
 from .materials import Material
 from .objects import Superquadric
-from .simulate import GraspOptions, simulate_grasp
+from .simulate import GraspOptions, simulate_forces
 
 log = logging.getLogger(__name__)
 
-__all__ = ["Settings", "plan_samples", "physics_from_config", "run_chunk", "generate", "Summary"]
+__all__ = ["Settings", "plan_samples", "probe_ceiling", "physics_from_config", "run_chunk", "generate", "Summary"]
 
 PLANS = ("sobol", "lhs", "grid")
 SCHEDULERS = ("local", "dask")
@@ -83,7 +86,8 @@ class Settings:
     """The validated `generate` config group (see conf/generate/default.yaml)."""
 
     plan: str
-    n_samples: int
+    n_cases: int
+    forces_per_case: int
     seed: int
     out: Path
     n_jobs: int
@@ -110,7 +114,12 @@ class Settings:
         scheduler = str(gen.get("scheduler"))
         if scheduler not in SCHEDULERS:
             raise ValueError(f"generate.scheduler = {scheduler!r}: must be one of {', '.join(SCHEDULERS)}")
-        for key in ("n_samples", "n_jobs", "chunk_size"):
+        if "n_samples" in gen:
+            raise ValueError(
+                "generate.n_samples: renamed; a case is now one (design, object) at generate.forces_per_case "
+                "forces: set generate.n_cases instead"
+            )
+        for key in ("n_cases", "forces_per_case", "n_jobs", "chunk_size"):
             value = gen.get(key)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"generate.{key} = {value!r}: must be an integer >= 1")
@@ -146,7 +155,8 @@ class Settings:
                     raise ValueError(f"generate.grid.{k} = {list(values)}: need a list of positive values")
         return cls(
             plan=plan,
-            n_samples=int(gen["n_samples"]),
+            n_cases=int(gen["n_cases"]),
+            forces_per_case=int(gen["forces_per_case"]),
             seed=int(gen["seed"]),
             out=Path(str(gen["out"])),
             n_jobs=int(gen["n_jobs"]),
@@ -189,82 +199,126 @@ def _hash(obj: Any) -> str:
 
 # ---- sampling plans -----------------------------------------------------------------------------
 def plan_samples(s: Settings) -> pd.DataFrame:
-    """The cases of a plan, one row per sample_id (0..n-1): a, h, F, a1, a2, e2, object."""
+    """The rows of a plan: sample_id (0..n-1), case_id, a, h, F, a1, a2, e2, object.
+
+    A case is a (design, object); its rows are its forces. For sobol and lhs the cases fill the
+    box (a, h and, unless objects are named, a1, a2, e2) and one more coordinate u of the same
+    plan scrambles each case's forces: F_j = low + (high - low) frac(u + j / K), j = 0..K-1, an
+    evenly spread set shifted per case, so that no two cases share a force grid. For grid, the
+    cases are every (object, a, h) of the axes and their forces the grid's F axis.
+    """
     if s.plan == "grid":
-        rows = [
-            (a, h, F, o["a1"], o["a2"], o["e2"], o["name"])
+        forces = np.array(s.grid["F"])
+        cases = [
+            (a, h, o["a1"], o["a2"], o["e2"], o["name"])
             for o in s.objects
             for a in s.grid["a"]
             for h in s.grid["h"]
-            for F in s.grid["F"]
             if a < h
         ]
-        df = pd.DataFrame(rows, columns=["a", "h", "F", "a1", "a2", "e2", "object"])
+        table = pd.DataFrame(cases, columns=["a", "h", "a1", "a2", "e2", "object"])
+        F = np.tile(forces, len(table))
     else:
-        ranges = [s.a, s.h, s.force] + ([] if s.objects else [s.a1, s.a2, s.e2])
+        ranges = [s.a, s.h] + ([] if s.objects else [s.a1, s.a2, s.e2]) + [(0.0, 1.0)]
         lo, hi = np.array([r[0] for r in ranges]), np.array([r[1] for r in ranges])
         if s.plan == "sobol":
             with warnings.catch_warnings():  # balance is best at powers of 2, but any n is valid
                 warnings.simplefilter("ignore", UserWarning)
-                unit = qmc.Sobol(d=len(ranges), scramble=True, seed=s.seed).random(s.n_samples)
+                unit = qmc.Sobol(d=len(ranges), scramble=True, seed=s.seed).random(s.n_cases)
         else:
-            unit = qmc.LatinHypercube(d=len(ranges), seed=s.seed).random(s.n_samples)
+            unit = qmc.LatinHypercube(d=len(ranges), seed=s.seed).random(s.n_cases)
         x = lo + unit * (hi - lo)
-        df = pd.DataFrame(x[:, :3], columns=["a", "h", "F"])
+        table = pd.DataFrame(x[:, :2], columns=["a", "h"])
         if s.objects:
-            pick = [s.objects[i % len(s.objects)] for i in range(s.n_samples)]
+            pick = [s.objects[i % len(s.objects)] for i in range(s.n_cases)]
             for k in ("a1", "a2", "e2"):
-                df[k] = [float(o[k]) for o in pick]
-            df["object"] = [str(o["name"]) for o in pick]
+                table[k] = [float(o[k]) for o in pick]
+            table["object"] = [str(o["name"]) for o in pick]
         else:
-            df["a1"], df["a2"], df["e2"] = x[:, 3], x[:, 4], x[:, 5]
-            df["object"] = ""
+            table["a1"], table["a2"], table["e2"] = x[:, 2], x[:, 3], x[:, 4]
+            table["object"] = ""
+        K = s.forces_per_case
+        fraction = np.mod(x[:, -1:] + np.arange(K) / K, 1.0)  # (cases, K)
+        F = (s.force[0] + fraction * (s.force[1] - s.force[0])).reshape(-1)
+    per_case = len(F) // max(len(table), 1)
+    df = table.loc[table.index.repeat(per_case)].reset_index(drop=True)
+    df.insert(2, "F", F)
+    df.insert(0, "case_id", np.repeat(np.arange(len(table), dtype=np.int64), per_case))
     df.insert(0, "sample_id", np.arange(len(df), dtype=np.int64))
     return df
 
 
+def probe_ceiling(s: Settings) -> float | None:
+    """The force every trace closes up to for the capacity, N: the top of the force range times
+    the probe factor; None when the probe is off (probe = 1)."""
+    if s.probe <= 1:
+        return None
+    top = max(s.grid["F"]) if s.plan == "grid" else s.force[1]
+    return s.probe * top
+
+
 # ---- one chunk of work (runs in a worker) -----------------------------------------------------
 def run_chunk(
-    cases: list[dict], material: Material, geometry: FingerGeometry, grasp: dict, physics_hash: str, probe: float = 1.0
+    rows: list[dict],
+    material: Material,
+    geometry: FingerGeometry,
+    grasp: dict,
+    physics_hash: str,
+    probe_force: float | None = None,
 ) -> list[dict]:
-    """Simulate the cases of one chunk; a case that raises is recorded as failed, not fatal.
+    """Simulate the cases of one chunk, one FE trace per case_id through all its rows' forces.
 
-    probe > 1: each case keeps closing past its force F up to probe * F to measure the finger's
-    capacity on the object (what the feasibility model learns from)."""
-    rows = []
-    for case in cases:
-        row = dict(case, physics_hash=physics_hash)
+    A case that raises is recorded as failed (all its rows), not fatal. probe_force: N; each
+    trace keeps closing past its highest force up to it to measure the finger's capacity on the
+    object (what the feasibility model learns from); None = do not probe."""
+    cases: dict[int, list[dict]] = {}
+    for row in rows:
+        cases.setdefault(int(row["case_id"]), []).append(row)
+    out = []
+    for members in cases.values():
+        first = members[0]
+        done = [dict(r, physics_hash=physics_hash) for r in members]
         try:
-            r = simulate_grasp(
-                FinRayDesign(case["a"], case["h"]),
-                Superquadric(case["a1"], case["a2"], case["e2"]),
-                case["F"],
+            results = simulate_forces(
+                FinRayDesign(first["a"], first["h"]),
+                Superquadric(first["a1"], first["a2"], first["e2"]),
+                [r["F"] for r in members],
                 material=material,
                 geometry=geometry,
-                probe_force=probe * case["F"] if probe > 1 else None,
+                probe_force=probe_force,
                 **grasp,
             )
-            row.update({k: getattr(r, k) for k in _RESULT_FIELDS})
-            row["flank_x"], row["flank_y"] = r.flank[:, 0], r.flank[:, 1]
+            for row, r in zip(done, results):
+                row.update({k: getattr(r, k) for k in _RESULT_FIELDS})
+                row["flank_x"], row["flank_y"] = r.flank[:, 0], r.flank[:, 1]
         except Exception as err:  # noqa: BLE001 - one bad case must never stop a batch
             nan = float("nan")
-            row.update({k: nan for k in _RESULT_FIELDS})
-            row.update(
-                status="failed", reason=f"{type(err).__name__}: {err}", quality=0.0, iterations=0, capacity_exact=False
-            )
-            row["flank_x"] = row["flank_y"] = np.full(N_STATIONS, nan)
-        rows.append(row)
-    return rows
+            for row in done:
+                row.update({k: nan for k in _RESULT_FIELDS})
+                row.update(
+                    status="failed",
+                    reason=f"{type(err).__name__}: {err}",
+                    quality=0.0,
+                    iterations=0,
+                    capacity_exact=False,
+                )
+                row["flank_x"] = row["flank_y"] = np.full(N_STATIONS, nan)
+        out.extend(done)
+    return out
 
 
 # ---- the job ------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Summary:
+    """What `generate` left on disk: its rows and cases, and what this run computed."""
+
     out: Path
-    n_samples: int
-    computed: int  # cases computed in this run (0 for a finished dataset)
-    counts: dict[str, int]
+    n_rows: int
+    n_cases: int
+    computed: int  # rows computed in this run (0 for a finished dataset)
+    counts: dict[str, int]  # rows by status
     wall_time: float
+    cases_computed: int = 0  # FE traces run in this run
 
 
 def _chunk_path(out: Path, k: int) -> Path:
@@ -335,7 +389,9 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
     GraspOptions(**grasp)  # bad grasp options fail here, not in every case
     samples = plan_samples(s)
     n = len(samples)
-    chunks = [samples.iloc[i : i + s.chunk_size] for i in range(0, n, s.chunk_size)]
+    n_cases = int(samples["case_id"].max()) + 1 if n else 0
+    chunk_of = samples["case_id"].to_numpy() // s.chunk_size  # whole cases per chunk
+    chunks = [samples[chunk_of == k] for k in range(-(-n_cases // s.chunk_size))]
 
     out = s.out
     out.mkdir(parents=True, exist_ok=True)
@@ -361,7 +417,8 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
         "geometry": asdict(geometry),
         "grasp": grasp,
         "config": cfg,
-        "n_samples": n,
+        "n_rows": n,
+        "n_cases": n_cases,
         "n_chunks": len(chunks),
         "created": datetime.now(UTC).isoformat(timespec="seconds"),
     }
@@ -371,16 +428,16 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
         counts = _counts(out)
         if not old.get("complete", False):  # killed after its last chunk, before the manifest
             _write_manifest(out, manifest | {"counts": counts, "complete": True, "updated": _now()})
-        log.info("%s: all %d cases already done (%s); nothing to do", out, n, _fmt(counts))
-        return Summary(out, n, 0, counts, time.perf_counter() - start)
+        log.info("%s: all %d rows of %d cases already done (%s); nothing to do", out, n, n_cases, _fmt(counts))
+        return Summary(out, n, n_cases, 0, counts, time.perf_counter() - start)
 
     client = _dask_client(s) if s.scheduler == "dask" else None  # fails fast on a bad address
     _write_manifest(out, manifest | {"counts": _counts(out), "complete": False, "updated": _now()})
-    args = (material, geometry, grasp, physics_hash, s.probe)
+    args = (material, geometry, grasp, physics_hash, probe_ceiling(s))
     tasks = [(k, c.to_dict("records")) for k, c in todo]
     counts: Counter[str] = Counter()
     bar = tqdm(
-        total=sum(len(c) for _, c in tasks), unit="case", desc=f"FE cases -> {out}", disable=not progress, smoothing=0.1
+        total=sum(len(c) for _, c in tasks), unit="row", desc=f"FE rows -> {out}", disable=not progress, smoothing=0.1
     )
     try:
         results = _run_dask(client, tasks, args) if client is not None else _run_local(s, tasks, args)
@@ -402,10 +459,18 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
         out, manifest | {"counts": total, "complete": True, "updated": _now(), "last_run_s": round(elapsed, 2)}
     )
     computed = sum(counts.values())
+    traces = len({r["case_id"] for _, c in tasks for r in c})
     log.info(
-        "%s: %d cases in %.1f s (%.1f cases/s); dataset: %s", out, computed, elapsed, computed / elapsed, _fmt(total)
+        "%s: %d rows of %d cases in %.1f s (%.1f rows/s, %.1f traces/s); dataset: %s",
+        out,
+        computed,
+        traces,
+        elapsed,
+        computed / elapsed,
+        traces / elapsed,
+        _fmt(total),
     )
-    return Summary(out, n, computed, total, elapsed)
+    return Summary(out, n, n_cases, computed, total, elapsed, traces)
 
 
 def _now() -> str:

@@ -1,21 +1,23 @@
-"""One grasp: build the finger, press it against the object to the target force, score it."""
+"""One grasp: build the finger, press it against the object to the target force (or forces), score it."""
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .fe.contact import RigidContact
-from .fe.solver import NewtonOptions, PressResult, Structure, press
+from .fe.closing import PressResult, press_forces
+from .fe.solver import NewtonOptions, Structure
 from .geometry import FingerGeometry, FinRayDesign, Frame, build_frame
 from .materials import TPU95A, Material
 from .objects import Superquadric
 from .quality import OvershotRules, grasp_quality, overshot_reason, self_intersects, winding_number
 
-__all__ = ["GraspResult", "GraspOptions", "GraspState", "simulate_grasp", "resample_polyline"]
+__all__ = ["GraspResult", "GraspOptions", "GraspState", "simulate_grasp", "simulate_forces", "resample_polyline"]
 
 STATUSES = ("ok", "overshot", "failed")
 
@@ -148,9 +150,14 @@ def resample_polyline(points: np.ndarray, n: int) -> np.ndarray:
     return np.column_stack([np.interp(target, s, points[:, 0]), np.interp(target, s, points[:, 1])])
 
 
-def _check_force(force: float) -> float:
-    if not isinstance(force, (int, float, np.floating, np.integer)) or not math.isfinite(force) or force <= 0:
-        raise ValueError(f"force = {force!r} N: grasp force must be a finite number > 0")
+def _check_force(force: float, name: str) -> float:
+    if (
+        isinstance(force, bool)
+        or not isinstance(force, (int, float, np.floating, np.integer))
+        or not math.isfinite(force)
+        or force <= 0
+    ):
+        raise ValueError(f"{name} = {force!r} N: grasp force must be a finite number > 0")
     return float(force)
 
 
@@ -181,14 +188,59 @@ def simulate_grasp(
         GraspResult. A case that does not converge returns status "failed" with its reason;
         invalid inputs raise ValueError.
     """
+    force = _check_force(force, "force")
+    return simulate_forces(
+        design,
+        obj,
+        [force],
+        material=material,
+        geometry=geometry,
+        keep_state=keep_state,
+        probe_force=probe_force,
+        **options,
+    )[0]
+
+
+def simulate_forces(
+    design: FinRayDesign,
+    obj: Superquadric,
+    forces: Sequence[float] | np.ndarray,
+    *,
+    material: Material = TPU95A,
+    geometry: FingerGeometry | None = None,
+    keep_state: bool = False,
+    probe_force: float | None = None,
+    **options: object,
+) -> list[GraspResult]:
+    """One press of the finger against the object, scored at each of several closing forces.
+
+    The closing is traced once, through every force in turn (and on to `probe_force` for the
+    capacity); each force's state is re-converged with the real contact law and scored as
+    `simulate_grasp` scores it. The contact penalty is set by the highest force, so that every
+    state keeps its penetration within `max_penetration`; a force's result therefore matches
+    `simulate_grasp` at that force alone to within that penetration.
+
+    Args:
+        design, obj, material, geometry, keep_state, options: as `simulate_grasp`.
+        forces: (K,) closing forces, N, each finite and > 0, in any order.
+        probe_force: N; when above the highest force, keep closing past it up to this force to
+            measure the finger's capacity on this object.
+    Returns:
+        K GraspResults in the order of `forces`, sharing the trace's capacity, its Newton
+        evaluations (`iterations`) and its wall time. A force the finger cannot reach (past a
+        limit point or the stroke limit) is "overshot" with the last converged state, and a
+        trace that stops converging makes its remaining forces "failed"; the others stand.
+    """
     start = time.perf_counter()
     if not isinstance(design, FinRayDesign):
         raise ValueError(f"design = {design!r}: expected a FinRayDesign(a, h)")
     if not isinstance(obj, Superquadric):
         raise ValueError(f"obj = {obj!r}: expected a Superquadric(a1, a2, e2)")
-    force = _check_force(force)
+    if isinstance(forces, (str, bytes)) or not hasattr(forces, "__len__") or len(forces) == 0:
+        raise ValueError(f"forces = {forces!r}: expected a non-empty list of forces in N")
+    targets = [_check_force(f, "forces") for f in forces]
     if probe_force is not None:
-        _check_force(probe_force)
+        _check_force(probe_force, "probe_force")
     unknown = set(options) - set(GraspOptions.__dataclass_fields__)
     if unknown:
         raise ValueError(f"unknown options {sorted(unknown)}: allowed are {sorted(GraspOptions.__dataclass_fields__)}")
@@ -205,27 +257,32 @@ def simulate_grasp(
     try:
         st = Structure(frame, material)
         newton = NewtonOptions(tol=opts.tol, max_iter=opts.max_iter)
-        penalty = opts.penalty * force / g.t
+        penalty = opts.penalty * max(targets) / g.t
         for _ in range(4):
             contact = RigidContact.on_flank(frame, obj, centre, penalty, opts.smoothing * g.t, spacing)
-            result = press(
+            trace = press_forces(
                 st,
                 contact,
-                force,
+                targets,
                 steps=opts.steps,
                 max_delta=max_delta,
                 options=newton,
                 path_smoothing=opts.path_smoothing,
                 probe=probe_force,
             )
-            penetration = max(0.0, -float(np.min(result.contact.gap)))
-            if result.status != "ok" or penetration <= opts.max_penetration * g.t:
+            penetrations = [max(0.0, -float(np.min(r.contact.gap))) for r in trace.results]
+            reached = [p for p, r in zip(penetrations, trace.results) if r.status == "ok"]
+            if not reached or max(reached) <= opts.max_penetration * g.t:
                 break
             penalty *= 10.0
     except (ArithmeticError, np.linalg.LinAlgError, ValueError) as err:
-        return _failed(force, f"{type(err).__name__}: {err}", opts.n_stations, start)
+        return [_failed(f, f"{type(err).__name__}: {err}", opts.n_stations, start) for f in targets]
 
-    return _score(frame, material, result, force, centre, opts, penetration, start, keep_state)
+    elapsed = time.perf_counter() - start
+    return [
+        _score(frame, material, r, f, centre, opts, p, elapsed, keep_state)
+        for r, f, p in zip(trace.results, targets, penetrations)
+    ]
 
 
 def _score(
@@ -236,7 +293,7 @@ def _score(
     centre: np.ndarray,
     opts: GraspOptions,
     penetration: float,
-    start: float,
+    wall_time: float,
     keep_state: bool,
 ) -> GraspResult:
     u = result.displacements
@@ -286,7 +343,7 @@ def _score(
         raw_winding=raw,
         max_penetration=penetration,
         iterations=result.iterations,
-        wall_time=time.perf_counter() - start,
+        wall_time=wall_time,
         state=state,
         capacity=result.capacity,
         capacity_exact=result.capacity_exact,
