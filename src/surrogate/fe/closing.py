@@ -126,6 +126,7 @@ class _Point:
     c_res: float  # closing force minus its target, N
     band: np.ndarray
     coupling: np.ndarray  # (n_eq,) d(residual)/d(delta)
+    stiffness: float = math.nan  # dF/d(delta) once asked for (at equilibria), N/mm
 
     def converged(self, tol: float) -> bool:
         return float(np.linalg.norm(self.residual)) <= tol and abs(self.c_res) <= tol
@@ -189,9 +190,11 @@ class _Press:
         return q
 
     def closing_stiffness(self, p: _Point) -> float:
-        """dF/d(delta) at an equilibrium p, N/mm."""
-        found = self.direction(p)
-        return found[2] if found is not None else 0.0
+        """dF/d(delta) at an equilibrium p, N/mm (computed once per point)."""
+        if math.isnan(p.stiffness):
+            found = self.direction(p)
+            p.stiffness = found[2] if found is not None else 0.0
+        return p.stiffness
 
 
 def _newton(solver: _Press, p: _Point, target: float, tol: float, cap: float) -> tuple[_Point, bool, int]:
@@ -446,6 +449,7 @@ class _Trace:
     touch: float  # delta at first touch, mm
     max_delta: float  # stroke limit after first touch, mm
     tol: float  # residual tolerance along the path, N
+    resolution: float = 2e-3  # a limit point closer than this fraction of the goal ends the trace
 
     def run(self, goal: float, cap: float) -> tuple[str, str, float]:
         """Raise the force from the last level to `goal`: (status, reason, limit force N).
@@ -468,10 +472,12 @@ class _Trace:
                 s = _penetration_step(last.cs, solver.contact, du, dd, cap)
                 u, d = u + s * du, d + s * dd
             p, ok, it = _newton(solver, solver.at(u, d, target, near=last), target, self.tol, cap)
-            if not ok and len(path) > 1:
+            peak = _limit_estimate(solver, path, levels) if not ok else None
+            if not ok and len(path) > 1 and not (peak is not None and level <= peak < target):
                 # Where the flank turns against a pointed object the predictor can land deep in it,
                 # and a smaller increment, clipped by the same penetration cap, lands there again:
-                # start from the last equilibrium instead before cutting the increment.
+                # start from the last equilibrium instead before cutting the increment (unless a
+                # fold inside the increment explains the failure).
                 p, ok, it = _newton(
                     solver, solver.at(last.u.copy(), last.delta, target, near=last), target, self.tol, cap
                 )
@@ -493,9 +499,14 @@ class _Trace:
                     self.dlevel *= 1.5
                 continue
             self.dlevel /= 2.0
+            if peak is not None and level <= peak < target:
+                # A fold lies inside the failed increment: close in on it by halves of what is left
+                # rather than by blind halvings, and stop once that is within the resolution.
+                if peak - level <= self.resolution * goal:
+                    return "unreachable", f"limit point: the closing force peaks near {peak:.3g} N", peak
+                self.dlevel = min(self.dlevel, 0.5 * (peak - level))
             if self.dlevel >= solver.opts.min_fraction * goal:
                 continue
-            peak = _limit_estimate(solver, path, levels)
             if peak is not None and peak < goal:
                 return "unreachable", f"limit point: the closing force peaks near {peak:.3g} N", max(peak, level)
             return "failed", f"Newton did not converge beyond F = {level:.3g} N", level
