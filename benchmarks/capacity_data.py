@@ -27,7 +27,7 @@ import yaml
 
 from surrogate.calibration import fit_and_predict
 from surrogate.data import load_dataset
-from surrogate.training import object_cells, split, to_tensors, unseen_object_rows
+from surrogate.training import object_cells, split, to_tensors, training_epochs, unseen_object_rows
 
 
 def main() -> None:
@@ -59,7 +59,7 @@ def main() -> None:
 
     model_cfg = dict(cfg["model"]) | {"n_stations": int(tensors[1].shape[1]), "finger_length": finger_length}
     kw = dict(
-        epochs=int(cfg["trainer"]["max_epochs"]),
+        epochs=training_epochs(cfg, len(train)),
         batch_size=cfg["data"]["batch_size"],
         optim=dict(cfg["train"]["optim"]),
         clip=cfg["trainer"].get("gradient_clip_val"),

@@ -23,7 +23,8 @@ train:
   model_dir: models/${name}
   report_dir: reports/${name}
   checkpoint_dir: checkpoints/${name}
-  progress: true
+  progress: true       # a bar over the whole fit on a terminal, log lines with the losses elsewhere
+  steps: 2000          # optimiser steps of the fit, when trainer.max_epochs is null (epochs follow the data)
   optim:
     lr: 3.0e-3
     weight_decay: 1.0e-5

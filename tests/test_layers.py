@@ -34,6 +34,7 @@ LAYERS: list[list[str]] = [
     ["generate"],
     ["model"],
     ["calibration"],
+    ["progress"],
     ["training"],
     ["mlflow_model", "select"],
     ["evaluate", "report"],

@@ -1,6 +1,7 @@
 """Training for real on small data: the run's outputs, MLflow, safe reloading, splits, models."""
 
 import json
+import logging
 import pickle
 
 import lightning as L
@@ -14,6 +15,7 @@ from torch.utils.data import DataLoader, TensorDataset
 
 from surrogate.data import load_dataset
 from surrogate.model import INPUTS, Surrogate, SurrogateModule
+from surrogate.progress import FitProgress
 from surrogate.training import (
     ModelFileError,
     load_model,
@@ -22,6 +24,7 @@ from surrogate.training import (
     save_model,
     split,
     to_tensors,
+    training_epochs,
     unseen_object_rows,
 )
 
@@ -215,3 +218,37 @@ def test_both_heads_learn_on_small_data(small_dataset, kind):
         fast, (fast_mean, _) = module.net.search_heads(tensors[0][:16], torch.bfloat16)
         assert fast.dtype == torch.float32 and fast_mean.dtype == torch.float32
         assert torch.allclose(fast[..., 0], scalars[..., 0], atol=0.03) and torch.allclose(fast_mean, mean, atol=0.03)
+
+
+def test_the_epochs_follow_the_data_unless_fixed():
+    cfg = {"trainer": {"max_epochs": None}, "train": {"steps": 2000}, "data": {"batch_size": 256}}
+    assert training_epochs(cfg, 11000) == 47  # 43 batches an epoch
+    assert training_epochs(cfg, 5500) == 91  # half the rows, twice the epochs: the same steps
+    assert training_epochs(cfg | {"trainer": {"max_epochs": 3}}, 11000) == 3
+    with pytest.raises(ValueError, match="train.steps = 0"):
+        training_epochs(cfg | {"train": {"steps": 0}}, 100)
+    with pytest.raises(ValueError, match="trainer.max_epochs = -1"):
+        training_epochs(cfg | {"trainer": {"max_epochs": -1}}, 100)
+
+
+def test_progress_off_a_terminal_is_log_lines_with_the_epoch_and_losses(small_dataset, caplog):
+    cfg = compose_config("+experiment=small", "model.width=16", "model.ensemble=1")
+    df = load_dataset(small_dataset)
+    tensors = to_tensors(df, cfg["geometry"]["L"])
+    model_cfg = dict(cfg["model"]) | {"n_stations": 64, "finger_length": cfg["geometry"]["L"]}
+    module = SurrogateModule(model_cfg, cfg["train"]["optim"], cfg["train"]["loss_weights"])
+    module.net.fit_scalers(*tensors)
+    loader = DataLoader(TensorDataset(*tensors), batch_size=32)
+    trainer = L.Trainer(
+        max_epochs=4,
+        logger=False,
+        enable_checkpointing=False,
+        enable_progress_bar=False,
+        enable_model_summary=False,
+        callbacks=[FitProgress(lines=True, every=2)],
+    )
+    with caplog.at_level(logging.INFO, logger="surrogate.progress"):
+        trainer.fit(module, loader, loader)
+    lines = [r.getMessage() for r in caplog.records if r.name == "surrogate.progress"]
+    assert [line.split()[1] for line in lines] == ["2/4", "4/4"]
+    assert all("train/loss" in line and "val/loss" in line and "left)" in line for line in lines)

@@ -9,8 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .fe.contact import RigidContact
 from .fe.closing import PressResult, press_forces
+from .fe.contact import RigidContact
 from .fe.solver import NewtonOptions, Structure
 from .geometry import FingerGeometry, FinRayDesign, Frame, build_frame
 from .materials import TPU95A, Material

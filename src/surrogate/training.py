@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import time
 import warnings
 from pathlib import Path
@@ -22,10 +23,20 @@ from torch.utils.data import DataLoader, TensorDataset
 from .calibration import cross_validated_scale
 from .data import load_dataset, read_manifest
 from .model import INPUTS, SCALARS, Surrogate, SurrogateModule
+from .progress import FitProgress
 
 log = logging.getLogger(__name__)
 
-__all__ = ["run", "to_tensors", "split", "save_model", "load_model", "ModelFileError", "CHECKPOINT_FORMAT"]
+__all__ = [
+    "run",
+    "training_epochs",
+    "to_tensors",
+    "split",
+    "save_model",
+    "load_model",
+    "ModelFileError",
+    "CHECKPOINT_FORMAT",
+]
 
 CHECKPOINT_FORMAT = "finray-surrogate/2"  # bump when the tensors or inputs change meaning
 
@@ -318,6 +329,21 @@ def predict_baseline(models: dict, scaler: Any, x: torch.Tensor, n_stations: int
 
 
 # ---- the job ------------------------------------------------------------------------------------
+def training_epochs(cfg: dict, n_train: int) -> int:
+    """Epochs of the fit: trainer.max_epochs when set, else enough for train.steps optimiser steps
+    over n_train rows in batches of data.batch_size (so that the budget follows the data)."""
+    fixed = cfg["trainer"].get("max_epochs")
+    if fixed is not None:
+        if not isinstance(fixed, int) or isinstance(fixed, bool) or fixed < 1:
+            raise ValueError(f"trainer.max_epochs = {fixed!r}: must be an integer >= 1, or null to follow train.steps")
+        return fixed
+    steps = cfg["train"].get("steps")
+    if not isinstance(steps, int) or isinstance(steps, bool) or steps < 1:
+        raise ValueError(f"train.steps = {steps!r}: must be an integer >= 1 (optimiser steps of the fit)")
+    batches = max(1, math.ceil(n_train / int(cfg["data"]["batch_size"])))
+    return max(1, math.ceil(steps / batches))
+
+
 def ensure_dataset(cfg: dict) -> Path:
     """The dataset folder of this experiment, generated (or resumed) first when not complete."""
     out = Path(cfg["generate"]["out"])
@@ -341,7 +367,9 @@ def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
     return flat
 
 
-def _calibrate(net: Surrogate, cfg: dict, subset: dict, train_cells: np.ndarray, model_cfg: dict) -> dict[str, float]:
+def _calibrate(
+    net: Surrogate, cfg: dict, subset: dict, train_cells: np.ndarray, model_cfg: dict, epochs: int
+) -> dict[str, float]:
     """Scale the capacity spreads: by cross-validation over the training object cells when
     train.capacity_cv.folds >= 2, else (or when too few capacities are exact) on the validation
     objects, whose scale is reported either way (capacity_scale_val)."""
@@ -354,7 +382,7 @@ def _calibrate(net: Surrogate, cfg: dict, subset: dict, train_cells: np.ndarray,
             subset["train"],
             train_cells,
             folds=cv["folds"],
-            epochs=int(cfg["trainer"]["max_epochs"]),
+            epochs=epochs,
             batch_size=cfg["data"]["batch_size"],
             optim=dict(cfg["train"]["optim"]),
             seed=cfg["train"]["seed"],
@@ -423,7 +451,15 @@ def run(cfg: dict) -> dict[str, float]:
     logger.log_hyperparams(_flatten(cfg))
     ckpt_dir = Path(t_cfg["checkpoint_dir"])
     checkpoint = ModelCheckpoint(dirpath=ckpt_dir, filename="best", monitor="val/loss", mode="min", save_top_k=1)
-    trainer = L.Trainer(logger=logger, callbacks=[checkpoint], enable_progress_bar=t_cfg["progress"], **cfg["trainer"])
+    epochs = training_epochs(cfg, len(parts["train"]))
+    log.info("fit: %d epochs of %d training rows (batch %d)", epochs, len(parts["train"]), d_cfg["batch_size"])
+    trainer = L.Trainer(
+        logger=logger,
+        callbacks=[checkpoint, FitProgress(t_cfg["progress"])],
+        enable_progress_bar=False,
+        enable_model_summary=False,
+        **(cfg["trainer"] | {"max_epochs": epochs}),
+    )
     fit_start = time.perf_counter()
     trainer.fit(module, loaders["train"], loaders["val"])
     fit_time = time.perf_counter() - fit_start
@@ -431,7 +467,8 @@ def run(cfg: dict) -> dict[str, float]:
         best = torch.load(checkpoint.best_model_path, map_location="cpu", weights_only=True)["state_dict"]
         module.load_state_dict(best)
     net = module.net.eval()
-    results = _calibrate(net, cfg, subset, object_cells(df, d_cfg, box)[parts["train"]], model_cfg)
+    results = _calibrate(net, cfg, subset, object_cells(df, d_cfg, box)[parts["train"]], model_cfg, epochs)
+    calibrate_time = time.perf_counter() - fit_start - fit_time
 
     pred = predict_surrogate(net, subset["test"][0])
     results.update({f"test/{k}": v for k, v in metrics(pred, subset["test"], finger_length).items()})
@@ -444,6 +481,9 @@ def run(cfg: dict) -> dict[str, float]:
         results.update({f"{kind}/{k}": v for k, v in metrics(bp, subset["test"], finger_length).items()})
     results["time/generate_s"] = round(gen_time, 1)
     results["time/fit_s"] = round(fit_time, 1)
+    results["time/calibrate_s"] = round(calibrate_time, 1)
+    results["time/test_and_baselines_s"] = round(time.perf_counter() - fit_start - fit_time - calibrate_time, 1)
+    results["fit/epochs"] = epochs
 
     report_dir = Path(t_cfg["report_dir"])
     report_dir.mkdir(parents=True, exist_ok=True)

@@ -1,7 +1,7 @@
 """The FE core: co-rotational beams, rigid-object contact and Newton solvers (numpy, scipy and numba only)."""
 
-from .contact import ContactState, RigidContact
 from .closing import PressResult, PressTrace, press, press_forces
+from .contact import ContactState, RigidContact
 from .solver import FrameResult, NewtonOptions, Structure, solve_frame
 
 __all__ = [

@@ -1,0 +1,70 @@
+"""Training progress a person can follow: one bar over the whole fit, or plain log lines.
+
+On a terminal, `FitProgress` draws a single bar over all epochs with the elapsed time, the time
+left and the latest losses. When the output is not a terminal (CI, a log file, `make train | tee`),
+it logs a line every few epochs instead: the epoch, the losses and the time left, which a bar's
+carriage returns would garble.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import sys
+import time
+from typing import Any
+
+import lightning as L
+from tqdm.auto import tqdm
+
+__all__ = ["FitProgress"]
+
+log = logging.getLogger(__name__)
+
+
+class FitProgress(L.Callback):
+    """A Lightning callback: progress over the whole fit.
+
+    Args:
+        enabled: False shows nothing.
+        lines: None decides by whether stderr is a terminal (a bar there, log lines elsewhere);
+            True forces log lines, False the bar.
+        every: log-line spacing, in epochs; None gives about 20 lines over the fit.
+    """
+
+    def __init__(self, enabled: bool = True, *, lines: bool | None = None, every: int | None = None) -> None:
+        self.enabled = enabled
+        self.lines = (not sys.stderr.isatty()) if lines is None else lines
+        self.every = every
+        self._bar: Any = None
+        self._start = 0.0
+
+    def on_fit_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        self._start = time.perf_counter()
+        if not self.enabled:
+            return
+        total = int(trainer.max_epochs or 1)
+        if self.every is None:
+            self.every = max(1, math.ceil(total / 20))
+        if not self.lines:
+            self._bar = tqdm(total=total, unit="epoch", desc="training", dynamic_ncols=True)
+
+    def on_train_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if not self.enabled or trainer.sanity_checking:
+            return
+        epoch, total = trainer.current_epoch + 1, int(trainer.max_epochs or 1)
+        metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if k in ("train/loss", "val/loss")}
+        if self._bar is not None:
+            self._bar.set_postfix({k.split("/")[0]: f"{v:.4g}" for k, v in metrics.items()}, refresh=False)
+            self._bar.update(1)
+            return
+        if epoch % (self.every or 1) == 0 or epoch == total:
+            elapsed = time.perf_counter() - self._start
+            left = elapsed / epoch * (total - epoch)
+            losses = "  ".join(f"{k} {v:.4g}" for k, v in metrics.items())
+            log.info("epoch %d/%d  %s  (%.0f s, about %.0f s left)", epoch, total, losses, elapsed, left)
+
+    def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
