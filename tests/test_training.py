@@ -15,7 +15,7 @@ from torch.utils.data import DataLoader, TensorDataset
 
 from surrogate.data import load_dataset
 from surrogate.model import INPUTS, Surrogate, SurrogateModule
-from surrogate.progress import FitProgress
+from surrogate.progress import BestCapacityEpoch, FitProgress
 from surrogate.training import (
     ModelFileError,
     load_model,
@@ -252,3 +252,39 @@ def test_progress_off_a_terminal_is_log_lines_with_the_epoch_and_losses(small_da
     lines = [r.getMessage() for r in caplog.records if r.name == "surrogate.progress"]
     assert [line.split()[1] for line in lines] == ["2/4", "4/4"]
     assert all("train/loss" in line and "val/loss" in line and "left)" in line for line in lines)
+
+
+def test_the_capacity_heads_keep_their_best_epoch_and_the_others_their_last(small_dataset):
+    cfg = compose_config("+experiment=small", "model.width=16", "model.ensemble=1")
+    df = load_dataset(small_dataset)
+    tensors = to_tensors(df, cfg["geometry"]["L"])
+    model_cfg = dict(cfg["model"]) | {"n_stations": 64, "finger_length": cfg["geometry"]["L"]}
+    module = SurrogateModule(model_cfg, cfg["train"]["optim"], cfg["train"]["loss_weights"])
+    module.net.fit_scalers(*tensors)
+    loader = DataLoader(TensorDataset(*tensors), batch_size=32)
+    best = BestCapacityEpoch()
+    seen: list[float] = []
+
+    class Record(L.Callback):
+        def on_validation_epoch_end(self, trainer, pl_module):
+            if not trainer.sanity_checking:
+                seen.append(float(trainer.callback_metrics["val/loss_capacity"]))
+
+    trainer = L.Trainer(
+        max_epochs=6,
+        logger=False,
+        enable_checkpointing=False,
+        enable_progress_bar=False,
+        enable_model_summary=False,
+        callbacks=[best, Record()],
+    )
+    trainer.fit(module, loader, loader)
+    assert best.best_epoch == int(np.argmin(seen)) + 1 and best.best_loss == pytest.approx(min(seen))
+    last = {k: v.clone() for k, v in module.state_dict().items()}
+    best.restore(module)
+    after = module.state_dict()
+    for k, v in after.items():
+        if ".capacity." in k:
+            assert torch.equal(v, best._state[k])
+        else:
+            assert torch.equal(v, last[k])  # the flank and quality heads stay as the fit left them

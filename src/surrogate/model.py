@@ -470,6 +470,8 @@ class SurrogateModule(L.LightningModule):
             prog_bar=stage == "val",
             batch_size=batch_size,
         )
+        heads = losses["total"] - self.hparams.loss_weights.get("capacity", 1.0) * losses["capacity"]
+        self.log(f"{stage}/loss_heads", heads, on_epoch=True, on_step=False, batch_size=batch_size)
         for k, v in losses.items():
             if k != "total":
                 self.log(f"{stage}/loss_{k}", v, on_epoch=True, on_step=False, batch_size=batch_size)

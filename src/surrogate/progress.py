@@ -1,4 +1,4 @@
-"""Training progress a person can follow: one bar over the whole fit, or plain log lines.
+"""Callbacks of the fit: progress a person can follow, and the capacity heads' best epoch.
 
 On a terminal, `FitProgress` draws a single bar over all epochs with the elapsed time, the time
 left and the latest losses. When the output is not a terminal (CI, a log file, `make train | tee`),
@@ -17,7 +17,7 @@ from typing import Any
 import lightning as L
 from tqdm.auto import tqdm
 
-__all__ = ["FitProgress"]
+__all__ = ["FitProgress", "BestCapacityEpoch"]
 
 log = logging.getLogger(__name__)
 
@@ -68,3 +68,37 @@ class FitProgress(L.Callback):
         if self._bar is not None:
             self._bar.close()
             self._bar = None
+
+
+class BestCapacityEpoch(L.Callback):
+    """Keep the capacity heads of the epoch where their validation loss was lowest.
+
+    A case gives K rows (one per force) with one capacity, so the capacity heads see each
+    (design, object) K times an epoch, and they over-fit long before the flank and quality heads
+    stop improving: their validation likelihood turns and climbs while the others still fall.
+    The checkpoint follows the other heads (`val/loss_heads`); this callback copies the capacity
+    heads' weights at their own best epoch and puts them back when the fit ends.
+
+    Attributes:
+        best_epoch: 1-based epoch whose capacity heads were kept (0 before any validation).
+        best_loss: their validation loss.
+    """
+
+    def __init__(self, monitor: str = "val/loss_capacity") -> None:
+        self.monitor = monitor
+        self.best_epoch = 0
+        self.best_loss = math.inf
+        self._state: dict | None = None
+
+    def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if trainer.sanity_checking or self.monitor not in trainer.callback_metrics:
+            return
+        loss = float(trainer.callback_metrics[self.monitor])
+        if loss < self.best_loss:
+            self.best_loss, self.best_epoch = loss, trainer.current_epoch + 1
+            self._state = {k: v.detach().clone() for k, v in pl_module.state_dict().items() if ".capacity." in k}
+
+    def restore(self, pl_module: L.LightningModule) -> None:
+        """Put the best epoch's capacity heads into pl_module (after any checkpoint is loaded)."""
+        if self._state is not None:
+            pl_module.load_state_dict(self._state, strict=False)

@@ -23,7 +23,7 @@ from torch.utils.data import DataLoader, TensorDataset
 from .calibration import cross_validated_scale
 from .data import load_dataset, read_manifest
 from .model import INPUTS, SCALARS, Surrogate, SurrogateModule
-from .progress import FitProgress
+from .progress import BestCapacityEpoch, FitProgress
 
 log = logging.getLogger(__name__)
 
@@ -368,7 +368,7 @@ def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
 
 
 def _calibrate(
-    net: Surrogate, cfg: dict, subset: dict, train_cells: np.ndarray, model_cfg: dict, epochs: int
+    net: Surrogate, cfg: dict, subset: dict, train_cells: np.ndarray, model_cfg: dict, epochs: int, stop_after: int
 ) -> dict[str, float]:
     """Scale the capacity spreads: by cross-validation over the training object cells when
     train.capacity_cv.folds >= 2, else (or when too few capacities are exact) on the validation
@@ -383,6 +383,7 @@ def _calibrate(
             train_cells,
             folds=cv["folds"],
             epochs=epochs,
+            stop_after=stop_after or None,
             batch_size=cfg["data"]["batch_size"],
             optim=dict(cfg["train"]["optim"]),
             seed=cfg["train"]["seed"],
@@ -450,12 +451,14 @@ def run(cfg: dict) -> dict[str, float]:
     )
     logger.log_hyperparams(_flatten(cfg))
     ckpt_dir = Path(t_cfg["checkpoint_dir"])
-    checkpoint = ModelCheckpoint(dirpath=ckpt_dir, filename="best", monitor="val/loss", mode="min", save_top_k=1)
+    # The checkpoint follows the flank and quality heads; the capacity heads keep their own best epoch.
+    checkpoint = ModelCheckpoint(dirpath=ckpt_dir, filename="best", monitor="val/loss_heads", mode="min", save_top_k=1)
+    best_capacity = BestCapacityEpoch()
     epochs = training_epochs(cfg, len(parts["train"]))
     log.info("fit: %d epochs of %d training rows (batch %d)", epochs, len(parts["train"]), d_cfg["batch_size"])
     trainer = L.Trainer(
         logger=logger,
-        callbacks=[checkpoint, FitProgress(t_cfg["progress"])],
+        callbacks=[checkpoint, best_capacity, FitProgress(t_cfg["progress"])],
         enable_progress_bar=False,
         enable_model_summary=False,
         **(cfg["trainer"] | {"max_epochs": epochs}),
@@ -466,8 +469,12 @@ def run(cfg: dict) -> dict[str, float]:
     if checkpoint.best_model_path:
         best = torch.load(checkpoint.best_model_path, map_location="cpu", weights_only=True)["state_dict"]
         module.load_state_dict(best)
+    best_capacity.restore(module)
+    log.info("capacity heads from epoch %d of %d (their best on validation)", best_capacity.best_epoch, epochs)
     net = module.net.eval()
-    results = _calibrate(net, cfg, subset, object_cells(df, d_cfg, box)[parts["train"]], model_cfg, epochs)
+    results = _calibrate(
+        net, cfg, subset, object_cells(df, d_cfg, box)[parts["train"]], model_cfg, epochs, best_capacity.best_epoch
+    )
     calibrate_time = time.perf_counter() - fit_start - fit_time
 
     pred = predict_surrogate(net, subset["test"][0])
@@ -484,6 +491,7 @@ def run(cfg: dict) -> dict[str, float]:
     results["time/calibrate_s"] = round(calibrate_time, 1)
     results["time/test_and_baselines_s"] = round(time.perf_counter() - fit_start - fit_time - calibrate_time, 1)
     results["fit/epochs"] = epochs
+    results["fit/capacity_epoch"] = best_capacity.best_epoch
 
     report_dir = Path(t_cfg["report_dir"])
     report_dir.mkdir(parents=True, exist_ok=True)
