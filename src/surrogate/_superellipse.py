@@ -147,7 +147,7 @@ def closest_points(
     a1: float,
     a2: float,
     q: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Closest contour points of p (n, 2).
 
     Args:
@@ -160,7 +160,8 @@ def closest_points(
         prev_closest, prev_normal, prev_curvature: the earlier answers at `start` (read where
             exact is False).
     Returns:
-        (distance (n,) unsigned, closest (n, 2), normal (n, 2) outward, curvature (n,), phi (n,)).
+        (distance (n,) unsigned, closest (n, 2), normal (n, 2) outward, curvature (n,), phi (n,),
+        inside (n,) bool: strictly inside the contour, |x/a1|^q + |y/a2|^q < 1).
     """
     n, m = p.shape[0], grid.shape[0]
     two_pi = 2.0 * math.pi
@@ -189,6 +190,9 @@ def closest_points(
 
     dist, curvature = np.empty(n), np.empty(n)
     closest, normal = np.empty((n, 2)), np.empty((n, 2))
+    inside = np.empty(n, dtype=np.bool_)
+    for i in range(n):
+        inside[i] = abs(p[i, 0] / a1) ** q + abs(p[i, 1] / a2) ** q < 1.0
     corners = np.array([[a1, 0.0], [0.0, a2], [-a1, 0.0], [0.0, -a2]])
     for i in range(n):
         if not exact[i] and math.isfinite(start[i]):
@@ -219,4 +223,4 @@ def closest_points(
             side = 1.0 if ex * nx + ey * ny >= 0.0 else -1.0
             nx, ny = side * ex / d, side * ey / d
         normal[i, 0], normal[i, 1] = nx, ny
-    return dist, closest, normal, curvature, phi
+    return dist, closest, normal, curvature, phi, inside

@@ -157,10 +157,10 @@ class Superquadric:
             vertex = np.full(n, -1, dtype=np.int64)
             prev = (start.closest, start.normal, start.curvature)
         keep = np.ones(n, dtype=bool) if exact is None else np.asarray(exact, dtype=bool)
-        dist, closest, normal, curvature, phi = closest_points(
+        dist, closest, normal, curvature, phi, inside = closest_points(
             p, vertex, self._grid, warm, keep, *prev, self.a1, self.a2, 2.0 / self.e2
         )
-        sign = np.where(self.inside_outside(p) < 1.0, -1.0, 1.0)
+        sign = np.where(inside, -1.0, 1.0)
         return ContourDistance(distance=sign * dist, closest=closest, normal=normal, curvature=curvature, phi=phi)
 
     # ---- internals ---------------------------------------------------------------------------

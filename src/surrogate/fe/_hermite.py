@@ -163,3 +163,37 @@ def penalty_loads(
             for b in range(6):
                 ek[e, a, b] -= H[a, b]
     return force, ef, ek, ec, total, total_slope
+
+
+@njit(cache=True)
+def penetration_fraction(
+    elements: np.ndarray,
+    owner: np.ndarray,
+    J: np.ndarray,
+    normal: np.ndarray,
+    gap: np.ndarray,
+    du: np.ndarray,
+    d_delta: float,
+    cap: float,
+) -> float:
+    """Largest fraction (>= 0.05, <= 1) of a step that keeps every point's linearised gap above -cap.
+
+    Args:
+        elements: (k, 2) flank elements; owner: (p,) element row of each point; J: (p, 2, 6)
+            from `axis_points`; normal: (p, 2) outward object normals; gap: (p,) gaps, mm.
+        du: (3 n,) global step of the displacements; d_delta: its step of the closing, mm.
+        cap: mm; points already deeper than it are left alone.
+    """
+    fraction = 1.0
+    for q in range(owner.shape[0]):
+        e = owner[q]
+        i, j = elements[e, 0], elements[e, 1]
+        dpx, dpy = 0.0, 0.0
+        for a in range(3):
+            dpx += J[q, 0, a] * du[3 * i + a] + J[q, 0, 3 + a] * du[3 * j + a]
+            dpy += J[q, 1, a] * du[3 * i + a] + J[q, 1, 3 + a] * du[3 * j + a]
+        dg = normal[q, 0] * dpx + normal[q, 1] * dpy + normal[q, 0] * d_delta
+        room = gap[q] + cap
+        if dg < 0.0 and room > 0.0 and gap[q] + dg < -cap:
+            fraction = min(fraction, room / -dg)
+    return max(0.05, fraction) if fraction < 1.0 else 1.0

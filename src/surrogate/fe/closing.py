@@ -16,6 +16,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ._hermite import penetration_fraction
 from .assembly import DOF
 from .beam import ElementState
 from .contact import ContactState, RigidContact
@@ -80,14 +81,7 @@ def _penetration_step(cs: ContactState, contact: RigidContact, du: np.ndarray, d
     than any final state could hold (one node carrying the whole force penetrates F/k); the huge
     penalty forces that follow throw Newton off. Nodes already deeper than the cap are left alone.
     """
-    dofs = (DOF * contact.elements[contact.owner][:, :, None] + np.arange(DOF)).reshape(-1, 2 * DOF)
-    d_points = np.einsum("pij,pj->pi", cs.jacobian, du[dofs])
-    dg = np.einsum("ij,ij->i", cs.normal, d_points) + cs.normal[:, 0] * d_delta
-    room = cs.gap + cap
-    limited = (dg < 0) & (room > 0) & (cs.gap + dg < -cap)
-    if not np.any(limited):
-        return 1.0
-    return float(max(0.05, np.min(room[limited] / -dg[limited])))
+    return penetration_fraction(contact.elements, contact.owner, cs.jacobian, cs.normal, cs.gap, du, d_delta, cap)
 
 
 def first_touch(st: Structure, contact: RigidContact, max_iter: int = 60) -> float:
