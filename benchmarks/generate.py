@@ -95,7 +95,9 @@ def main() -> None:
     )
     print(f"  1 worker : {out['rows_per_s_1']:6.1f} rows/s, {out['traces_per_s_1']:5.2f} FE traces/s")
     print(f"  {args.jobs} workers: {out['rows_per_s_n']:6.1f} rows/s, {out['traces_per_s_n']:5.2f} FE traces/s")
-    print(f"  parallel efficiency: {out['parallel_efficiency']:.0%} (speed-up {one / many:.2f}x on {args.jobs} workers)")
+    print(
+        f"  parallel efficiency: {out['parallel_efficiency']:.0%} (speed-up {one / many:.2f}x on {args.jobs} workers)"
+    )
     print(
         f"  exact capacity: {share:.1%} of the {int(inside.sum())} cases whose capacity lies under {ceiling} N "
         f"({exact.mean():.1%} of all cases); failed rows {failed:.2%}"

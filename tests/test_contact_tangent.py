@@ -1,9 +1,10 @@
-"""The contact loads' tangent and delta-coupling against finite differences, at a real grasp state."""
+"""Contact: the loads' tangent and delta-coupling against finite differences at a real grasp state,
+and the layout of the contact points along the flank."""
 
 import numpy as np
 import pytest
 
-from surrogate import FinRayDesign, simulate_grasp
+from surrogate import FingerGeometry, FinRayDesign, Superquadric, build_frame, simulate_grasp
 from surrogate.fe.assembly import BandedAssembler
 from surrogate.fe.contact import RigidContact
 from surrogate.simulate import contact_spacing
@@ -44,3 +45,30 @@ def test_contact_tangent_and_coupling_are_the_derivatives_of_the_loads(can, e2, 
         assert np.allclose(-numeric, K @ v, atol=1e-5 * np.abs(K @ v).max())
     numeric = (loads(u0, delta + h) - loads(u0, delta - h)) / (2 * h)
     assert np.allclose(-numeric, coupling, atol=1e-5 * np.abs(coupling).max())
+
+
+def test_contact_points_are_fine_only_where_the_object_is_sharp():
+    from surrogate.simulate import contact_spacings
+
+    g = FingerGeometry()
+    frame = build_frame(FinRayDesign(0.8, 10.0), g)
+    mid = 0.5 * frame.nodes[frame.elements[frame.front_elements]][:, :, 1].sum(axis=1)  # element heights
+    pointed = contact_spacings(Superquadric(20.0, 20.0, 1.4), frame, g.L / 2, g.t, reach=10.0)
+    finest = contact_spacing(Superquadric(20.0, 20.0, 1.4), g.t)
+    assert np.allclose(pointed[np.abs(mid - g.L / 2) < 5.0], finest)  # the tip faces the grasp height
+    # the object's top and bottom tips (at +-a2) face up and down, beyond them only flank, far from any
+    assert np.allclose(pointed[np.abs(mid - g.L / 2) > 20.0 + 10.0 + 5.0], 0.5 * g.t)
+    round_ = contact_spacings(Superquadric(30.0, 30.0, 1.0), frame, g.L / 2, g.t, reach=10.0)
+    assert np.all(round_ >= contact_spacing(Superquadric(30.0, 30.0, 1.0), g.t) - 1e-12)
+    with pytest.raises(ValueError, match="contact_reach = -1"):
+        simulate_grasp(FinRayDesign(0.8, 10.0), Superquadric(20.0, 20.0, 1.4), 2.0, contact_reach=-1.0)
+
+
+def test_the_per_element_layout_matches_the_finest_spacing_everywhere():
+    g = FingerGeometry()
+    for obj in (Superquadric(20.0, 25.0, 1.4), Superquadric(30.0, 20.0, 0.2)):
+        laid = simulate_grasp(FinRayDesign(0.6, 12.0), obj, 4.0)
+        fine = simulate_grasp(FinRayDesign(0.6, 12.0), obj, 4.0, contact_spacing=contact_spacing(obj, g.t) / g.t)
+        assert laid.status == fine.status
+        assert np.max(np.abs(laid.flank - fine.flank)) < 1e-3 * laid.max_deflection
+        assert abs(laid.quality - fine.quality) < 1e-3

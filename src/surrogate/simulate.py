@@ -35,9 +35,13 @@ class GraspOptions:
             node's penetration stays below t / penalty.
         smoothing: width of the smoothed penalty law as a fraction of t.
         contact_spacing: largest distance between contact points along the flank, as a fraction
-            of t. None chooses it from the object's sharpest point (radius rho, grown by t/2 by
-            the flank's half thickness) so that the surface between points sags by at most
-            1e-3 t: spacing = sqrt(8 (rho + t/2) 1e-3 t), within [0.05 t, 0.5 t].
+            of t, the same everywhere. None chooses it per flank element from the sharpest part of
+            the object that element can touch (radius rho, grown by t/2 by the flank's half
+            thickness) so that the surface between points sags by at most 1e-3 t:
+            spacing = sqrt(8 (rho + t/2) 1e-3 t), within [0.05 t, 0.5 t]; see `contact_spacings`.
+        contact_reach: mm; an element can touch the part of the object's facing side whose height
+            lies within this of its own (the flank slides along the object as it wraps, by up to
+            13 mm at 7 N on the dataset's box: benchmarks/contact_reach.py).
         max_penetration: allowed penetration as a fraction of t; the penalty is raised until met.
         safety_factor: allowed stress = yield / safety_factor.
         n_stations: points of the resampled front flank.
@@ -54,6 +58,7 @@ class GraspOptions:
     penalty: float = 200.0
     smoothing: float = 3e-3
     contact_spacing: float | None = None
+    contact_reach: float = 20.0
     max_penetration: float = 0.01
     safety_factor: float = 1.0
     n_stations: int = 64
@@ -70,6 +75,7 @@ class GraspOptions:
             "max_penetration": (self.max_penetration, lambda v: 0 < v < 1, "in (0, 1)"),
             "tol": (self.tol, lambda v: 0 < v < 1e-2, "in (0, 0.01)"),
             "path_smoothing": (self.path_smoothing, lambda v: 1 <= v <= 1000, "in [1, 1000]"),
+            "contact_reach": (self.contact_reach, lambda v: v >= 0, ">= 0 mm"),
         }
         for key, (value, ok, allowed) in checks.items():
             if not (isinstance(value, (int, float)) and math.isfinite(value) and ok(value)):
@@ -253,7 +259,11 @@ def simulate_forces(
     centre = np.array([g.t / 2 + opts.gap + obj.a1, height])
     max_delta = obj.a1 + opts.gap if opts.max_delta is None else opts.max_delta
 
-    spacing = contact_spacing(obj, g.t) if opts.contact_spacing is None else opts.contact_spacing * g.t
+    spacing = (
+        contact_spacings(obj, frame, height, g.t, opts.contact_reach)
+        if opts.contact_spacing is None
+        else opts.contact_spacing * g.t
+    )
     try:
         st = Structure(frame, material)
         newton = NewtonOptions(tol=opts.tol, max_iter=opts.max_iter)
@@ -358,6 +368,39 @@ def contact_spacing(obj: Superquadric, t: float, sag: float = 1e-3) -> float:
     """
     s = math.sqrt(8.0 * (obj.min_curvature_radius + t / 2) * sag * t)
     return min(max(s, 0.05 * t), 0.5 * t)
+
+
+def contact_spacings(
+    obj: Superquadric, frame: Frame, height: float, t: float, reach: float, sag: float = 1e-3
+) -> np.ndarray:
+    """Contact-point spacing (mm) of each front-flank element, (k,) in frame.front_elements order.
+
+    Each element gets the spacing `contact_spacing` asks for the sharpest point of the object's
+    side facing the finger (x <= 0 about its centre) whose height, with the object centred at
+    `height` mm above the base, lies within `reach` mm of the element's own heights; an element
+    that no part of the object comes that near gets the coarsest, 0.5 t. A pointed object's tip
+    then asks for fine points only where the flank can meet it.
+    """
+    from ._superellipse import polar_points
+
+    phi = np.linspace(0.5 * math.pi, 1.5 * math.pi, 2001)  # the facing half, its axis point included
+    c, dc, ddc = polar_points(phi, obj.a1, obj.a2, 2.0 / obj.e2)
+    speed = np.hypot(dc[:, 0], dc[:, 1])
+    curvature = (dc[:, 0] * ddc[:, 1] - dc[:, 1] * ddc[:, 0]) / np.maximum(speed, 1e-300) ** 3
+    rho = np.where(curvature > 0, 1.0 / np.maximum(curvature, 1e-300), np.inf)
+    if obj.e2 > 1.0:
+        rho[[0, len(phi) // 2, -1]] = 0.0  # pointed axis points: infinite curvature
+    y = height + c[:, 1]
+    ends = frame.nodes[frame.elements[frame.front_elements]][:, :, 1]  # (k, 2) heights, mm
+    lo, hi = ends.min(axis=1) - reach, ends.max(axis=1) + reach
+    order = np.argsort(y)
+    ys, rs = y[order], rho[order]
+    spacings = np.full(len(lo), 0.5 * t)
+    for e, (a, b) in enumerate(zip(np.searchsorted(ys, lo), np.searchsorted(ys, hi, side="right"))):
+        if b > a:
+            r = float(np.min(rs[a:b]))
+            spacings[e] = min(max(math.sqrt(8.0 * (r + t / 2) * sag * t), 0.05 * t), 0.5 * t)
+    return spacings
 
 
 def _contact_length(points: np.ndarray, active: np.ndarray) -> float:

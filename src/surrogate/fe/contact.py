@@ -133,10 +133,18 @@ class RigidContact:
 
     @classmethod
     def on_flank(
-        cls, frame: Frame, shape: Superquadric, centre: np.ndarray, penalty: float, smoothing: float, spacing: float
+        cls,
+        frame: Frame,
+        shape: Superquadric,
+        centre: np.ndarray,
+        penalty: float,
+        smoothing: float,
+        spacing: float | np.ndarray,
     ) -> RigidContact:
-        """Contact of `shape` with the frame's front flank, points at most `spacing` mm apart."""
+        """Contact of `shape` with the frame's front flank, points at most `spacing` mm apart (one
+        value, or one per element of frame.front_elements)."""
         ids = frame.front_elements
+        spacing = np.broadcast_to(np.asarray(spacing, dtype=float), ids.shape)
         counts = np.maximum(1, np.ceil(frame.lengths[ids] / spacing - 1e-9)).astype(np.int64)
         return cls(
             shape,
