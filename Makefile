@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 # The main job: the FE dataset (built first when missing, about 6 min on 2 cores), then the
-# surrogate, tracked in MLflow (mlflow.db) and saved to models/tpu95a, reports/tpu95a.
+# surrogate (about 3.5 min), tracked in MLflow (mlflow.db) and saved to models/tpu95a, reports/tpu95a.
 train: $(STAMP)
 	$(BIN)/python train.py +experiment=tpu95a
 

@@ -4,7 +4,8 @@
 
 The capacity head decides P(feasible), and with it how close `predict_design` dares to go to the
 edge of collapse. For each fraction, fresh capacity heads (trained as training trains them: the
-experiment's members, epochs, batches and optimiser; `surrogate.calibration.fit_and_predict`)
+experiment's members, epochs, batches and optimiser, stopped at the epoch training kept the
+real heads from; `surrogate.calibration.fit_and_predict`)
 learn from that share of the training object cells (whole cells, drawn at random) and predict the
 exact capacities of the test split's object cells. Prints the rms error of the log capacity
 (about the relative error) over all of them, over those within 20% of their row's force (where
@@ -16,6 +17,7 @@ reports/NAME/config.yaml (`make train`); the fits run `--jobs` at a time, each o
 from __future__ import annotations
 
 import argparse
+import json
 import os
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
@@ -43,6 +45,9 @@ def main() -> None:
     if not config.exists():
         parser.error(f"{config} is missing: train the experiment first (make train)")
     cfg = yaml.safe_load(config.read_text())
+    metrics = Path("reports") / args.experiment / "metrics.json"
+    # the capacity heads stop where training kept the real ones (their best validation epoch)
+    stop_after = json.loads(metrics.read_text()).get("fit/capacity_epoch") if metrics.exists() else None
     df = load_dataset(cfg["generate"]["out"])
     finger_length = float(cfg["geometry"]["L"])
     tensors = to_tensors(df, finger_length)
@@ -60,6 +65,7 @@ def main() -> None:
     model_cfg = dict(cfg["model"]) | {"n_stations": int(tensors[1].shape[1]), "finger_length": finger_length}
     kw = dict(
         epochs=training_epochs(cfg, len(train)),
+        stop_after=stop_after,
         batch_size=cfg["data"]["batch_size"],
         optim=dict(cfg["train"]["optim"]),
         clip=cfg["trainer"].get("gradient_clip_val"),

@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 
 import numpy as np
 import pandas as pd
@@ -179,4 +180,6 @@ def test_cli_design_says_when_the_choice_is_near_the_edge_of_collapse(model_dir,
     assert out.startswith("object at 2 N: print a = ")
     assert ("near the edge of collapse" in out) == (p < 0.99)
     if p < 0.99:
-        assert f"about {1 - p:.0%} odds of over-shooting" in out
+        # the printed P(feasible) is rounded to 3 places, the odds from the unrounded one
+        odds = re.search(r"about (\d+)% odds of over-shooting", out)
+        assert odds and abs(int(odds.group(1)) - 100 * (1 - p)) <= 1

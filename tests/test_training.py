@@ -231,37 +231,35 @@ def test_the_epochs_follow_the_data_unless_fixed():
         training_epochs(cfg | {"trainer": {"max_epochs": -1}}, 100)
 
 
-def test_progress_off_a_terminal_is_log_lines_with_the_epoch_and_losses(small_dataset, caplog):
+def _tiny_fit(small_dataset, epochs: int, callbacks: list) -> SurrogateModule:
+    """A one-member, 16-wide surrogate fitted for a few epochs on the small dataset, with callbacks."""
     cfg = compose_config("+experiment=small", "model.width=16", "model.ensemble=1")
-    df = load_dataset(small_dataset)
-    tensors = to_tensors(df, cfg["geometry"]["L"])
+    tensors = to_tensors(load_dataset(small_dataset), cfg["geometry"]["L"])
     model_cfg = dict(cfg["model"]) | {"n_stations": 64, "finger_length": cfg["geometry"]["L"]}
     module = SurrogateModule(model_cfg, cfg["train"]["optim"], cfg["train"]["loss_weights"])
     module.net.fit_scalers(*tensors)
     loader = DataLoader(TensorDataset(*tensors), batch_size=32)
     trainer = L.Trainer(
-        max_epochs=4,
+        max_epochs=epochs,
         logger=False,
         enable_checkpointing=False,
         enable_progress_bar=False,
         enable_model_summary=False,
-        callbacks=[FitProgress(lines=True, every=2)],
+        callbacks=callbacks,
     )
+    trainer.fit(module, loader, loader)
+    return module
+
+
+def test_progress_off_a_terminal_is_log_lines_with_the_epoch_and_losses(small_dataset, caplog):
     with caplog.at_level(logging.INFO, logger="surrogate.progress"):
-        trainer.fit(module, loader, loader)
+        _tiny_fit(small_dataset, 4, [FitProgress(lines=True, every=2)])
     lines = [r.getMessage() for r in caplog.records if r.name == "surrogate.progress"]
     assert [line.split()[1] for line in lines] == ["2/4", "4/4"]
     assert all("train/loss" in line and "val/loss" in line and "left)" in line for line in lines)
 
 
 def test_the_capacity_heads_keep_their_best_epoch_and_the_others_their_last(small_dataset):
-    cfg = compose_config("+experiment=small", "model.width=16", "model.ensemble=1")
-    df = load_dataset(small_dataset)
-    tensors = to_tensors(df, cfg["geometry"]["L"])
-    model_cfg = dict(cfg["model"]) | {"n_stations": 64, "finger_length": cfg["geometry"]["L"]}
-    module = SurrogateModule(model_cfg, cfg["train"]["optim"], cfg["train"]["loss_weights"])
-    module.net.fit_scalers(*tensors)
-    loader = DataLoader(TensorDataset(*tensors), batch_size=32)
     best = BestCapacityEpoch()
     seen: list[float] = []
 
@@ -270,15 +268,7 @@ def test_the_capacity_heads_keep_their_best_epoch_and_the_others_their_last(smal
             if not trainer.sanity_checking:
                 seen.append(float(trainer.callback_metrics["val/loss_capacity"]))
 
-    trainer = L.Trainer(
-        max_epochs=6,
-        logger=False,
-        enable_checkpointing=False,
-        enable_progress_bar=False,
-        enable_model_summary=False,
-        callbacks=[best, Record()],
-    )
-    trainer.fit(module, loader, loader)
+    module = _tiny_fit(small_dataset, 6, [best, Record()])
     assert best.best_epoch == int(np.argmin(seen)) + 1 and best.best_loss == pytest.approx(min(seen))
     last = {k: v.clone() for k, v in module.state_dict().items()}
     best.restore(module)

@@ -1,7 +1,8 @@
 # @package _global_
-# The main experiment: TPU 95A fingers, Sobol samples over the whole design and task box.
+# The main experiment: TPU 95A fingers, Sobol samples over the whole design and task box:
+# 4096 (design, object) cases, one FE trace each, a row at each of 8 forces (32768 rows).
 name: tpu95a
 generate:
-  n_cases: 2048
+  n_cases: 4096
   forces_per_case: 8
   out: data/fe/tpu95a
