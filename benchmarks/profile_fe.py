@@ -23,6 +23,7 @@ from _cases import BOX, PROBE, sobol_cases
 from omegaconf import OmegaConf
 
 from surrogate import FinRayDesign, Superquadric, simulate_forces, simulate_grasp
+from surrogate.generate import spread_forces
 
 _EXPERIMENT = OmegaConf.load(Path(__file__).resolve().parents[1] / "conf" / "experiment" / "tpu95a.yaml")
 FORCES_PER_CASE = int(_EXPERIMENT.generate.forces_per_case)
@@ -33,7 +34,7 @@ def batch(cases: list[dict]) -> list[int]:
     evaluations = []
     for c in cases:
         shift = (c["F"] - lo) / (hi - lo)  # the case's own Sobol coordinate shifts its forces
-        forces = lo + (hi - lo) * np.mod(shift + np.arange(FORCES_PER_CASE) / FORCES_PER_CASE, 1.0)
+        forces = spread_forces(np.array([shift]), FORCES_PER_CASE, (lo, hi))[0]
         rows = simulate_forces(
             FinRayDesign(c["a"], c["h"]), Superquadric(c["a1"], c["a2"], c["e2"]), forces, probe_force=PROBE * hi
         )

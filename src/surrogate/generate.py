@@ -43,7 +43,16 @@ from .simulate import GraspOptions, simulate_forces
 
 log = logging.getLogger(__name__)
 
-__all__ = ["Settings", "plan_samples", "probe_ceiling", "physics_from_config", "run_chunk", "generate", "Summary"]
+__all__ = [
+    "Settings",
+    "plan_samples",
+    "spread_forces",
+    "probe_ceiling",
+    "physics_from_config",
+    "run_chunk",
+    "generate",
+    "Summary",
+]
 
 PLANS = ("sobol", "lhs", "grid")
 SCHEDULERS = ("local", "dask")
@@ -237,15 +246,20 @@ def plan_samples(s: Settings) -> pd.DataFrame:
         else:
             table["a1"], table["a2"], table["e2"] = x[:, 2], x[:, 3], x[:, 4]
             table["object"] = ""
-        K = s.forces_per_case
-        fraction = np.mod(x[:, -1:] + np.arange(K) / K, 1.0)  # (cases, K)
-        F = (s.force[0] + fraction * (s.force[1] - s.force[0])).reshape(-1)
+        F = spread_forces(x[:, -1], s.forces_per_case, s.force).reshape(-1)
     per_case = len(F) // max(len(table), 1)
     df = table.loc[table.index.repeat(per_case)].reset_index(drop=True)
     df.insert(2, "F", F)
     df.insert(0, "case_id", np.repeat(np.arange(len(table), dtype=np.int64), per_case))
     df.insert(0, "sample_id", np.arange(len(df), dtype=np.int64))
     return df
+
+
+def spread_forces(shift: np.ndarray, k: int, force: tuple[float, float]) -> np.ndarray:
+    """k forces per case, N, (cases, k): low + (high - low) frac(shift + j / k), j = 0..k-1, one in
+    each of k equal strata of the range [low, high], placed by each case's shift in [0, 1)."""
+    fraction = np.mod(np.asarray(shift, dtype=float).reshape(-1, 1) + np.arange(k) / k, 1.0)
+    return force[0] + fraction * (force[1] - force[0])
 
 
 def probe_ceiling(s: Settings) -> float | None:

@@ -119,10 +119,15 @@ class Superquadric:
         """Smallest radius of curvature of the contour, mm: 0 where e2 > 1 (pointed axis points)."""
         if self.e2 > 1.0:
             return 0.0
-        c, dc, ddc = polar_points(self._phi_by_arclength(_N_GRID), self.a1, self.a2, 2.0 / self.e2)
-        speed = np.hypot(dc[:, 0], dc[:, 1])
-        curvature = (dc[:, 0] * ddc[:, 1] - dc[:, 1] * ddc[:, 0]) / speed**3
+        _, curvature = self.curvature(self._phi_by_arclength(_N_GRID))
         return float(1.0 / np.max(curvature))
+
+    def curvature(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Contour points (n, 2) mm at the polar angles phi (n,) rad, and the contour's curvature
+        there (n,) 1/mm (positive: the contour is convex; not finite at the axis points when e2 > 1)."""
+        c, dc, ddc = polar_points(np.ascontiguousarray(phi, dtype=float).reshape(-1), self.a1, self.a2, 2.0 / self.e2)
+        speed = np.hypot(dc[:, 0], dc[:, 1])
+        return c, (dc[:, 0] * ddc[:, 1] - dc[:, 1] * ddc[:, 0]) / speed**3
 
     # ---- exact signed distance ---------------------------------------------------------------
     def signed_distance(

@@ -366,7 +366,12 @@ def contact_spacing(obj: Superquadric, t: float, sag: float = 1e-3) -> float:
     The flank surface touches the object where its axis touches the object grown by t/2, whose
     sharpest radius is rho_min + t/2; a chord of length s on it sags by s^2 / (8 radius).
     """
-    s = math.sqrt(8.0 * (obj.min_curvature_radius + t / 2) * sag * t)
+    return _sag_spacing(obj.min_curvature_radius, t, sag)
+
+
+def _sag_spacing(radius: float, t: float, sag: float) -> float:
+    """Chord length (mm) on a surface of radius `radius` + t/2 that sags by sag * t, in [0.05 t, 0.5 t]."""
+    s = math.sqrt(8.0 * (radius + t / 2) * sag * t)
     return min(max(s, 0.05 * t), 0.5 * t)
 
 
@@ -381,12 +386,9 @@ def contact_spacings(
     that no part of the object comes that near gets the coarsest, 0.5 t. A pointed object's tip
     then asks for fine points only where the flank can meet it.
     """
-    from ._superellipse import polar_points
-
     phi = np.linspace(0.5 * math.pi, 1.5 * math.pi, 2001)  # the facing half, its axis point included
-    c, dc, ddc = polar_points(phi, obj.a1, obj.a2, 2.0 / obj.e2)
-    speed = np.hypot(dc[:, 0], dc[:, 1])
-    curvature = (dc[:, 0] * ddc[:, 1] - dc[:, 1] * ddc[:, 0]) / np.maximum(speed, 1e-300) ** 3
+    with np.errstate(over="ignore", invalid="ignore"):  # e2 > 1: the axis points, set to 0 below
+        c, curvature = obj.curvature(phi)
     rho = np.where(curvature > 0, 1.0 / np.maximum(curvature, 1e-300), np.inf)
     if obj.e2 > 1.0:
         rho[[0, len(phi) // 2, -1]] = 0.0  # pointed axis points: infinite curvature
@@ -398,8 +400,7 @@ def contact_spacings(
     spacings = np.full(len(lo), 0.5 * t)
     for e, (a, b) in enumerate(zip(np.searchsorted(ys, lo), np.searchsorted(ys, hi, side="right"))):
         if b > a:
-            r = float(np.min(rs[a:b]))
-            spacings[e] = min(max(math.sqrt(8.0 * (r + t / 2) * sag * t), 0.05 * t), 0.5 * t)
+            spacings[e] = _sag_spacing(float(np.min(rs[a:b])), t, sag)
     return spacings
 
 
