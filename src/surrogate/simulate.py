@@ -41,7 +41,7 @@ class GraspOptions:
             spacing = sqrt(8 (rho + t/2) 1e-3 t), within [0.05 t, 0.5 t]; see `contact_spacings`.
         contact_reach: mm; an element can touch the part of the object's facing side whose height
             lies within this of its own (the flank slides along the object as it wraps, by up to
-            13 mm at 7 N on the dataset's box: benchmarks/contact_reach.py).
+            11.6 mm at 7 N on the dataset's box: benchmarks/contact_reach.py).
         max_penetration: allowed penetration as a fraction of t; the penalty is raised until met.
         safety_factor: allowed stress = yield / safety_factor.
         n_stations: points of the resampled front flank.

@@ -472,10 +472,12 @@ def run(cfg: dict) -> dict[str, float]:
     best_capacity.restore(module)
     log.info("capacity heads from epoch %d of %d (their best on validation)", best_capacity.best_epoch, epochs)
     net = module.net.eval()
+    calibrate_start = time.perf_counter()
     results = _calibrate(
         net, cfg, subset, object_cells(df, d_cfg, box)[parts["train"]], model_cfg, epochs, best_capacity.best_epoch
     )
-    calibrate_time = time.perf_counter() - fit_start - fit_time
+    calibrate_time = time.perf_counter() - calibrate_start
+    test_start = time.perf_counter()
 
     pred = predict_surrogate(net, subset["test"][0])
     results.update({f"test/{k}": v for k, v in metrics(pred, subset["test"], finger_length).items()})
@@ -489,7 +491,7 @@ def run(cfg: dict) -> dict[str, float]:
     results["time/generate_s"] = round(gen_time, 1)
     results["time/fit_s"] = round(fit_time, 1)
     results["time/calibrate_s"] = round(calibrate_time, 1)
-    results["time/test_and_baselines_s"] = round(time.perf_counter() - fit_start - fit_time - calibrate_time, 1)
+    results["time/test_and_baselines_s"] = round(time.perf_counter() - test_start, 1)
     results["fit/epochs"] = epochs
     results["fit/capacity_epoch"] = best_capacity.best_epoch
 

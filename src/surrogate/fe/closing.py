@@ -467,7 +467,8 @@ class _Trace:
                 u, d = u + s * du, d + s * dd
             p, ok, it = _newton(solver, solver.at(u, d, target, near=last), target, self.tol, cap)
             peak = _limit_estimate(solver, path, levels) if not ok else None
-            if not ok and len(path) > 1 and not (peak is not None and level <= peak < target):
+            fold_inside = peak is not None and level <= peak < target  # a fold explains the failure
+            if not ok and len(path) > 1 and not fold_inside:
                 # Where the flank turns against a pointed object the predictor can land deep in it,
                 # and a smaller increment, clipped by the same penetration cap, lands there again:
                 # start from the last equilibrium instead before cutting the increment (unless a
@@ -493,7 +494,7 @@ class _Trace:
                     self.dlevel *= 1.5
                 continue
             self.dlevel /= 2.0
-            if peak is not None and level <= peak < target:
+            if fold_inside:
                 # A fold lies inside the failed increment: close in on it by halves of what is left
                 # rather than by blind halvings, and stop once that is within the resolution.
                 if peak - level <= self.resolution * goal:
