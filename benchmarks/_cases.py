@@ -10,7 +10,7 @@ from scipy.stats import qmc
 
 _GENERATE = OmegaConf.load(Path(__file__).resolve().parents[1] / "conf" / "generate" / "default.yaml")
 BOX = {**_GENERATE.design, "F": _GENERATE.force, **_GENERATE.object}  # a, h, F, a1, a2, e2: [low, high]
-PROBE = float(_GENERATE.probe)  # the dataset's capacity probe, times F
+PROBE = float(_GENERATE.probe)  # the dataset's capacity probe: every trace closes to PROBE x the top of F
 
 
 def sobol_cases(n: int, seed: int) -> list[dict[str, float]]:

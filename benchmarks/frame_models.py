@@ -2,9 +2,10 @@
 
     python benchmarks/frame_models.py [--n 128] [--seed 1] [--grid-a 13] [--grid-h 14] [--jobs 2]
 
-The same Sobol cases (designs, forces and objects of the dataset's box, with the dataset's capacity
-probe of 1.5 F) are pressed with the classic centre-line frame, with each refinement alone (rigid
-joint zones, Timoshenko shear, the wide-strip law) and with all three (the default). Prints the
+The same Sobol cases (designs, forces and objects of the dataset's box, each probed up to the
+dataset's capacity ceiling, 1.5 x the top of the force range) are pressed with the classic
+centre-line frame, with each refinement alone (rigid joint zones, Timoshenko shear, the wide-strip
+law) and with all three (the default). Prints the
 median ratio to the classic frame of the base travel and of the capacity (where both measured it)
 and the share of cases whose status changed; then the FE optimum of the paper's three cases on a
 grid over the design box with the classic frame and with the default one.
@@ -50,14 +51,15 @@ def compare_cases(n: int, seed: int) -> list[dict]:
                 Superquadric(c["a1"], c["a2"], c["e2"]),
                 c["F"],
                 geometry=g,
-                probe_force=PROBE * c["F"],
+                probe_force=PROBE * BOX["F"][1],
             )
             for c in cases
         ]
         for name, g in models().items()
     }
     base = runs["classic"]
-    print(f"{n} Sobol cases (seed {seed}), probe {PROBE} F; ratios to the classic frame, medians:")
+    ceiling = PROBE * BOX["F"][1]
+    print(f"{n} Sobol cases (seed {seed}), probed to {ceiling:g} N; ratios to the classic frame, medians:")
     print(f"{'model':22s} {'base travel':>11s} {'capacity':>9s} {'(cases)':>8s} {'status changed':>15s} {'failed':>7s}")
     table = []
     for name, results in runs.items():
