@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
+from surrogate.baselines import fe_quality_map
 from surrogate.generate import physics_from_config
 from surrogate.objects import load_library
-from surrogate.select import fe_quality_map
 
 OLD_H_HIGH = 16.0  # mm, the box's upper bound on h before the physics-fidelity change
 

@@ -15,7 +15,8 @@ import time
 
 import numpy as np
 
-from surrogate.select import load_selector_model, predict_design, select_fe
+from surrogate.baselines import select_fe
+from surrogate.select import load_selector_model, predict_design
 
 
 def main() -> None:

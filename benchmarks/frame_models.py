@@ -23,9 +23,9 @@ import numpy as np
 from _cases import BOX, PROBE, sobol_cases
 
 from surrogate import FingerGeometry, FinRayDesign, Superquadric, simulate_grasp
+from surrogate.baselines import fe_quality_map
 from surrogate.materials import TPU95A
 from surrogate.objects import load_library
-from surrogate.select import fe_quality_map
 
 PAPER_CASES = (("juice_bottle", 2.0), ("chips_can", 3.0), ("toothpaste_box", 3.0))
 

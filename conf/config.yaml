@@ -43,6 +43,7 @@ mlflow:
   tracking_uri: sqlite:///mlflow.db  # relative to the working directory (the repository root)
   experiment: finray-surrogate
   registered_model: finray-surrogate
+  alias: null  # the registry alias this experiment's runs move (tpu95a: champion); sweeps never do
 
 hydra:
   job:

@@ -14,7 +14,17 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "surrogate"
 
 # Bottom to top. A module may import its own layer or lower ones (acyclically), never a higher one.
 LAYERS: list[list[str]] = [
-    ["_version", "_superellipse", "materials", "geometry", "quality", "fe.strip", "fe._hermite", "fe.assembly"],
+    [
+        "_version",
+        "paths",
+        "_superellipse",
+        "materials",
+        "geometry",
+        "quality",
+        "fe.strip",
+        "fe._hermite",
+        "fe.assembly",
+    ],
     ["objects", "fe.beam"],
     ["fe.contact", "fe.solver"],
     ["fe.closing", "fe"],
@@ -30,13 +40,13 @@ LAYERS: list[list[str]] = [
         "continuum.compare",
         "continuum.strip",
     ],
-    ["data"],
+    ["data", "queries"],
     ["generate"],
     ["model"],
     ["calibration"],
-    ["progress"],
+    ["progress", "tracking"],
     ["training"],
-    ["mlflow_model", "select"],
+    ["mlflow_model", "selector_model", "baselines", "select"],
     ["evaluate", "report"],
     ["cli", ""],  # "" is the package root, the public API
 ]

@@ -10,8 +10,16 @@ import pytest
 import torch
 
 from surrogate import Superquadric
+from surrogate.baselines import select_lookup
 from surrogate.cli import main
-from surrogate.select import DesignChoice, _inputs, _printed, load_selector_model, predict_design, select_lookup
+from surrogate.select import (
+    DesignChoice,
+    NoFeasibleDesign,
+    _inputs,
+    _printed,
+    load_selector_model,
+    predict_design,
+)
 
 pytestmark = pytest.mark.slow  # on a trained model
 
@@ -63,14 +71,62 @@ def test_designs_come_out_as_exact_decimals_of_the_print_grid():
     assert list(_printed(torch.tensor([0.1 * 3]), 0.1)) == [0.3]
 
 
-def test_verify_runs_the_fe_on_the_choice(model_dir):
-    c = predict_design(IN_RANGE, 2.0, model=model_dir, verify=True, top_k=2)
-    assert isinstance(c.fe, pd.DataFrame) and len(c.fe) == 2
-    first = c.fe.iloc[0]
-    assert (first.a, first.h) == pytest.approx((c.a, c.h))
-    assert first.status in ("ok", "overshot", "failed") and math.isfinite(first.fe_quality)
-    if (c.fe.status == "ok").any():
-        assert c.fe_choice["fe_quality"] == pytest.approx(c.fe[c.fe.status == "ok"].fe_quality.max())
+def test_with_verify_the_answer_is_the_best_design_the_fe_confirms(model_dir):
+    alone = predict_design(IN_RANGE, 2.0, model=model_dir, top_k=2)
+    try:
+        c = predict_design(IN_RANGE, 2.0, model=model_dir, verify=True, top_k=2)
+    except NoFeasibleDesign as err:  # the toy model's picks may all over-shoot: then it says so
+        assert err.fe is not None and (err.fe.status != "ok").all()
+        return
+    assert c.verified and isinstance(c.fe, pd.DataFrame) and len(c.fe) in (2, 4)
+    assert math.isfinite(c.fe.fe_quality.iloc[0]) and set(c.fe.status) <= {"ok", "overshot", "failed"}
+    held = c.fe[c.fe.status == "ok"]
+    assert c.fe_choice["fe_quality"] == pytest.approx(held.fe_quality.max())
+    # the answer (a, h and what is predicted there) is the checked design; the search's own pick beside it
+    assert (c.a, c.h) == (c.fe_choice["a"], c.fe_choice["h"])
+    assert c.surrogate_pick == {k: getattr(alone, k) for k in ("a", "h", "quality", "feasible_prob")}
+    row = c.alternatives[(c.alternatives.a == c.a) & (c.alternatives.h == c.h)].iloc[0]
+    assert c.quality == pytest.approx(row.quality) and c.feasible_prob == pytest.approx(row.feasible_prob)
+
+
+def test_no_answer_above_the_forces_whose_reach_the_data_measured(model_dir, capsys):
+    net, meta = load_selector_model(model_dir)
+    assert meta["capacity_ceiling"] == pytest.approx(5.0 * 1.5)  # the small plan's top force x its probe
+    with pytest.raises(NoFeasibleDesign, match="no feasible design for chips_can at 30 N: .* up to 7.5 N"):
+        predict_design("chips_can", 30.0, model=model_dir)
+    assert main(["design", "--object", "chips_can", "--force", "30", "--model", model_dir]) == 1
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and err.startswith("surrogate design: no feasible design for chips_can")
+
+
+def test_no_answer_for_an_in_range_force_that_no_design_in_the_box_reaches(model_dir, capsys):
+    from surrogate import FinRayDesign, simulate_grasp
+
+    # A box of thin, sparse ribs: the FE measures every corner's capacity on the object, the most
+    # capable (the thickest, densest ribs) included, and the query asks for half as much again.
+    box = {"a": [0.4, 0.5], "h": [24.0, 30.0]}
+    obj = Superquadric(**IN_RANGE)
+    reach = [simulate_grasp(FinRayDesign(a, h), obj, 0.5, probe_force=7.5) for a in box["a"] for h in box["h"]]
+    assert all(r.capacity_exact for r in reach)
+    force = 1.5 * max(r.capacity for r in reach)
+    assert 0.5 <= force <= 5.0  # inside the model's force range
+    with pytest.raises(NoFeasibleDesign, match=f"no feasible design for object_0 at {force:g} N") as caught:
+        predict_design(obj, force, model=model_dir, design_space=box, verify=True, top_k=3)
+    assert caught.value.fe is None or (caught.value.fe.status != "ok").all()
+    args = ["design", "--a1", "30", "--a2", "25", "--e2", "0.8", "--force", f"{force}", "--model", model_dir]
+    assert main([*args, "--a-range", "0.4", "0.5", "--h-range", "24", "30", "--verify", "--top-k", "3"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no feasible design for object at" in err
+
+
+def test_the_answer_names_its_model_and_the_search_keeps_torch_threads(model_dir):
+    before = torch.get_num_threads()
+    c = predict_design(IN_RANGE, 2.0, model=model_dir, threads=1)
+    assert torch.get_num_threads() == before
+    _, meta = load_selector_model(model_dir)
+    assert model_dir in c.model and meta["data"]["manifest_hash"] in c.model
+    with pytest.raises(ValueError, match="threads = 0"):
+        predict_design(IN_RANGE, 2.0, model=model_dir, threads=0)
 
 
 def test_a_set_of_objects_gets_a_finger_no_worse_in_its_worst_case(model_dir):
@@ -97,7 +153,7 @@ def test_a_set_of_objects_gets_a_finger_no_worse_in_its_worst_case(model_dir):
 
 def test_out_of_range_queries_warn_and_say_why(model_dir):
     with pytest.warns(UserWarning, match="outside the surrogate's training ranges"):
-        c = predict_design("cracker_box", 3.0, model=model_dir)
+        c = predict_design("cracker_box", 3.0, model=model_dir, min_feasible=0.0)
     assert not c.in_distribution and any("a2 = 79" in r for r in c.reasons)
 
 
@@ -139,9 +195,11 @@ def test_the_model_can_come_from_the_mlflow_registry(trained):
 
     cfg, _, tmp = trained
     mlflow.set_tracking_uri(cfg["mlflow"]["tracking_uri"])
-    c = predict_design(IN_RANGE, 2.0, model=f"models:/{cfg['mlflow']['registered_model']}/latest")
-    d = predict_design(IN_RANGE, 2.0, model=str(tmp / "models"))
+    name = cfg["mlflow"]["registered_model"]
+    c = predict_design(IN_RANGE, 2.0, model=f"models:/{name}/latest", min_feasible=0.0)
+    d = predict_design(IN_RANGE, 2.0, model=str(tmp / "models"), min_feasible=0.0)
     assert (c.a, c.h) == (d.a, d.h) and c.quality == pytest.approx(d.quality, abs=1e-6)
+    assert c.model.startswith(f"models:/{name}/latest (version 1), trained on ")
 
 
 def test_lookup_picks_the_stored_best_design_of_the_nearest_object():
@@ -169,7 +227,10 @@ def test_cli_design_json(model_dir, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["in_distribution"] and 0.4 <= out["a"] <= 1.6 and len(out["alternatives"]) == 5
     # the example: `surrogate design --object pringles --force 3` (the YCB chips can)
-    assert main(["design", "--object", "pringles", "--force", "3", "--model", model_dir, "--json"]) == 0
+    assert (
+        main(["design", "--object", "pringles", "--force", "3", "--model", model_dir, "--min-feasible", "0", "--json"])
+        == 0
+    )
     assert json.loads(capsys.readouterr().out)["object"] == "chips_can"
 
 

@@ -53,14 +53,33 @@ def test_mlflow_run_has_params_metrics_artifacts_and_registered_model(trained):
     cfg, results, tmp = trained
     client = mlflow.MlflowClient(tracking_uri=cfg["mlflow"]["tracking_uri"])
     exp = client.get_experiment_by_name(cfg["mlflow"]["experiment"])
-    (r,) = client.search_runs([exp.experiment_id])
+    assert exp.tags["mlflow.experimentKind"] == "custom_model_development"  # the UI's model-training view
+    runs = {
+        run.data.tags["role"] + run.data.tags.get("baseline", ""): run
+        for run in client.search_runs([exp.experiment_id])
+    }
+    assert set(runs) == {"surrogate", "baselineknn", "baselinegp"}
+    r = runs["surrogate"]
     assert r.data.params["model.kind"] == "mlp" and r.data.params["name"] == "small"
+    assert not [k for k in r.data.params if "/" in k]  # each key once, as the flattened config has it
     assert "train/loss" in r.data.metrics and "val/loss" in r.data.metrics
     assert r.data.metrics["test/flank_rmse_mm"] == pytest.approx(results["test/flank_rmse_mm"])
+    assert r.data.metrics["fit/best_epoch"] == 0 and "fit/best_val_loss_heads" in r.data.metrics
+    assert not [k for k in r.data.metrics if k.startswith(("knn/", "gp/"))]
+    # The baselines are runs of their own, beside it, under the same metric names.
+    for kind in ("knn", "gp"):
+        b = runs[f"baseline{kind}"]
+        assert b.data.tags["surrogate_run"] == r.info.run_id
+        assert b.data.metrics["test/flank_rmse_mm"] == pytest.approx(results[f"{kind}/flank_rmse_mm"])
+    (used,) = r.inputs.dataset_inputs  # the FE dataset, named by its manifest hash
+    meta = json.loads((tmp / "models" / "metadata.json").read_text())
+    assert used.dataset.digest == meta["data"]["manifest_hash"][:36] and used.dataset.name == "small"
     artifacts = {a.path for a in client.list_artifacts(r.info.run_id)}
     assert {"metrics.json", "surrogate.pt", "parity.png", "config.yaml"} <= artifacts
     versions = client.search_model_versions(f"name='{cfg['mlflow']['registered_model']}'")
-    assert versions and versions[0].run_id == r.info.run_id
+    assert versions and versions[0].run_id == r.info.run_id and "small" in versions[0].description
+    registered = client.get_registered_model(cfg["mlflow"]["registered_model"])
+    assert "champion" in registered.description and not registered.aliases  # a small run moves no alias
     mlflow.set_tracking_uri(cfg["mlflow"]["tracking_uri"])
     served = mlflow.pyfunc.load_model(f"models:/{cfg['mlflow']['registered_model']}/latest")
     x = pd.DataFrame([[0.8, 10.0, 3.0, 37.5, 37.5, 1.0]], columns=list(INPUTS))
@@ -278,3 +297,15 @@ def test_the_capacity_heads_keep_their_best_epoch_and_the_others_their_last(smal
             assert torch.equal(v, best._state[k])
         else:
             assert torch.equal(v, last[k])  # the flank and quality heads stay as the fit left them
+
+
+def test_only_a_run_of_the_experiment_as_configured_moves_the_champion_alias():
+    from surrogate.tracking import champion_alias, run_name
+
+    assert champion_alias("champion", ["+experiment=tpu95a"], multirun=False) == "champion"
+    assert champion_alias("champion", ["+experiment=tpu95a", "generate.n_jobs=4"], multirun=False) == "champion"
+    assert champion_alias("champion", ["+experiment=tpu95a", "model.width=32"], multirun=False) is None
+    assert champion_alias("champion", ["+experiment=tpu95a"], multirun=True) is None  # a sweep never
+    assert champion_alias("champion", ["model.width=32", "mlflow.alias=champion"], multirun=False) == "champion"
+    assert champion_alias(None, ["+experiment=small"], multirun=False) is None
+    assert run_name("tpu95a", ["+experiment=tpu95a", "model.width=128", "mlflow.alias=x"]) == "tpu95a model.width=128"

@@ -1,15 +1,16 @@
-"""The `surrogate` command: run one FE grasp from the shell."""
+"""The `surrogate` command: one FE grasp, a design choice, CAD export and object fitting from the shell."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import os
 import sys
-from pathlib import Path
 
 import numpy as np
 
+from ._version import __version__
 from .geometry import FingerGeometry, FinRayDesign
 from .objects import Superquadric
 from .simulate import simulate_grasp
@@ -80,27 +81,35 @@ def _solve(args: argparse.Namespace) -> int:
 def _design(args: argparse.Namespace) -> int:
     import warnings
 
-    from .select import predict_design
+    from .select import NoFeasibleDesign, load_selector_model, predict_design
 
-    if args.object is not None and Path(args.object).suffix.lower() in (".npy", ".xyz", ".ply", ".stl", ".obj"):
-        obj = args.object  # predict_design fits it
-    elif args.object is not None:
-        obj = args.object
+    if args.object is not None:
+        obj = args.object  # a library name or alias, or a point or mesh file predict_design fits
     elif None not in (args.a1, args.a2):
         obj = {"name": "object", "a1": args.a1, "a2": args.a2, "e2": args.e2}
     else:
         raise ValueError("give --object NAME (see data/objects/ycb.csv) or --a1 and --a2 (mm) [--e2]")
+    space = None
+    if args.a_range or args.h_range:  # a box of the user's own inside the model's, the rest from the model
+        box = load_selector_model(args.model)[1].get("input_ranges", {}).get("design", {})
+        space = {"a": args.a_range or box.get("a"), "h": args.h_range or box.get("h")}
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        choice = predict_design(
-            obj,
-            args.force,
-            model=args.model,
-            risk=args.risk,
-            min_feasible=args.min_feasible,
-            verify=args.verify,
-            top_k=args.top_k,
-        )
+        try:
+            choice = predict_design(
+                obj,
+                args.force,
+                model=args.model,
+                design_space=space,
+                risk=args.risk,
+                min_feasible=args.min_feasible,
+                verify=args.verify,
+                top_k=args.top_k,
+                threads=args.threads,
+            )
+        except NoFeasibleDesign as err:
+            sys.stderr.write(f"surrogate design: {err}\n")
+            return 1
     for w in caught:
         sys.stderr.write(f"warning: {w.message}\n")
     out = {
@@ -108,6 +117,7 @@ def _design(args: argparse.Namespace) -> int:
         "force": choice.forces[0],
         "a": choice.a,
         "h": choice.h,
+        "verified": choice.verified,
         "quality": choice.quality,
         "quality_std": choice.quality_std,
         "feasible_prob": choice.feasible_prob,
@@ -115,26 +125,43 @@ def _design(args: argparse.Namespace) -> int:
         "contact_force": choice.contact_force,
         "in_distribution": choice.in_distribution,
         "reasons": choice.reasons,
+        "model": choice.model,
         "latency_ms": round(choice.latency_s * 1e3, 2),
         "alternatives": choice.alternatives.to_dict("records"),
     }
     if args.verify:
-        out["fe"] = choice.fe.to_dict("records") if choice.fe is not None else []
-        out["fe_choice"] = choice.fe_choice
+        out["fe_quality"] = choice.fe_choice["fe_quality"]
+        out["surrogate_pick"] = choice.surrogate_pick
+        out["fe"] = choice.fe.to_dict("records")
+    drawn = None
     if args.plot:
         from .plotting import plot_grasp
-        from .select import resolve_objects
+        from .queries import physics, resolve_objects
 
         obj_sq = resolve_objects(obj)[0][1]
-        design = FinRayDesign(choice.a, choice.h)
-        r = simulate_grasp(design, obj_sq, choice.forces[0], keep_state=True)
+        material, geometry, grasp = physics(load_selector_model(args.model)[1])
+        drawn = simulate_grasp(
+            FinRayDesign(choice.a, choice.h),
+            obj_sq,
+            choice.forces[0],
+            material=material,
+            geometry=geometry,
+            keep_state=True,
+            **grasp,
+        )
         plot_grasp(
-            r,
+            drawn,
             obj_sq,
             args.plot,
             title=f"{choice.objects[0]} at {choice.forces[0]:g} N: a = {choice.a:g} mm, h = {choice.h:g} mm (FE)",
         )
-        out["plot"] = args.plot
+        out["plot"] = {
+            "path": args.plot,
+            "status": drawn.status,
+            "fe_quality": drawn.quality,
+            "max_stress": drawn.max_stress,
+            "contact_force": drawn.contact_force,
+        }
     if args.export:
         from .export import export
 
@@ -142,30 +169,42 @@ def _design(args: argparse.Namespace) -> int:
     if args.json:
         json.dump(out, sys.stdout, indent=2, default=float)
         sys.stdout.write("\n")
-    else:
-        print(f"{out['object']} at {out['force']:g} N: print a = {choice.a:g} mm, h = {choice.h:g} mm")
+        return 0
+    checked = " (FE-verified)" if choice.verified else ""
+    print(f"{out['object']} at {out['force']:g} N: print a = {choice.a:g} mm, h = {choice.h:g} mm{checked}")
+    if choice.verified:
+        print(f"  FE w_G {choice.fe_choice['fe_quality']:.4f}, the grasp holds")
+    print(
+        f"  predicted w_G {choice.quality:.4f} +- {choice.quality_std:.4f}, P(feasible) "
+        f"{choice.feasible_prob:.3f}, "
+        f"max stress {choice.max_stress:.2f} MPa ({out['latency_ms']} ms)"
+    )
+    if choice.verified and (choice.surrogate_pick["a"], choice.surrogate_pick["h"]) != (choice.a, choice.h):
+        pick = choice.surrogate_pick
         print(
-            f"  predicted w_G {choice.quality:.4f} +- {choice.quality_std:.4f}, P(feasible) "
-            f"{choice.feasible_prob:.3f}, "
-            f"max stress {choice.max_stress:.2f} MPa ({out['latency_ms']} ms)"
+            f"  the surrogate alone picked a = {pick['a']:g} mm, h = {pick['h']:g} mm (predicted w_G "
+            f"{pick['quality']:.4f}, P(feasible) {pick['feasible_prob']:.3f}); the FE table below says why not"
         )
-        if not choice.in_distribution:
-            print("  outside the training ranges: " + "; ".join(choice.reasons))
-        if not args.verify and choice.feasible_prob < EDGE_OF_COLLAPSE:
-            # The best designs sit at the edge of collapse: say what P(feasible) means for a print.
-            print(
-                f"  near the edge of collapse: the surrogate gives it about {1 - choice.feasible_prob:.0%} odds of "
-                "over-shooting; "
-                f"--verify checks the top {args.top_k} with the FE (well under a second)"
-            )
-        print("  alternatives:")
-        print(choice.alternatives.to_string(index=False, float_format=lambda v: f"{v:.4f}"))
-        if args.verify and choice.fe is not None:
-            print("  FE check of the alternatives:")
-            print(choice.fe[["a", "h", "status", "fe_quality", "surrogate_quality"]].to_string(index=False))
-            print(f"  FE-verified choice: {choice.fe_choice}")
-        if args.plot:
-            print(f"  plot: {args.plot}")
+    if not choice.in_distribution:
+        print("  outside the training ranges: " + "; ".join(choice.reasons))
+    if not args.verify and choice.feasible_prob < EDGE_OF_COLLAPSE:
+        # The best designs sit at the edge of collapse: say what P(feasible) means for a print.
+        print(
+            f"  near the edge of collapse: the surrogate gives it about {1 - choice.feasible_prob:.0%} odds of "
+            "over-shooting; "
+            f"--verify checks the top {args.top_k} with the FE (well under a second)"
+        )
+    print(f"  model: {choice.model}")
+    print("  alternatives (surrogate):")
+    print(choice.alternatives.to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+    if args.verify:
+        print("  FE check:")
+        print(choice.fe[["a", "h", "status", "fe_quality", "surrogate_quality"]].to_string(index=False))
+    if drawn is not None:
+        print(
+            f"  plot: {args.plot} (FE at {choice.forces[0]:g} N: {drawn.status}, w_G {drawn.quality:.4f}, "
+            f"max stress {drawn.max_stress:.2f} MPa, closing force {drawn.contact_force:.3g} N)"
+        )
     return 0
 
 
@@ -198,19 +237,48 @@ def _fit(args: argparse.Namespace) -> int:
     return 0
 
 
+EXAMPLES = {
+    "solve": "surrogate solve --a 0.8 --h 10 --force 3 --a1 37.5 --a2 37.5 --e2 1 --plot grasp.png",
+    "design": "surrogate design --object chips_can --force 3 --verify\n"
+    "  surrogate design --a1 30 --a2 25 --e2 0.8 --force 2 --model models:/finray-surrogate@champion --json",
+    "export": "surrogate export --a 0.8 --h 10 finger.stl",
+    "fit": "surrogate fit scan.ply   |   surrogate fit --mesh bottle.stl",
+}
+
+
+def _subparser(sub, name: str, text: str) -> argparse.ArgumentParser:
+    return sub.add_parser(
+        name,
+        help=text,
+        description=text[0].upper() + text[1:] + ".",
+        epilog=f"example:\n  {EXAMPLES[name]}",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="surrogate", description="Fin-ray finger design tools.")
-    sub = parser.add_subparsers(dest="command", required=True)
-    solve = sub.add_parser("solve", help="simulate one grasp with the FE model (TPU 95A)")
+    parser = argparse.ArgumentParser(
+        prog="surrogate",
+        description="Fin-ray finger design tools: the FE grasp simulator, the surrogate's design choice, "
+        "CAD export and object fitting. `surrogate COMMAND --help` lists a command's options.",
+        epilog="examples:\n" + "\n".join(f"  {e.splitlines()[0]}" for e in EXAMPLES.values()),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    solve = _subparser(sub, "solve", "simulate one grasp with the FE model (TPU 95A)")
     solve.add_argument("--a", type=float, required=True, help="rib thickness, mm")
     solve.add_argument("--h", type=float, required=True, help="rib spacing, mm")
     solve.add_argument("--force", type=float, required=True, help="grasp (closing) force, N")
     solve.add_argument("--a1", type=float, required=True, help="object half-size along the closing direction, mm")
     solve.add_argument("--a2", type=float, required=True, help="object half-size along the finger, mm")
     solve.add_argument("--e2", type=float, default=1.0, help="superellipse exponent in (0, 2] (1 ellipse, ->0 box)")
-    solve.add_argument("--gap", type=float, default=1.0, help="initial clearance to the object, mm")
+    solve.add_argument("--gap", type=float, default=1.0, help="initial clearance to the object, mm (default 1)")
     solve.add_argument(
-        "--element-size", type=float, default=FingerGeometry.element_size, help="beam element length, mm"
+        "--element-size",
+        type=float,
+        default=FingerGeometry.element_size,
+        help=f"beam element length, mm (default {FingerGeometry.element_size:g})",
     )
     solve.add_argument(
         "--classic",
@@ -221,36 +289,43 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--plot", metavar="OUT.png", help="save a picture of the grasp")
     solve.set_defaults(run=_solve)
 
-    design = sub.add_parser("design", help="choose the finger to print for an object and a force (surrogate)")
+    design = _subparser(sub, "design", "choose the finger to print for an object and a force (surrogate)")
     design.add_argument(
         "--object",
         help="a library object or alias (data/objects/ycb.csv), e.g. chips_can or pringles, or a point/mesh file",
     )
     design.add_argument("--a1", type=float, help="or the object's half-size along the closing direction, mm")
     design.add_argument("--a2", type=float, help="... and along the finger, mm")
-    design.add_argument("--e2", type=float, default=1.0, help="... and its superellipse exponent")
+    design.add_argument("--e2", type=float, default=1.0, help="... and its superellipse exponent (default 1)")
     design.add_argument("--force", type=float, required=True, help="grasp force, N")
-    design.add_argument("--model", help="model folder or MLflow URI (default models/tpu95a)")
+    design.add_argument(
+        "--model",
+        help="model folder or MLflow URI, e.g. models:/finray-surrogate@champion "
+        "(default $SURROGATE_MODEL, else models/tpu95a of this project, from any directory)",
+    )
+    design.add_argument("--a-range", type=float, nargs=2, metavar=("LO", "HI"), help="rib thickness range, mm")
+    design.add_argument("--h-range", type=float, nargs=2, metavar=("LO", "HI"), help="rib spacing range, mm")
     design.add_argument("--risk", type=float, default=1.0, help="weight of the ensemble std (default 1)")
     design.add_argument("--min-feasible", type=float, default=0.9, help="least P(not over-shot) (default 0.9)")
-    design.add_argument("--top-k", type=int, default=5, help="alternatives to list (default 5)")
-    design.add_argument("--verify", action="store_true", help="run the FE on the alternatives")
+    design.add_argument("--top-k", type=int, default=5, help="alternatives to list and FE-check (default 5)")
+    design.add_argument(
+        "--verify", action="store_true", help="FE-check the alternatives and answer with the best that holds"
+    )
+    design.add_argument("--threads", type=int, default=1, help="torch threads of the search (default 1)")
     design.add_argument("--json", action="store_true", help="print JSON")
     design.add_argument("--plot", metavar="OUT.png", help="simulate the chosen finger with the FE and draw it")
     design.add_argument("--export", metavar="OUT.stl|OUT.dxf", help="write the chosen finger for printing")
     design.set_defaults(run=_design)
 
-    exp = sub.add_parser("export", help="write a finger as DXF (profile) or STL (extruded, watertight), mm")
+    exp = _subparser(sub, "export", "write a finger as DXF (profile) or STL (extruded, watertight), mm")
     exp.add_argument("--a", type=float, required=True, help="rib thickness, mm")
     exp.add_argument("--h", type=float, required=True, help="rib spacing, mm")
     exp.add_argument("--format", choices=("dxf", "stl"), help="default: from the file's suffix")
-    exp.add_argument("out", help="output file")
+    exp.add_argument("out", help="output file (.dxf or .stl)")
     exp.set_defaults(run=_export)
 
-    fit = sub.add_parser(
-        "fit", help="fit a superquadric to a point file (.npy, .xyz, .ply) or a mesh (.stl, .obj, .ply)"
-    )
-    fit.add_argument("path")
+    fit = _subparser(sub, "fit", "fit a superquadric to a point file (.npy, .xyz, .ply) or a mesh (.stl, .obj, .ply)")
+    fit.add_argument("path", help="the point file or mesh, mm")
     fit.add_argument("--mesh", action="store_true", help="sample the mesh surface and fit in 3D")
     fit.add_argument("--grasp-axis", type=int, default=2, help="mesh axis normal to the grasp plane (default 2 = z)")
     fit.set_defaults(run=_fit)
@@ -261,7 +336,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return args.run(args)
+        code = args.run(args)
+        sys.stdout.flush()
+        return code
+    except BrokenPipeError:
+        # The reader closed the pipe (`surrogate solve ... --json | head`): nothing is wrong with the
+        # result, so stop quietly; stdout goes to devnull so that the flush at exit cannot fail again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except ValueError as err:
         parser.exit(2, f"surrogate {args.command}: error: {err}\n")
 

@@ -23,11 +23,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .baselines import select_fe, select_knn, select_lookup
 from .data import load_dataset
 from .generate import generate, hydra_entry
 from .geometry import FinRayDesign
 from .objects import Superquadric, load_library
-from .select import _physics, load_selector_model, predict_design, select_fe, select_knn, select_lookup
+from .queries import physics
+from .select import NoFeasibleDesign, load_selector_model, predict_design
 from .simulate import simulate_grasp
 from .training import split, unseen_object_rows
 
@@ -136,7 +138,7 @@ def evaluate(cfg: dict) -> dict:
     ev = cfg["evaluate"]
     model_dir = cfg["train"]["model_dir"]
     net, meta = load_selector_model(model_dir)
-    material, geometry, grasp = _physics(meta)
+    material, geometry, grasp = physics(meta)
     df = load_dataset(cfg["generate"]["out"])
     parts = split(df, cfg["data"], {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
     train_rows = df.iloc[parts["train"]]
@@ -151,15 +153,14 @@ def evaluate(cfg: dict) -> dict:
             warnings.simplefilter("ignore", UserWarning)
             t0 = time.perf_counter()
             settings = {"risk": ev["risk"], "min_feasible": ev["min_feasible"], "tolerance": tuple(ev["tolerance"])}
-            choice = predict_design(obj, F, model=model_dir, **settings)
+            choice = _answer(obj, F, model_dir, settings)
             latency = time.perf_counter() - t0
             t0 = time.perf_counter()
-            checked = predict_design(obj, F, model=model_dir, verify=True, top_k=ev["verify_top_k"], **settings)
+            checked = _answer(obj, F, model_dir, settings | {"verify": True, "top_k": ev["verify_top_k"]})
             verified_time = time.perf_counter() - t0
-        fc = checked.fe_choice or {"a": checked.a, "h": checked.h}
         picks = {
-            "surrogate": (choice.a, choice.h),
-            "surrogate_verified": (fc["a"], fc["h"]),
+            "surrogate": choice,
+            "surrogate_verified": checked,
             "lookup": (lambda r: (r["a"], r["h"]))(
                 select_lookup(obj, F, store, **{k: ev["lookup"][k] for k in ("alpha", "beta", "sigma")})
             ),
@@ -175,7 +176,18 @@ def evaluate(cfg: dict) -> dict:
             "surrogate_verified_time_s": verified_time,
             "selectors": {},
         }
-        for name, (a, h) in picks.items():
+        for name, pick in picks.items():
+            if pick is None:  # the selector said no design holds: worth nothing where one does
+                no_regret = regret(truth["fe_quality"], 0.0)
+                entry["selectors"][name] = {
+                    "a": None,
+                    "h": None,
+                    "fe_quality": 0.0,
+                    "status": "no design",
+                    "regret": no_regret,
+                }
+                continue
+            a, h = pick
             r = simulate_grasp(FinRayDesign(a, h), obj, F, material=material, geometry=geometry, **grasp)
             entry["selectors"][name] = {
                 "a": a,
@@ -203,6 +215,16 @@ def evaluate(cfg: dict) -> dict:
     _log_mlflow(cfg, summary, [report / f"{name}.json", plot])
     log.info("summary: %s", summary)
     return summary
+
+
+def _answer(obj: Superquadric, F: float, model_dir: str, settings: dict) -> tuple[float, float] | None:
+    """predict_design's (a, h) mm, or None where it says that no design holds."""
+    try:
+        c = predict_design(obj, F, model=model_dir, **settings)
+    except NoFeasibleDesign as err:
+        log.warning("%s", err)
+        return None
+    return c.a, c.h
 
 
 def _summarise(results: list[dict]) -> dict:
@@ -269,6 +291,8 @@ def _plot_maps(results: list[dict], net, path: Path) -> Path:
             im = ax.pcolormesh(hv, av, m, vmin=0.0, vmax=vmax, shading="auto", cmap="viridis")
             for name, (mk, col) in markers.items():
                 s = e["selectors"][name]
+                if s["a"] is None:  # it answered that no design holds
+                    continue
                 ax.plot(s["h"], s["a"], mk, color=col, ms=9, mec="w", label=name)
             o = e["fe_optimum"]
             ax.plot(o["h"], o["a"], "o", mfc="none", mec="w", ms=12, label="FE optimum")

@@ -432,7 +432,8 @@ class SurrogateModule(L.LightningModule):
 
     def __init__(self, model: dict, optim: dict, loss_weights: dict) -> None:
         super().__init__()
-        self.save_hyperparameters()
+        # Kept in the checkpoint, not logged: training.run logs the whole config once.
+        self.save_hyperparameters(logger=False)
         self.net = Surrogate(**model)
 
     def losses(self, batch: tuple[torch.Tensor, ...]) -> dict[str, torch.Tensor]:

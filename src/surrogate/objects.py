@@ -16,6 +16,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ._superellipse import closest_points, polar_points
+from .paths import project_root
 
 __all__ = ["Superquadric", "ContourDistance", "load_library", "load_aliases", "find_object"]
 
@@ -215,7 +216,7 @@ def _as_points(points: np.ndarray, allowed: tuple[int, ...]) -> np.ndarray:
 
 def library_path() -> Path:
     """The object library shipped with the repository: data/objects/ycb.csv."""
-    return Path(__file__).resolve().parents[2] / "data" / "objects" / "ycb.csv"
+    return project_root() / "data" / "objects" / "ycb.csv"
 
 
 def load_library(path: str | None = None) -> dict[str, Superquadric]:

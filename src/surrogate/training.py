@@ -24,6 +24,7 @@ from .calibration import cross_validated_scale
 from .data import load_dataset, read_manifest
 from .model import INPUTS, SCALARS, Surrogate, SurrogateModule
 from .progress import BestCapacityEpoch, FitProgress
+from .tracking import champion_alias, hydra_job, log_baseline_run, log_dataset, register, run_name, set_experiment_kind
 
 log = logging.getLogger(__name__)
 
@@ -446,10 +447,18 @@ def run(cfg: dict) -> dict[str, float]:
 
     ml = cfg["mlflow"]
     mlflow.set_tracking_uri(ml["tracking_uri"])
+    overrides, multirun = hydra_job()
+    title = run_name(name, overrides)
     logger = MLFlowLogger(
-        experiment_name=ml["experiment"], tracking_uri=ml["tracking_uri"], run_name=name, log_model=False
+        experiment_name=ml["experiment"],
+        tracking_uri=ml["tracking_uri"],
+        run_name=title,
+        log_model=False,
+        tags={"role": "surrogate", "overrides": " ".join(overrides)},
     )
     logger.log_hyperparams(_flatten(cfg))
+    set_experiment_kind(logger.experiment, logger.experiment_id)
+    dataset = log_dataset(logger.run_id, df, str(data_dir), manifest_hash(data_dir), data_dir.name)
     ckpt_dir = Path(t_cfg["checkpoint_dir"])
     # The checkpoint follows the flank and quality heads; the capacity heads keep their own best epoch.
     checkpoint = ModelCheckpoint(dirpath=ckpt_dir, filename="best", monitor="val/loss_heads", mode="min", save_top_k=1)
@@ -466,9 +475,11 @@ def run(cfg: dict) -> dict[str, float]:
     fit_start = time.perf_counter()
     trainer.fit(module, loaders["train"], loaders["val"])
     fit_time = time.perf_counter() - fit_start
+    best_epoch = epochs - 1
     if checkpoint.best_model_path:
-        best = torch.load(checkpoint.best_model_path, map_location="cpu", weights_only=True)["state_dict"]
-        module.load_state_dict(best)
+        best = torch.load(checkpoint.best_model_path, map_location="cpu", weights_only=True)
+        module.load_state_dict(best["state_dict"])
+        best_epoch = int(best["epoch"])
     best_capacity.restore(module)
     log.info("capacity heads from epoch %d of %d (their best on validation)", best_capacity.best_epoch, epochs)
     net = module.net.eval()
@@ -493,6 +504,9 @@ def run(cfg: dict) -> dict[str, float]:
     results["time/calibrate_s"] = round(calibrate_time, 1)
     results["time/test_and_baselines_s"] = round(time.perf_counter() - test_start, 1)
     results["fit/epochs"] = epochs
+    results["fit/best_epoch"] = best_epoch
+    if checkpoint.best_model_score is not None:
+        results["fit/best_val_loss_heads"] = float(checkpoint.best_model_score)
     results["fit/capacity_epoch"] = best_capacity.best_epoch
 
     report_dir = Path(t_cfg["report_dir"])
@@ -509,12 +523,15 @@ def run(cfg: dict) -> dict[str, float]:
             "split": {k: int(len(v)) for k, v in parts.items()},
         },
         "input_ranges": box,
+        # The traces probed each finger's capacity up to here (N); beyond it P(feasible) is extrapolation.
+        "capacity_ceiling": float(cfg["generate"]["force"][1]) * float(cfg["generate"].get("probe", 1.0)),
         "inputs": list(INPUTS),
         "material": cfg["material"],
         "geometry": cfg["geometry"],
         "grasp": cfg.get("grasp", {}),
         "metrics": results,
         "mlflow_run_id": logger.run_id,
+        "mlflow_run_name": title,
     }
     model_file = save_model(net, model_dir, meta)
 
@@ -525,15 +542,31 @@ def run(cfg: dict) -> dict[str, float]:
         flank_examples(pred, subset["test"], net.straight.numpy(), report_dir / "flanks.png"),
     ]
     client = logger.experiment
+    baselines = ("knn/", "gp/")  # logged as runs of their own, under the surrogate's metric names
     for k, v in results.items():
-        client.log_metric(logger.run_id, k, float(v))
+        if not k.startswith(baselines):
+            client.log_metric(logger.run_id, k, float(v))
+    for kind in ("knn", "gp"):
+        own = {f"test/{k.removeprefix(kind + '/')}": v for k, v in results.items() if k.startswith(f"{kind}/")}
+        log_baseline_run(logger.experiment_id, title, kind, own, dataset, logger.run_id)
     import yaml
 
     cfg_file = report_dir / "config.yaml"
     cfg_file.write_text(yaml.safe_dump(cfg, sort_keys=False))
     for f in [cfg_file, report_dir / "metrics.json", model_file, model_dir / "metadata.json", *plots]:
         client.log_artifact(logger.run_id, str(f))
-    _register(logger.run_id, model_dir, ml, subset["test"][0][:5].numpy().astype(float))
+    example = pd.DataFrame(subset["test"][0][:5].numpy().astype(float), columns=list(INPUTS))
+    version = register(
+        logger.run_id,
+        str(model_dir),
+        ml["registered_model"],
+        example,
+        predict_frame(net, example),
+        alias=champion_alias(ml.get("alias"), overrides, multirun),
+        description=f"{title}: dataset {meta['data']['path']} ({meta['data']['manifest_hash']}, {len(df)} rows); "
+        + ", ".join(f"{k} {v:.4g}" for k, v in results.items() if k.startswith("test/") and k != "test/n"),
+    )
+    log.info("model %s version %s (run %s)", ml["registered_model"], version, title)
     log.info(
         "done in %.0f s (dataset %.0f s, fit %.0f s): %s",
         time.perf_counter() - start,
@@ -542,25 +575,6 @@ def run(cfg: dict) -> dict[str, float]:
         {k: round(v, 4) for k, v in results.items() if k.startswith("test/")},
     )
     return results
-
-
-def _register(run_id: str, model_dir: Path, ml: dict, example: np.ndarray) -> None:
-    """Log the model as an MLflow pyfunc (models-from-code: nothing pickled) and register it."""
-    import mlflow
-    from mlflow.models import infer_signature
-
-    net, _ = load_model(model_dir)
-    out = predict_frame(net, pd.DataFrame(example, columns=list(INPUTS)))
-    signature = infer_signature(pd.DataFrame(example, columns=list(INPUTS)), out)
-    with mlflow.start_run(run_id=run_id):
-        mlflow.pyfunc.log_model(
-            name="model",
-            python_model=str(Path(__file__).with_name("mlflow_model.py")),
-            artifacts={"model_dir": str(model_dir)},
-            signature=signature,
-            input_example=pd.DataFrame(example, columns=list(INPUTS)),
-            registered_model_name=ml["registered_model"],
-        )
 
 
 def experiment_config(cfg: Any) -> dict:

@@ -1,0 +1,106 @@
+"""What a design query is made of, checked: the objects, the forces, the design box, the physics
+a model was trained on, and whether a query lies inside its training ranges."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .geometry import FingerGeometry
+from .materials import Material
+from .objects import Superquadric, find_object
+
+__all__ = ["resolve_objects", "grasp_forces", "design_box", "out_of_range", "physics", "POINT_FILES"]
+
+POINT_FILES = (".npy", ".xyz", ".ply", ".stl", ".obj")  # accepted in place of object parameters
+
+
+def resolve_objects(object_params: Any) -> list[tuple[str, Superquadric]]:
+    """Named superquadrics from a name in the library, a dict, a Superquadric, a point or mesh
+    file to fit, or a list of them."""
+    items = list(object_params) if isinstance(object_params, (list, tuple)) else [object_params]
+    if not items:
+        raise ValueError("object_params = []: give at least one object")
+    out = []
+    for i, item in enumerate(items):
+        if isinstance(item, Superquadric):
+            out.append((f"object_{i}", item))
+        elif isinstance(item, (str, Path)) and Path(item).suffix.lower() in POINT_FILES:
+            from .fitting import fit_superquadric, from_mesh, load_points
+
+            is_mesh = Path(item).suffix.lower() in (".stl", ".obj")
+            fit = from_mesh(item) if is_mesh else fit_superquadric(load_points(item))
+            out.append((Path(item).stem, Superquadric(fit.shape.a1, fit.shape.a2, fit.shape.e2)))
+        elif isinstance(item, str):
+            out.append(find_object(item))
+        elif isinstance(item, dict):
+            missing = {"a1", "a2", "e2"} - set(item)
+            if missing:
+                raise ValueError(f"object_params = {item}: missing {sorted(missing)} (a1, a2 mm; e2 in (0, 2])")
+            out.append(
+                (
+                    str(item.get("name", f"object_{i}")),
+                    Superquadric(item["a1"], item["a2"], item["e2"], e1=item.get("e1", 1.0), a3=item.get("a3")),
+                )
+            )
+        else:
+            raise ValueError(
+                f"object_params = {item!r}: expected a library name, a dict (a1, a2, e2) or a Superquadric"
+            )
+    return out
+
+
+def grasp_forces(force: Any, n: int) -> list[float]:
+    """One grasp force (N) per object: `force` for all, or one each; finite and > 0."""
+    values = list(force) if isinstance(force, (list, tuple, np.ndarray)) else [force] * n
+    if len(values) != n:
+        raise ValueError(f"force has {len(values)} values for {n} objects: give one force or one per object")
+    for f in values:
+        number = isinstance(f, (int, float, np.floating, np.integer)) and not isinstance(f, (bool, np.bool_))
+        if not number or not math.isfinite(f) or f <= 0:
+            raise ValueError(f"force = {f!r} N: grasp force must be a finite number > 0")
+    return [float(f) for f in values]
+
+
+def design_box(meta: dict, design_space: dict | None) -> dict[str, tuple[float, float]]:
+    """The (a, h) box of a search, mm: `design_space` when given, else the model's training box."""
+    space = design_space or meta.get("input_ranges", {}).get("design")
+    if not space:
+        raise ValueError("the model's metadata has no design box (input_ranges.design): pass design_space")
+    out = {}
+    for key in ("a", "h"):
+        if key not in space:
+            raise ValueError(f"design_space = {space}: needs ranges for a and h (mm)")
+        lo, hi = (float(v) for v in space[key])
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+            raise ValueError(f"design_space[{key!r}] = [{lo}, {hi}]: need 0 < low < high")
+        out[key] = (lo, hi)
+    if out["a"][1] >= out["h"][0]:
+        raise ValueError(
+            f"design_space: a up to {out['a'][1]} mm reaches h from {out['h'][0]} mm; ribs must be thinner than "
+            "their spacing"
+        )
+    return out
+
+
+def out_of_range(meta: dict, objects: list[tuple[str, Superquadric]], forces: list[float]) -> list[str]:
+    """Why a query lies outside the model's training ranges, one reason per value (empty: inside)."""
+    ranges = meta.get("input_ranges", {})
+    reasons = []
+    for (name, obj), F in zip(objects, forces):
+        for key, value in (("a1", obj.a1), ("a2", obj.a2), ("e2", obj.e2)):
+            lo, hi = ranges.get("object", {}).get(key, (-math.inf, math.inf))
+            if not lo <= value <= hi:
+                reasons.append(f"{name}: {key} = {value:g} outside the training range [{lo:g}, {hi:g}]")
+        lo, hi = ranges.get("force", (-math.inf, math.inf))
+        if not lo <= F <= hi:
+            reasons.append(f"{name}: force = {F:g} N outside the training range [{lo:g}, {hi:g}] N")
+    return reasons
+
+
+def physics(meta: dict) -> tuple[Material, FingerGeometry, dict]:
+    """The material, geometry and simulate_grasp options a model's data was made with."""
+    return Material(**meta["material"]), FingerGeometry(**meta["geometry"]), dict(meta.get("grasp", {}))

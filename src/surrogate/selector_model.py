@@ -1,0 +1,78 @@
+"""The surrogate a design query runs on, and which one it is: a model folder (models/tpu95a by
+default, found from any working directory) or an MLflow registry URI
+(models:/finray-surrogate@champion), loaded once per file version."""
+
+from __future__ import annotations
+
+import os
+from functools import lru_cache
+from pathlib import Path
+
+from .model import Surrogate
+from .paths import project_path
+from .training import load_model
+
+__all__ = ["DEFAULT_MODEL", "CHAMPION_URI", "load_selector_model", "default_model"]
+
+DEFAULT_MODEL = Path("models") / "tpu95a"
+CHAMPION_URI = "models:/finray-surrogate@champion"  # the alias `make train` sets on what it registers
+
+
+def default_model() -> str:
+    """The model a query runs on when none is named: $SURROGATE_MODEL, else models/tpu95a (from
+    the working directory, else from the project root)."""
+    return os.environ.get("SURROGATE_MODEL") or str(project_path(DEFAULT_MODEL))
+
+
+def load_selector_model(model: str | Path | None = None) -> tuple[Surrogate, dict]:
+    """The surrogate (gradients off: a search differentiates in the inputs only) and its metadata,
+    from a model folder or file, or an MLflow model URI (models:/NAME@ALIAS, models:/NAME/VERSION,
+    runs:/ID/model); `default_model()` when None. meta["source"] says which model it is (path or
+    registry version, and the dataset's hash). A folder is re-read when its files change."""
+    name = default_model() if model is None else str(model)
+    if name.startswith(("models:/", "runs:/")):
+        return _from_mlflow(name)
+    path = project_path(name)
+    file = path / "surrogate.pt" if path.is_dir() else path
+    stamp = tuple(f.stat().st_mtime_ns if f.exists() else 0 for f in (file, file.parent / "metadata.json"))
+    return _from_folder(str(path), stamp)
+
+
+@lru_cache(maxsize=8)
+def _from_folder(path: str, stamp: tuple[int, int]) -> tuple[Surrogate, dict]:
+    net, meta = load_model(path)
+    net.requires_grad_(False)
+    meta = dict(meta, source=_described(path, meta))
+    return net, meta
+
+
+@lru_cache(maxsize=8)
+def _from_mlflow(uri: str) -> tuple[Surrogate, dict]:
+    import mlflow
+
+    wrapped = mlflow.pyfunc.load_model(uri).unwrap_python_model()
+    wrapped.net.requires_grad_(False)
+    return wrapped.net, dict(wrapped.meta, source=_described(_registry_name(uri), wrapped.meta))
+
+
+def _registry_name(uri: str) -> str:
+    """A registry URI with the version it resolves to now: models:/NAME@champion (version 7)."""
+    from mlflow import MlflowClient
+
+    if not uri.startswith("models:/"):
+        return uri
+    client = MlflowClient()
+    rest = uri.removeprefix("models:/")
+    if "@" in rest:
+        name, alias = rest.split("@", 1)
+        version = client.get_model_version_by_alias(name, alias).version
+    else:
+        name, _, version = rest.partition("/")
+        if version == "latest":
+            version = max(int(v.version) for v in client.search_model_versions(f"name = '{name}'"))
+    return f"{uri} (version {version})"
+
+
+def _described(where: str, meta: dict) -> str:
+    data = meta.get("data", {})
+    return f"{where}, trained on {data.get('path', '?')} (dataset {data.get('manifest_hash', '?')})"

@@ -1,0 +1,141 @@
+"""MLflow bookkeeping of a training run: what the run is called, the dataset it read, the
+baselines as runs of their own beside it, and the registered model with its alias.
+
+The rule for the alias (`mlflow.alias`, `champion` for the tpu95a experiment): only a run of the
+experiment as configured moves it. A sweep (Hydra multirun) never does, nor a run whose command
+line changes anything but where it runs and logs, unless that command line sets mlflow.alias
+itself. So a test, a smoke run or a sweep leaves models:/finray-surrogate@champion where it was.
+"""
+
+from __future__ import annotations
+
+import logging
+import warnings
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+log = logging.getLogger(__name__)
+
+__all__ = ["hydra_job", "run_name", "champion_alias", "log_dataset", "log_baseline_run", "register"]
+
+EXPERIMENT_KIND = "custom_model_development"  # the MLflow UI opens this experiment in its model-training view
+# Overrides that change where a run computes or logs, not the model it makes.
+NEUTRAL_OVERRIDES = (
+    "+experiment=",
+    "mlflow.",
+    "generate.n_jobs=",
+    "generate.scheduler=",
+    "generate.address=",
+    "train.progress=",
+    "train.capacity_cv.n_jobs=",
+)
+
+
+def hydra_job() -> tuple[list[str], bool]:
+    """The command-line overrides of the running Hydra job and whether it is one of a sweep
+    (([], False) outside a Hydra app, as when `training.run` is called from Python)."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    if not HydraConfig.initialized():
+        return [], False
+    hc = HydraConfig.get()
+    return list(hc.overrides.task), hc.mode == RunMode.MULTIRUN
+
+
+def run_name(name: str, overrides: list[str]) -> str:
+    """The experiment's name and what the command line changed: `tpu95a model.width=128`."""
+    changed = [o for o in overrides if not o.startswith(("+experiment=", "mlflow."))]
+    return " ".join([name, *changed])
+
+
+def champion_alias(alias: str | None, overrides: list[str], multirun: bool) -> str | None:
+    """The alias this run may set on the version it registers (None: it leaves the alias be)."""
+    if not alias:
+        return None
+    if multirun:
+        log.info("a sweep's run: the alias %r stays where it is", alias)
+        return None
+    if any(o.startswith("mlflow.alias=") for o in overrides):
+        return alias  # asked for in so many words
+    changed = [o for o in overrides if not o.startswith(NEUTRAL_OVERRIDES)]
+    if changed:
+        log.info("this run changes %s: the alias %r stays where it is (set mlflow.alias to move it)", changed, alias)
+        return None
+    return alias
+
+
+def set_experiment_kind(client: Any, experiment_id: str) -> None:
+    """Tag the experiment as model training, so that `mlflow ui` does not open it as a GenAI app."""
+    client.set_experiment_tag(experiment_id, "mlflow.experimentKind", EXPERIMENT_KIND)
+
+
+def log_dataset(run_id: str, df: pd.DataFrame, source: str, digest: str, name: str) -> Any:
+    """Log the FE dataset as the run's training input (its scalar columns; digest: the manifest
+    hash, which names the plan and the physics). Returns the MLflow dataset, for other runs."""
+    import mlflow
+
+    scalar = [c for c in df.columns if c != "flank"]
+    with warnings.catch_warnings():
+        # MLflow registers its local-file source class twice and then warns that a path could be either.
+        warnings.filterwarnings("ignore", "The specified dataset source can be interpreted in multiple ways")
+        dataset = mlflow.data.from_pandas(df[scalar], source=str(Path(source).resolve()), name=name, digest=digest[:36])
+    with mlflow.start_run(run_id=run_id):
+        mlflow.log_input(dataset, context="training")
+    return dataset
+
+
+def log_baseline_run(
+    experiment_id: str, name: str, kind: str, metrics: dict[str, float], dataset: Any, surrogate_run: str
+) -> str:
+    """A baseline's test metrics as a run of its own (same metric names as the surrogate's run),
+    tagged with the surrogate run it belongs to. Returns its run id."""
+    import mlflow
+
+    tags = {"role": "baseline", "baseline": kind, "surrogate_run": surrogate_run}
+    with mlflow.start_run(experiment_id=experiment_id, run_name=f"{name} [{kind} baseline]", tags=tags) as run:
+        mlflow.log_metrics(metrics)
+        mlflow.log_input(dataset, context="training")
+    return run.info.run_id
+
+
+def register(
+    run_id: str,
+    model_dir: str,
+    registered_model: str,
+    example: pd.DataFrame,
+    output: pd.DataFrame,
+    *,
+    alias: str | None,
+    description: str,
+) -> str:
+    """Log the model as an MLflow pyfunc (models-from-code: nothing pickled), register it with a
+    description, and point `alias` at the new version when given. Returns the version."""
+    import mlflow
+    from mlflow import MlflowClient
+    from mlflow.models import infer_signature
+
+    with mlflow.start_run(run_id=run_id):
+        info = mlflow.pyfunc.log_model(
+            name="model",
+            python_model=str(Path(__file__).with_name("mlflow_model.py")),
+            artifacts={"model_dir": str(model_dir)},
+            signature=infer_signature(example, output),
+            input_example=example,
+            registered_model_name=registered_model,
+        )
+    version = str(info.registered_model_version)
+    client = MlflowClient()
+    client.update_registered_model(
+        registered_model,
+        description="Fin-ray finger surrogate (TPU 95A): (a, h, F, a1, a2, e2) -> deformed flank, w_G, "
+        "P(feasible), capacity, max stress, contact force, each with its ensemble spread. "
+        "The model `make train` made is the alias @champion.",
+    )
+    client.update_model_version(registered_model, version, description=description)
+    if alias:
+        client.set_registered_model_alias(registered_model, alias, version)
+        log.info("registered %s version %s as @%s", registered_model, version, alias)
+    return version
