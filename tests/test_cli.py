@@ -65,3 +65,43 @@ def test_bad_input_exits_with_a_message():
     )
     assert proc.returncode == 2
     assert "rib thickness must be in (0, h)" in proc.stderr
+
+
+def test_a_closed_pipe_ends_quietly():
+    # `surrogate solve ... --json | head -c 100`: the reader is gone before the result is written.
+    cmd = [sys.executable, "-m", "surrogate.cli", "solve", "--a", "0.8", "--h", "10", "--force", "3"]
+    proc = subprocess.Popen(
+        [*cmd, "--a1", "37.5", "--a2", "37.5", "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    proc.stdout.close()
+    with proc.stderr:
+        err = proc.stderr.read().decode()
+    assert proc.wait() == 1 and "Traceback" not in err and "BrokenPipe" not in err
+
+
+def test_version_and_help_with_a_line_per_option_and_an_example_per_command(capsys):
+    from surrogate import __version__
+    from surrogate.cli import build_parser
+
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0 and capsys.readouterr().out.strip() == f"surrogate {__version__}"
+    parser = build_parser()
+    commands = parser._subparsers._group_actions[0].choices
+    assert set(commands) == {"solve", "design", "export", "fit"}
+    for name, sub in commands.items():
+        text = sub.format_help()
+        assert f"example:\n  surrogate {name} " in text
+        undocumented = [a.dest for a in sub._actions if a.dest != "help" and not a.help]
+        assert not undocumented, f"{name}: {undocumented} have no help line"
+
+
+def test_project_paths_resolve_from_any_working_directory(tmp_path, monkeypatch):
+    from surrogate.paths import project_path, project_root
+
+    monkeypatch.chdir(tmp_path)  # a notebook's kernel starts in notebooks/, a shell anywhere
+    assert project_path("conf/config.yaml") == project_root() / "conf" / "config.yaml"
+    (tmp_path / "conf").mkdir()
+    (tmp_path / "conf" / "config.yaml").write_text("")
+    assert project_path("conf/config.yaml") == tmp_path.joinpath("conf/config.yaml").relative_to(tmp_path)
+    assert str(project_path("no/such/model")) == "no/such/model"  # an error names what was given
