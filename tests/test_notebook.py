@@ -1,23 +1,29 @@
-"""The walkthrough notebook runs top to bottom (on the small model and dataset)."""
+"""The walkthrough notebook runs as a user runs it (nbconvert from the repository root, the kernel
+starting in notebooks/), on the small model and dataset, and shows its figures."""
 
 import os
+import subprocess
+import sys
 from pathlib import Path
 
-import nbformat
 import pytest
-from nbclient import NotebookClient
 
 pytestmark = pytest.mark.slow  # executes the notebook on a trained model
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_design_walkthrough_executes(trained, small_dataset, monkeypatch):
-    _, _, tmp = trained
-    monkeypatch.setenv("SURROGATE_MODEL", str(tmp / "models"))
-    monkeypatch.setenv("SURROGATE_DATA", str(small_dataset))
-    nb = nbformat.read(ROOT / "notebooks" / "design_walkthrough.ipynb", as_version=4)
-    NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(ROOT)}}).execute()
-    printed = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
-    assert "chips_can" in printed and "toothpaste_box" in printed and "juice_bottle" in printed
-    assert os.environ["SURROGATE_MODEL"].endswith("models")
+def test_design_walkthrough_executes_with_its_figures(trained, small_dataset, tmp_path):
+    _, _, run = trained
+    env = os.environ | {"SURROGATE_MODEL": str(run / "models"), "SURROGATE_DATA": str(small_dataset)}
+    jupyter = Path(sys.executable).with_name("jupyter")
+    cmd = [str(jupyter), "nbconvert", "--execute", "--to", "html", "notebooks/design_walkthrough.ipynb"]
+    proc = subprocess.run(
+        [*cmd, "--output-dir", str(tmp_path)], cwd=ROOT, env=env, capture_output=True, text=True, timeout=600
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    page = (tmp_path / "design_walkthrough.html").read_text()
+    assert page.count('<div class="jp-RenderedImage') == 2  # the dataset's figure and the quality maps, inline
+    for name in ("chips_can", "toothpaste_box", "juice_bottle"):
+        assert f"{name} " in page
+    assert str(run / "models") in page  # the answer says which model answered
