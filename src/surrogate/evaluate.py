@@ -211,7 +211,7 @@ def evaluate(cfg: dict) -> dict:
     public = [{k: v for k, v in e.items() if k != "maps"} for e in results]
     name = "selection" + _suffix(cfg, "_")
     (report / f"{name}.json").write_text(json.dumps({"summary": summary, "queries": public}, indent=2))
-    plot = _plot_maps(results, net, report / f"{name}_maps.png")
+    plot = _plot_maps(results, net, report / f"{name}_maps.png", _split(cfg), summary)
     _log_mlflow(cfg, summary, [report / f"{name}.json", plot])
     log.info("summary: %s", summary)
     return summary
@@ -250,7 +250,7 @@ def _summarise(results: list[dict]) -> dict:
     return out
 
 
-def _plot_maps(results: list[dict], net, path: Path) -> Path:
+def _plot_maps(results: list[dict], net, path: Path, split: str, summary: dict) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -296,14 +296,29 @@ def _plot_maps(results: list[dict], net, path: Path) -> Path:
                 ax.plot(s["h"], s["a"], mk, color=col, ms=9, mec="w", label=name)
             o = e["fe_optimum"]
             ax.plot(o["h"], o["a"], "o", mfc="none", mec="w", ms=12, label="FE optimum")
-            ax.set_title(f"{title}: a1={q['a1']:.0f} a2={q['a2']:.0f} e2={q['e2']:.2f} F={q['F']:.1f} N", fontsize=8)
-            ax.set_xlabel("h (mm)")
-            ax.set_ylabel("a (mm)")
-        fig.colorbar(im, ax=row.tolist(), label="w_G")
+            shape = f"a1={q['a1']:.0f} a2={q['a2']:.0f} mm e2={q['e2']:.2f}, F={q['F']:.1f} N"
+            ax.set_title(
+                f"{title} w_G: {shape}\nregret: surrogate {_pct(e, 'surrogate')}, "
+                f"verified {_pct(e, 'surrogate_verified')}",
+                fontsize=8,
+            )
+            ax.set_xlabel("rib spacing h (mm)")
+            ax.set_ylabel("rib thickness a (mm)")
+        fig.colorbar(im, ax=row.tolist(), label="w_G (0 = over-shot)")
     axes[0][1].legend(fontsize=7, loc="lower right")
+    med = {k: summary[k]["median_regret"] for k in ("surrogate", "surrogate_verified", "lookup", "knn")}
+    fig.suptitle(
+        f"{n} held-out queries ({split} objects): median regret " + ", ".join(f"{k} {v:.2%}" for k, v in med.items()),
+        fontsize=10,
+        y=1.0,
+    )
     fig.savefig(path, dpi=100, bbox_inches="tight")
     plt.close(fig)
     return path
+
+
+def _pct(entry: dict, selector: str) -> str:
+    return f"{entry['selectors'][selector]['regret']:.1%}"
 
 
 def _log_mlflow(cfg: dict, summary: dict, files: list[Path]) -> None:

@@ -80,47 +80,58 @@ def plot_grasp(result: GraspResult, obj: Superquadric, path: str | Path, *, titl
     return _save(fig, path, dpi=130, bbox_inches="tight")
 
 
-def parity_plots(pred: dict, true: tuple, path: str | Path) -> Path:
-    """Predicted against FE values on the test rows: w_G, max stress, closing force, capacity
-    (where the FE measured it: the force was out of reach), flank."""
+def parity_plots(pred: dict, true: tuple, path: str | Path, *, split: str = "test") -> Path:
+    """Predicted against FE values on the rows of `split` (named on the figure): w_G, max stress,
+    closing force, capacity (where the FE measured it), flank; each panel with its RMSE and rows."""
     x, disp, scalars, masks, capacity = (t.numpy() for t in true)
     mf, mq, mv = masks[:, 2] > 0, masks[:, 0] > 0, masks[:, 1] > 0
     exact = mv & (capacity[:, 1] > 0)
     panels = [
-        ("w_G (feasible)", scalars[mq, 0], pred["quality"][mq]),
-        ("max stress (MPa)", scalars[mf, 2], pred["max_stress"][mf]),
-        ("closing force reached (N)", scalars[mv, 3], pred["contact_force"][mv]),
-        ("force capacity (N)", np.exp(capacity[exact, 0]), pred["capacity"][exact]),
-        ("flank displacement (mm)", disp[mf].ravel(), pred["disp"][mf].ravel()),
+        ("w_G (feasible grasps)", "", scalars[mq, 0], pred["quality"][mq]),
+        ("max stress", "MPa", scalars[mf, 2], pred["max_stress"][mf]),
+        ("closing force reached", "N", scalars[mv, 3], pred["contact_force"][mv]),
+        ("force capacity (measured)", "N", np.exp(capacity[exact, 0]), pred["capacity"][exact]),
+        ("flank displacement", "mm", disp[mf].ravel(), pred["disp"][mf].ravel()),
     ]
-    fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 4))
-    for ax, (label, t, p) in zip(axes, panels):
+    fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 4.3))
+    for ax, (label, unit, t, p) in zip(axes, panels):
         ax.plot(t, p, ".", ms=2, alpha=0.5)
         lo, hi = (float(np.min(t)), float(np.max(t))) if len(t) else (0.0, 1.0)
         ax.plot([lo, hi], [lo, hi], "k--", lw=0.8)
-        ax.set_xlabel(f"FE {label}")
-        ax.set_ylabel("surrogate")
-        ax.set_title(label, fontsize=9)
+        units = f" ({unit})" if unit else ""
+        ax.set_xlabel(f"FE{units}")
+        ax.set_ylabel(f"surrogate{units}")
+        rmse = float(np.sqrt(np.mean((p - t) ** 2))) if len(t) else float("nan")
+        ax.set_title(f"{label}\nRMSE {rmse:.3g}{' ' + unit if unit else ''}, {len(t)} values", fontsize=9)
+    fig.suptitle(f"surrogate against FE on the {split} rows", fontsize=11)
     fig.tight_layout()
     return _save(fig, path, dpi=110)
 
 
-def flank_examples(pred: dict, true: tuple, straight: np.ndarray, path: str | Path, n: int = 6) -> Path:
-    """Predicted and FE deformed flanks of n test cases (finger frame)."""
+def flank_examples(
+    pred: dict, true: tuple, straight: np.ndarray, path: str | Path, n: int = 6, *, split: str = "test"
+) -> Path:
+    """Predicted and FE deformed flanks of n rows of `split` (finger frame, mm), each with its RMSE."""
     x, disp, _, masks, _ = (t.numpy() for t in true)
     rows = np.flatnonzero(masks[:, 2] > 0)
     rows = rows[np.linspace(0, len(rows) - 1, min(n, len(rows))).astype(int)] if len(rows) else rows
-    fig, axes = plt.subplots(1, max(len(rows), 1), figsize=(2.6 * max(len(rows), 1), 4.5), squeeze=False)
+    fig, axes = plt.subplots(1, max(len(rows), 1), figsize=(2.6 * max(len(rows), 1), 4.8), squeeze=False)
     for ax, r in zip(axes[0], rows):
         fe, sg = straight + disp[r], straight + pred["disp"][r]
-        ax.plot(straight[:, 0], straight[:, 1], color="0.7", lw=0.8)
+        ax.plot(straight[:, 0], straight[:, 1], color="0.7", lw=0.8, label="undeformed")
         ax.plot(fe[:, 0], fe[:, 1], color="k", lw=1.5, label="FE")
         ax.plot(sg[:, 0], sg[:, 1], "--", color="tab:red", lw=1.2, label="surrogate")
         a, h, F, a1, a2, e2 = x[r]
-        ax.set_title(f"a={a:.2f} h={h:.1f} F={F:.1f}\nobj {a1:.0f}x{a2:.0f} e2={e2:.2f}", fontsize=7)
+        rmse = float(np.sqrt(np.mean((pred["disp"][r] - disp[r]) ** 2)))
+        ax.set_title(
+            f"a={a:.2f} h={h:.1f} mm F={F:.1f} N\nobj {a1:.0f}x{a2:.0f} mm e2={e2:.2f}\nRMSE {rmse:.2f} mm", fontsize=7
+        )
+        ax.set_xlabel("x, towards the object (mm)", fontsize=7)
         ax.set_aspect("equal")
         ax.tick_params(labelsize=6)
-    axes[0][0].legend(fontsize=7)
+    axes[0][0].set_ylabel("y, base to tip (mm)", fontsize=7)
+    axes[0][0].legend(fontsize=6)
+    fig.suptitle(f"deformed front flank, FE and surrogate: {split} rows", fontsize=9)
     fig.tight_layout()
     return _save(fig, path, dpi=110)
 

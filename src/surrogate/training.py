@@ -39,6 +39,7 @@ __all__ = [
     "CHECKPOINT_FORMAT",
 ]
 
+TEST_SPLIT = "test (unseen object cells and held-out designs)"  # what the test rows are, for figures
 CHECKPOINT_FORMAT = "finray-surrogate/2"  # bump when the tensors or inputs change meaning
 
 
@@ -538,8 +539,8 @@ def run(cfg: dict) -> dict[str, float]:
     from .plotting import flank_examples, parity_plots
 
     plots = [
-        parity_plots(pred, subset["test"], report_dir / "parity.png"),
-        flank_examples(pred, subset["test"], net.straight.numpy(), report_dir / "flanks.png"),
+        parity_plots(pred, subset["test"], report_dir / "parity.png", split=TEST_SPLIT),
+        flank_examples(pred, subset["test"], net.straight.numpy(), report_dir / "flanks.png", split=TEST_SPLIT),
     ]
     client = logger.experiment
     baselines = ("knn/", "gp/")  # logged as runs of their own, under the surrogate's metric names
