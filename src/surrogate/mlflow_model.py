@@ -2,6 +2,7 @@
 file and reads the weights with torch.load(weights_only=True); nothing is unpickled."""
 
 import mlflow
+import pandas as pd
 from mlflow.pyfunc import PythonModel
 
 
@@ -13,7 +14,7 @@ class SurrogatePyfunc(PythonModel):
 
         self.net, self.meta = load_model(context.artifacts["model_dir"])
 
-    def predict(self, context, model_input, params=None):  # typed by the logged signature
+    def predict(self, context, model_input: pd.DataFrame, params=None) -> pd.DataFrame:
         from surrogate.training import predict_frame
 
         return predict_frame(self.net, model_input)

@@ -81,7 +81,7 @@ class DesignChoice:
     fe_choice: dict[str, Any] | None = None
     verified: bool = False
     surrogate_pick: dict[str, float] | None = None
-    latency_s: float = 0.0
+    latency_s: float = 0.0  # s, the search with the model loaded (verify's FE not included)
 
 
 class NoFeasibleDesign(ValueError):
@@ -271,7 +271,6 @@ def predict_design(
             verify=True none of the designs checked holds under the FE.
         ValueError: bad input, naming the value and what is allowed.
     """
-    start = time.perf_counter()
     if aggregate not in ("min", "mean"):
         raise ValueError(f"aggregate = {aggregate!r}: must be 'min' or 'mean'")
     for name, value, ok, allowed in (
@@ -296,6 +295,7 @@ def predict_design(
     objects = resolve_objects(object_params)
     forces = grasp_forces(force, len(objects))
     net, meta = load_selector_model(model)
+    start = time.perf_counter()  # the answer's latency: the search, with the model loaded
     space = design_box(meta, design_space)
     ceiling = capacity_ceiling(meta)
     if max(forces) > ceiling:

@@ -5,17 +5,19 @@ default, found from any working directory) or an MLflow registry URI
 from __future__ import annotations
 
 import os
+import warnings
 from functools import lru_cache
 from pathlib import Path
 
 from .model import Surrogate
 from .paths import project_path
-from .training import load_model
+from .training import ModelFileError, load_model
 
 __all__ = ["DEFAULT_MODEL", "CHAMPION_URI", "load_selector_model", "default_model"]
 
 DEFAULT_MODEL = Path("models") / "tpu95a"
 CHAMPION_URI = "models:/finray-surrogate@champion"  # the alias `make train` sets on what it registers
+PROJECT_TRACKING_DB = "mlflow.db"  # conf/config.yaml's mlflow.tracking_uri, from the project root
 
 
 def default_model() -> str:
@@ -46,11 +48,29 @@ def _from_folder(path: str, stamp: tuple[int, int]) -> tuple[Surrogate, dict]:
     return net, meta
 
 
-@lru_cache(maxsize=8)
 def _from_mlflow(uri: str) -> tuple[Surrogate, dict]:
     import mlflow
+    from mlflow.exceptions import MlflowException
 
-    wrapped = mlflow.pyfunc.load_model(uri).unwrap_python_model()
+    if not mlflow.is_tracking_uri_set():
+        # The registry `make train` writes (mlflow.tracking_uri, relative to the project root),
+        # wherever the query runs from; MLFLOW_TRACKING_URI or set_tracking_uri choose another.
+        mlflow.set_tracking_uri(f"sqlite:///{project_path(PROJECT_TRACKING_DB).resolve()}")
+    try:
+        return _from_registry(uri, mlflow.get_tracking_uri())
+    except MlflowException as err:
+        raise ModelFileError(
+            f"{uri}: not found in the MLflow registry at {mlflow.get_tracking_uri()} ({err})"
+        ) from None
+
+
+@lru_cache(maxsize=8)
+def _from_registry(uri: str, tracking_uri: str) -> tuple[Surrogate, dict]:
+    import mlflow
+
+    with warnings.catch_warnings():  # MLflow's notices about its own internals, not about the model
+        warnings.simplefilter("ignore")
+        wrapped = mlflow.pyfunc.load_model(uri).unwrap_python_model()
     wrapped.net.requires_grad_(False)
     return wrapped.net, dict(wrapped.meta, source=_described(_registry_name(uri), wrapped.meta))
 
