@@ -126,7 +126,7 @@ def flank_examples(
         ax.set_title(
             f"a={a:.2f} h={h:.1f} mm F={F:.1f} N\nobj {a1:.0f}x{a2:.0f} mm e2={e2:.2f}\nRMSE {rmse:.2f} mm", fontsize=7
         )
-        ax.set_xlabel("x, towards the object (mm)", fontsize=7)
+        ax.set_xlabel("x (mm), the object on +x", fontsize=7)
         ax.set_aspect("equal")
         ax.tick_params(labelsize=6)
     axes[0][0].set_ylabel("y, base to tip (mm)", fontsize=7)
