@@ -5,6 +5,7 @@ pandas and pyarrow only: the generator imports this module, so it must not pull 
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +24,8 @@ __all__ = [
     "load_dataset",
     "flank_array",
     "read_manifest",
+    "read_chunk",
+    "chunk_entry",
     "DatasetError",
 ]
 
@@ -105,10 +108,45 @@ def write_table(rows: list[dict], path: Path) -> None:
 
 
 def read_manifest(folder: str | Path) -> dict:
+    """A dataset's manifest.json as a dict; DatasetError naming the file when missing or corrupt."""
     path = Path(folder) / "manifest.json"
     if not path.exists():
         raise DatasetError(f"{path}: no manifest; is {folder} a dataset made by `python -m surrogate.generate`?")
-    return json.loads(path.read_text())
+    try:
+        manifest = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise DatasetError(
+            f"{path}: not a readable manifest ({err}); delete the folder and generate it again"
+        ) from None
+    if not isinstance(manifest, dict):
+        raise DatasetError(f"{path}: not a manifest (a JSON {type(manifest).__name__}, expected an object)")
+    return manifest
+
+
+def chunk_entry(data: bytes, rows: int) -> dict:
+    """What a manifest records of a chunk: its rows and the SHA-256 of its bytes."""
+    return {"rows": int(rows), "sha256": hashlib.sha256(data).hexdigest()}
+
+
+def read_chunk(path: Path) -> tuple[pa.Table, dict]:
+    """A chunk's table, checked against SCHEMA (DatasetError naming the file and column), and its
+    manifest entry as the file stands."""
+    data = path.read_bytes()
+    try:
+        table = pq.read_table(pa.BufferReader(data))
+    except (pa.ArrowInvalid, OSError) as err:
+        raise DatasetError(f"{path}: not a readable parquet chunk ({err})") from None
+    for field in arrow_schema():
+        if field.name not in table.column_names:
+            raise DatasetError(
+                f"{path}: column {field.name!r} is missing (made by an older version of the generator? "
+                f"delete {path.parent} and generate it again)"
+            )
+        if not table.schema.field(field.name).type.equals(field.type):
+            raise DatasetError(
+                f"{path}: column {field.name!r} has type {table.schema.field(field.name).type}, expected {field.type}"
+            )
+    return table, chunk_entry(data, table.num_rows)
 
 
 def load_dataset(folder: str | Path, *, physics_hash: str | None = None, require_complete: bool = True) -> pd.DataFrame:
@@ -121,8 +159,9 @@ def load_dataset(folder: str | Path, *, physics_hash: str | None = None, require
     Returns:
         DataFrame with the SCHEMA columns and `flank`, one (64, 2) float array per row.
     Raises:
-        DatasetError (a ValueError): missing folder, manifest or column, wrong dtype, another
-        material or geometry, or an unfinished dataset.
+        DatasetError (a ValueError), naming the file: a missing folder, manifest or column, a
+        corrupt manifest, a wrong dtype, another material or geometry, an unfinished dataset, a
+        chunk missing, unlisted (extra, duplicated), truncated or altered since it was written.
     """
     folder = Path(folder)
     if not folder.is_dir():
@@ -138,25 +177,44 @@ def load_dataset(folder: str | Path, *, physics_hash: str | None = None, require
         raise DatasetError(
             f"{folder}: generation not finished ({manifest.get('counts', {})}); rerun the generator to resume it"
         )
-    files = sorted(folder.glob("chunk_*.parquet"))
-    if not files:
+    listed = manifest.get("chunks")
+    if not isinstance(listed, dict):
+        raise DatasetError(
+            f"{folder}/manifest.json lists no chunks (made before datasets listed theirs): run the generator on it "
+            "once with the same settings to check and list them"
+        )
+    present = {f.name for f in folder.glob("chunk_*.parquet")}
+    missing, extra = sorted(set(listed) - present), sorted(present - set(listed))
+    if missing:
+        raise DatasetError(f"{folder}: {', '.join(missing)} listed in the manifest but missing; rerun the generator")
+    if extra:
+        raise DatasetError(
+            f"{folder}: {', '.join(extra)} not listed in the manifest (copied in, or left by another run?); remove them"
+        )
+    if not listed:
         raise DatasetError(f"{folder}: no parquet chunks")
     expected = arrow_schema()
     tables = []
-    for f in files:
-        table = pq.read_table(f)
-        for field in expected:
-            if field.name not in table.column_names:
-                raise DatasetError(
-                    f"{f}: column {field.name!r} is missing (made by an older version of the generator? "
-                    f"delete {folder} and generate it again)"
-                )
-            if not table.schema.field(field.name).type.equals(field.type):
-                raise DatasetError(
-                    f"{f}: column {field.name!r} has type {table.schema.field(field.name).type}, expected {field.type}"
-                )
+    for name in sorted(listed):
+        table, entry = read_chunk(folder / name)
+        if entry["rows"] != listed[name].get("rows"):
+            raise DatasetError(
+                f"{folder / name}: {entry['rows']} rows, the manifest says {listed[name].get('rows')}; "
+                "delete it and rerun the generator"
+            )
+        if entry["sha256"] != listed[name].get("sha256"):
+            raise DatasetError(
+                f"{folder / name}: altered since it was written (its SHA-256 differs from the manifest's); "
+                "delete it and rerun the generator"
+            )
         tables.append(table.select(expected.names))
+    n_rows = sum(t.num_rows for t in tables)
+    if require_complete and n_rows != manifest.get("n_rows", n_rows):
+        raise DatasetError(f"{folder}: {n_rows} rows in its chunks, the manifest says {manifest['n_rows']}")
     df = pa.concat_tables(tables).to_pandas()
+    if df["sample_id"].duplicated().any():
+        twice = df["sample_id"][df["sample_id"].duplicated()].unique()[:5].tolist()
+        raise DatasetError(f"{folder}: sample ids {twice} appear in more than one row; delete it and generate again")
     df["flank"] = [np.column_stack([x, y]) for x, y in zip(df.pop("flank_x"), df.pop("flank_y"))]
     return df.sort_values("sample_id", kind="stable").reset_index(drop=True)
 

@@ -13,17 +13,20 @@ chunks on disk, so a killed job resumes where it stopped and a finished one does
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import logging
 import math
 import os
 import sys
+import threading
 import time
 import warnings
 from collections import Counter
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -35,7 +38,7 @@ from scipy.stats import qmc
 from tqdm.auto import tqdm
 
 from ._version import __version__
-from .data import N_STATIONS, write_table
+from .data import N_STATIONS, DatasetError, chunk_entry, read_chunk, read_manifest, write_table
 from .geometry import FingerGeometry, FinRayDesign
 from .materials import Material
 from .objects import Superquadric
@@ -348,6 +351,76 @@ def _counts(out: Path) -> dict[str, int]:
     return {k: counts.get(k, 0) for k in ("ok", "overshot", "failed")}
 
 
+def _chunk_index(path: Path) -> int | None:
+    stem = path.name.removeprefix("chunk_").removesuffix(".parquet")
+    return int(stem) if stem.isdigit() and len(stem) == 5 else None
+
+
+def _checked_chunks(out: Path, chunks: list[pd.DataFrame], listed: dict) -> dict[str, dict]:
+    """The chunks on disk that hold what the plan says, as the manifest lists them: a listed chunk
+    must match its entry; an unlisted one (a kill between its write and the manifest's, or a
+    dataset from before chunks were listed) must hold exactly its plan rows. A chunk that fails
+    is deleted, to be redone; a file that is not a chunk of this plan is an error."""
+    checked: dict[str, dict] = {}
+    for path in sorted(out.glob("chunk_*.parquet")):
+        k = _chunk_index(path)
+        if k is None or k >= len(chunks):
+            raise ValueError(
+                f"{path}: not a chunk of this plan (it has chunks 00000 to {len(chunks) - 1:05d}); remove it"
+            )
+        try:
+            table, entry = read_chunk(path)
+            if path.name in listed:
+                why = None if entry == listed[path.name] else "it differs from the manifest's record of it"
+            else:
+                ids = sorted(table.column("sample_id").to_pylist())
+                why = None if ids == sorted(chunks[k]["sample_id"].tolist()) else "its rows are not the plan's"
+        except DatasetError as err:
+            why = str(err)
+        if why is None:
+            checked[path.name] = entry
+        else:
+            log.warning("%s fails its check (%s): redoing it", path, why)
+            path.unlink()
+    return checked
+
+
+@contextmanager
+def _writer_lock(out: Path) -> Iterator[None]:
+    """Hold the folder's writer lock (a file beside it, so that it is no part of the dataset): a
+    second generate into the same folder is refused; the lock ends with its process, however."""
+    lock = out.parent / f".{out.name}.lock"
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+        os.close(fd)
+        raise ValueError(
+            f"generate.out = {str(out)!r}: another generate (pid {holder}) is writing this dataset; "
+            f"wait for it to finish or stop it (lock: {lock})"
+        ) from None
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, str(os.getpid()).encode(), 0)
+        yield
+    finally:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        os.close(fd)
+
+
+def _end_with_parent(parent: int) -> None:
+    """A worker's initializer: exit when the process that started it is gone (killed with
+    SIGKILL it cannot stop its pool, and an orphaned worker would run on)."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="end-with-parent").start()
+
+
 def _write_manifest(out: Path, manifest: dict) -> None:
     tmp = out / "manifest.json.tmp"
     tmp.write_text(json.dumps(manifest, indent=2, default=str))
@@ -359,7 +432,7 @@ def _run_local(s: Settings, tasks: list[tuple[int, list[dict]]], args: tuple) ->
         for k, cases in tasks:
             yield k, run_chunk(cases, *args)
         return
-    with ProcessPoolExecutor(max_workers=s.n_jobs) as pool:
+    with ProcessPoolExecutor(max_workers=s.n_jobs, initializer=_end_with_parent, initargs=(os.getpid(),)) as pool:
         futures = {pool.submit(run_chunk, cases, *args): k for k, cases in tasks}
         for fut in as_completed(futures):
             yield futures[fut], fut.result()
@@ -394,8 +467,10 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
     Returns:
         Summary of the dataset on disk.
     Raises:
-        ValueError: a bad config key, an unreachable Dask scheduler, or an output folder that
-            holds a dataset of another plan or physics; raised before any case runs.
+        ValueError: a bad config key, an unreachable Dask scheduler, an output folder that holds
+            a dataset of another plan or physics, a file in it that is no chunk of this plan, or
+            another generate writing to it; raised before any case runs. A chunk on disk that
+            fails its check is redone.
     """
     start = time.perf_counter()
     s = Settings.from_config(cfg["generate"])
@@ -409,20 +484,29 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
 
     out = s.out
     out.mkdir(parents=True, exist_ok=True)
-    manifest_path = out / "manifest.json"
-    plan_hash = s.plan_hash()
-    if manifest_path.exists():
-        previous = json.loads(manifest_path.read_text())
-        if previous.get("plan_hash") != plan_hash or previous.get("physics_hash") != physics_hash:
-            raise ValueError(
-                f"generate.out = {str(out)!r} holds a dataset of another plan or physics "
-                f"(plan {previous.get('plan_hash')} vs {plan_hash}, physics {previous.get('physics_hash')} vs "
-                f"{physics_hash}): "
-                "choose another folder or remove it"
-            )
+    with _writer_lock(out):
+        manifest_path, plan_hash = out / "manifest.json", s.plan_hash()
+        if manifest_path.exists():
+            previous = read_manifest(out)
+            if previous.get("plan_hash") != plan_hash or previous.get("physics_hash") != physics_hash:
+                raise ValueError(
+                    f"generate.out = {str(out)!r} holds a dataset of another plan or physics "
+                    f"(plan {previous.get('plan_hash')} vs {plan_hash}, physics {previous.get('physics_hash')} vs "
+                    f"{physics_hash}): "
+                    "choose another folder or remove it"
+                )
+        return _generate(cfg, s, material, geometry, grasp, physics_hash, samples, chunks, progress, start)
+
+
+def _generate(cfg, s, material, geometry, grasp, physics_hash, samples, chunks, progress, start) -> Summary:
+    """generate's work, holding the folder's writer lock."""
+    out, manifest_path, plan_hash = s.out, s.out / "manifest.json", s.plan_hash()
+    n, n_cases = len(samples), int(samples["case_id"].max()) + 1 if len(samples) else 0
     for stale in out.glob("*.tmp"):
         stale.unlink()  # a write that a kill interrupted; its chunk is simply redone
-    todo = [(k, c) for k, c in enumerate(chunks) if not _chunk_path(out, k).exists()]
+    old = read_manifest(out) if manifest_path.exists() else {}
+    listed = _checked_chunks(out, chunks, old.get("chunks") or {})
+    todo = [(k, c) for k, c in enumerate(chunks) if _chunk_path(out, k).name not in listed]
     manifest = {
         "physics_hash": physics_hash,
         "plan_hash": plan_hash,
@@ -436,17 +520,18 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
         "n_chunks": len(chunks),
         "created": datetime.now(UTC).isoformat(timespec="seconds"),
     }
-    old = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
     manifest["created"] = old.get("created", manifest["created"])
     if not todo:
         counts = _counts(out)
-        if not old.get("complete", False):  # killed after its last chunk, before the manifest
-            _write_manifest(out, manifest | {"counts": counts, "complete": True, "updated": _now()})
+        if not old.get("complete", False) or old.get("chunks") != listed:
+            # killed after its last chunk and before the manifest, or chunks checked and listed anew
+            _write_manifest(out, manifest | {"counts": counts, "complete": True, "chunks": listed, "updated": _now()})
         log.info("%s: all %d rows of %d cases already done (%s); nothing to do", out, n, n_cases, _fmt(counts))
         return Summary(out, n, n_cases, 0, counts, time.perf_counter() - start)
 
     client = _dask_client(s) if s.scheduler == "dask" else None  # fails fast on a bad address
-    _write_manifest(out, manifest | {"counts": _counts(out), "complete": False, "updated": _now()})
+    done_before = _counts(out)
+    _write_manifest(out, manifest | {"counts": done_before, "complete": False, "chunks": listed, "updated": _now()})
     args = (material, geometry, grasp, physics_hash, probe_ceiling(s))
     tasks = [(k, c.to_dict("records")) for k, c in todo]
     counts: Counter[str] = Counter()
@@ -456,8 +541,13 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
     try:
         results = _run_dask(client, tasks, args) if client is not None else _run_local(s, tasks, args)
         for k, rows in results:
-            write_table(rows, _chunk_path(out, k))
+            path = _chunk_path(out, k)
+            write_table(rows, path)
+            listed[path.name] = chunk_entry(path.read_bytes(), len(rows))
             counts.update(r["status"] for r in rows)
+            # The listing goes to disk with each chunk: a kill loses at most the chunks in flight.
+            so_far = {key: done_before.get(key, 0) + counts.get(key, 0) for key in done_before}
+            _write_manifest(out, manifest | {"counts": so_far, "complete": False, "chunks": listed, "updated": _now()})
             bar.update(len(rows))
             bar.set_postfix({key: counts.get(key, 0) for key in ("ok", "overshot", "failed")}, refresh=False)
     finally:
@@ -470,7 +560,9 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
     total = _counts(out)
     elapsed = time.perf_counter() - start
     _write_manifest(
-        out, manifest | {"counts": total, "complete": True, "updated": _now(), "last_run_s": round(elapsed, 2)}
+        out,
+        manifest
+        | {"counts": total, "complete": True, "chunks": listed, "updated": _now(), "last_run_s": round(elapsed, 2)},
     )
     computed = sum(counts.values())
     traces = len({r["case_id"] for _, c in tasks for r in c})

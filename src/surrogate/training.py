@@ -347,14 +347,16 @@ def training_epochs(cfg: dict, n_train: int) -> int:
 
 
 def ensure_dataset(cfg: dict) -> Path:
-    """The dataset folder of this experiment, generated (or resumed) first when not complete."""
+    """The dataset folder of this experiment, made, resumed or checked first: the generator
+    refuses a folder of another plan or physics (so the config trains on the data it describes),
+    redoes a chunk that fails its check, and does nothing more to a complete dataset."""
+    from .generate import generate
+
     out = Path(cfg["generate"]["out"])
     manifest = out / "manifest.json"
-    if not (manifest.exists() and json.loads(manifest.read_text()).get("complete")):
-        from .generate import generate
-
+    if not (manifest.exists() and read_manifest(out).get("complete")):
         log.info("dataset %s missing or unfinished: generating it first", out)
-        generate(cfg)
+    generate(cfg, progress=bool(cfg["train"].get("progress", True)))
     return out
 
 
