@@ -3,6 +3,7 @@
 import json
 import logging
 import pickle
+import shutil
 
 import lightning as L
 import mlflow
@@ -309,3 +310,28 @@ def test_only_a_run_of_the_experiment_as_configured_moves_the_champion_alias():
     assert champion_alias("champion", ["model.width=32", "mlflow.alias=champion"], multirun=False) == "champion"
     assert champion_alias(None, ["+experiment=small"], multirun=False) is None
     assert run_name("tpu95a", ["+experiment=tpu95a", "model.width=128", "mlflow.alias=x"]) == "tpu95a model.width=128"
+
+
+def test_an_edited_or_deleted_metadata_json_cannot_change_what_the_model_rests_on(trained, tmp_path):
+    _, _, run_dir = trained
+    model = tmp_path / "model"
+    shutil.copytree(run_dir / "models", model)
+    _, meta = load_model(model)
+    written = json.loads((model / "metadata.json").read_text())
+    for key, edit in (
+        ("input_ranges", lambda m: m["input_ranges"]["design"].update(h=[4.0, 40.0])),
+        ("material", lambda m: m["material"].update(E=50.0)),
+        ("capacity_ceiling", lambda m: m.update(capacity_ceiling=100.0)),
+    ):
+        edited = json.loads(json.dumps(written))
+        edit(edited)
+        (model / "metadata.json").write_text(json.dumps(edited))
+        with pytest.raises(ModelFileError, match=f"metadata.json: {key} disagree with the model file"):
+            load_model(model)
+    (model / "metadata.json").write_text("{ not json")
+    with pytest.raises(ModelFileError, match="metadata.json: not readable JSON"):
+        load_model(model)
+    (model / "metadata.json").unlink()  # the ranges and the physics stay: they are in the model file
+    _, alone = load_model(model)
+    for key in ("input_ranges", "material", "geometry", "grasp", "capacity_ceiling", "data"):
+        assert alone[key] == meta[key]

@@ -37,6 +37,7 @@ import pandas as pd
 from scipy.stats import qmc
 from tqdm.auto import tqdm
 
+from ._checks import finite_number
 from ._version import __version__
 from .data import N_STATIONS, DatasetError, chunk_entry, read_chunk, read_manifest, write_table
 from .geometry import FingerGeometry, FinRayDesign
@@ -154,9 +155,7 @@ class Settings:
             except ValueError as err:
                 raise ValueError(f"generate.objects[{i}] ({o['name']}): {err}") from None
         probe = gen.get("probe", 1.0)
-        if not (
-            isinstance(probe, (int, float)) and not isinstance(probe, bool) and math.isfinite(probe) and probe >= 1
-        ):
+        if not (finite_number(probe) and probe >= 1):
             raise ValueError(f"generate.probe = {probe!r}: must be a number >= 1 (1 = do not probe the capacity)")
         grid = {k: tuple(float(v) for v in gen.get("grid", {}).get(k, ())) for k in ("a", "h", "F")}
         if plan == "grid":

@@ -11,11 +11,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ._checks import finite_number
+
 __all__ = ["FinRayDesign", "FingerGeometry", "Frame", "build_frame", "joint_offset"]
 
 
 def _finite(name: str, value: float, unit: str) -> float:
-    if not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
+    if not finite_number(value):
         raise ValueError(f"{name} = {value!r} {unit}: must be a finite number")
     return float(value)
 

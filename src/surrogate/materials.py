@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+
+from ._checks import finite_number
 
 __all__ = ["Material", "TPU95A"]
 
@@ -29,9 +30,9 @@ class Material:
     def __post_init__(self) -> None:
         for key in ("E", "yield_strength", "breaking_strength"):
             value = getattr(self, key)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            if not (finite_number(value) and value > 0):
                 raise ValueError(f"{key} = {value!r} MPa: must be a finite number > 0")
-        if not (math.isfinite(self.nu) and -1.0 < self.nu < 0.5):
+        if not (finite_number(self.nu) and -1.0 < self.nu < 0.5):
             raise ValueError(f"nu = {self.nu!r}: Poisson ratio must be in (-1, 0.5)")
         if self.breaking_strength < self.yield_strength:
             raise ValueError(

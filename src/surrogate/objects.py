@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ._checks import finite_number
 from ._superellipse import closest_points, polar_points
 from .paths import project_root
 
@@ -24,13 +25,13 @@ _N_GRID = 1024  # polyline vertices that bracket the exact closest-point search
 
 
 def _check_positive(name: str, value: float) -> float:
-    if not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value) or value <= 0:
+    if not finite_number(value) or value <= 0:
         raise ValueError(f"{name} = {value!r} mm: must be a finite number > 0")
     return float(value)
 
 
 def _check_exponent(name: str, value: float) -> float:
-    if not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value) or not 0 < value <= 2:
+    if not finite_number(value) or not 0 < value <= 2:
         raise ValueError(f"{name} = {value!r}: superquadric exponent must be in (0, 2]")
     return float(value)
 

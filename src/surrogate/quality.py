@@ -8,6 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._checks import finite_number
+
 __all__ = [
     "winding_number",
     "winding_number_eq2",
@@ -94,7 +96,7 @@ class OvershotRules:
     check_self_intersection: bool = True
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.safety_factor) and self.safety_factor >= 1.0):
+        if not (finite_number(self.safety_factor) and self.safety_factor >= 1.0):
             raise ValueError(f"safety_factor = {self.safety_factor!r}: must be a finite number >= 1")
 
 

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from ._checks import finite_number
 from .geometry import FingerGeometry
 from .materials import Material
 from .objects import Superquadric, find_object
@@ -59,8 +60,7 @@ def grasp_forces(force: Any, n: int) -> list[float]:
     if len(values) != n:
         raise ValueError(f"force has {len(values)} values for {n} objects: give one force or one per object")
     for f in values:
-        number = isinstance(f, (int, float, np.floating, np.integer)) and not isinstance(f, (bool, np.bool_))
-        if not number or not math.isfinite(f) or f <= 0:
+        if not finite_number(f) or f <= 0:
             raise ValueError(f"force = {f!r} N: grasp force must be a finite number > 0")
     return [float(f) for f in values]
 

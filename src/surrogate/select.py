@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 import torch
 
+from ._checks import finite_number, whole_number
 from .geometry import FinRayDesign
 from .model import INPUTS, Surrogate
 from .objects import Superquadric
@@ -278,13 +279,12 @@ def predict_design(
         ("min_feasible", min_feasible, lambda v: 0 <= v < 1, "in [0, 1)"),
         ("resolution", resolution, lambda v: v > 0, "> 0 mm"),
     ):
-        number = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if not (number and math.isfinite(value) and ok(value)):
+        if not (finite_number(value) and ok(value)):
             raise ValueError(f"{name} = {value!r}: must be {allowed}")
     for name, value, least in (("top_k", top_k, 1), ("grid", grid, 2), ("refine_steps", refine_steps, 0)):
-        if not (isinstance(value, int) and not isinstance(value, bool) and value >= least):
+        if not (whole_number(value) and value >= least):
             raise ValueError(f"{name} = {value!r}: must be an integer >= {least}")
-    if threads is not None and not (isinstance(threads, int) and not isinstance(threads, bool) and threads >= 1):
+    if threads is not None and not (whole_number(threads) and threads >= 1):
         raise ValueError(f"threads = {threads!r}: must be an integer >= 1, or None for torch's own setting")
     try:
         ta, th = (float(v) for v in tolerance)

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._checks import finite_number, whole_number
 from .fe.closing import PressResult, press_forces
 from .fe.contact import RigidContact
 from .fe.solver import NewtonOptions, Structure
@@ -78,17 +79,17 @@ class GraspOptions:
             "contact_reach": (self.contact_reach, lambda v: v >= 0, ">= 0 mm"),
         }
         for key, (value, ok, allowed) in checks.items():
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and ok(value)):
+            if not (finite_number(value) and ok(value)):
                 raise ValueError(f"{key} = {value!r}: must be {allowed}")
         for key in ("grasp_height", "max_delta", "contact_spacing"):
             value = getattr(self, key)
-            if value is not None and not (math.isfinite(value) and value > 0):
+            if value is not None and not (finite_number(value) and value > 0):
                 raise ValueError(f"{key} = {value!r} mm: must be > 0 or None")
-        if not (isinstance(self.n_stations, int) and self.n_stations >= 2):
+        if not (whole_number(self.n_stations) and self.n_stations >= 2):
             raise ValueError(f"n_stations = {self.n_stations!r}: must be an integer >= 2")
-        if not (isinstance(self.max_iter, int) and self.max_iter >= 1):
+        if not (whole_number(self.max_iter) and self.max_iter >= 1):
             raise ValueError(f"max_iter = {self.max_iter!r}: must be an integer >= 1")
-        if not (isinstance(self.steps, int) and self.steps >= 1):
+        if not (whole_number(self.steps) and self.steps >= 1):
             raise ValueError(f"steps = {self.steps!r}: must be an integer >= 1")
         OvershotRules(self.safety_factor)
 
@@ -157,12 +158,7 @@ def resample_polyline(points: np.ndarray, n: int) -> np.ndarray:
 
 
 def _check_force(force: float, name: str) -> float:
-    if (
-        isinstance(force, bool)
-        or not isinstance(force, (int, float, np.floating, np.integer))
-        or not math.isfinite(force)
-        or force <= 0
-    ):
+    if not finite_number(force) or force <= 0:
         raise ValueError(f"{name} = {force!r} N: grasp force must be a finite number > 0")
     return float(force)
 

@@ -40,7 +40,7 @@ __all__ = [
 ]
 
 TEST_SPLIT = "test (unseen object cells and held-out designs)"  # what the test rows are, for figures
-CHECKPOINT_FORMAT = "finray-surrogate/2"  # bump when the tensors or inputs change meaning
+CHECKPOINT_FORMAT = "finray-surrogate/3"  # bump when the tensors, inputs or embedded metadata change meaning
 
 
 class ModelFileError(ValueError):
@@ -138,8 +138,14 @@ def unseen_object_rows(parts: dict[str, np.ndarray]) -> np.ndarray:
 
 
 # ---- model files ----------------------------------------------------------------------------
+# What a model's answers rest on: kept inside the weights-only file, so that an edited or deleted
+# metadata.json cannot change the ranges a query is checked against or the physics verify runs.
+TRUSTED_META = ("name", "data", "input_ranges", "capacity_ceiling", "inputs", "material", "geometry", "grasp")
+
+
 def save_model(net: Surrogate, folder: Path, meta: dict) -> Path:
-    """Write folder/surrogate.pt (tensors and plain values only) and folder/metadata.json."""
+    """Write folder/surrogate.pt (tensors and plain values only, the TRUSTED_META part of meta
+    inside as JSON) and folder/metadata.json (all of meta, for people and tools to read)."""
     folder.mkdir(parents=True, exist_ok=True)
     payload = {
         "format": CHECKPOINT_FORMAT,
@@ -148,6 +154,7 @@ def save_model(net: Surrogate, folder: Path, meta: dict) -> Path:
         "inputs": list(INPUTS),
         "scalars": list(SCALARS),
         "manifest_hash": meta["data"]["manifest_hash"],
+        "meta": json.dumps({k: meta[k] for k in TRUSTED_META if k in meta}, default=str),
     }
     path = folder / "surrogate.pt"
     tmp = path.with_suffix(".pt.tmp")
@@ -188,9 +195,29 @@ def load_model(path: str | Path, *, manifest_hash: str | None = None) -> tuple[S
     net = Surrogate(**payload["config"])
     net.load_state_dict(payload["state_dict"])
     net.eval()
+    return net, _metadata(file, json.loads(payload["meta"]))
+
+
+def _metadata(file: Path, trusted: dict) -> dict:
+    """The model's metadata: the file's own (trusted) part, with the rest of metadata.json beside
+    it (metrics, run ids) when that agrees with it; ModelFileError when it does not."""
     meta_file = file.parent / "metadata.json"
-    meta = json.loads(meta_file.read_text()) if meta_file.exists() else {}
-    return net, meta
+    if not meta_file.exists():
+        return dict(trusted)
+    try:
+        written = json.loads(meta_file.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise ModelFileError(
+            f"{meta_file}: not readable JSON ({err}); delete it (the model file has its own)"
+        ) from None
+    # Compared as JSON, as the file stores them (tuples become lists, keys strings).
+    differ = [k for k in trusted if json.loads(json.dumps(written.get(k), default=str)) != trusted[k]]
+    if differ:
+        raise ModelFileError(
+            f"{meta_file}: {', '.join(differ)} disagree with the model file {file.name}; it was edited or belongs "
+            "to another model: delete it or retrain"
+        )
+    return written | trusted
 
 
 def manifest_hash(folder: Path) -> str:
