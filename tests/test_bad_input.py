@@ -72,3 +72,48 @@ def test_a_bad_number_is_refused_with_its_name(entry, value):
 def test_geometry_options_refuse_booleans_too():
     with pytest.raises(ValueError, match="element_size"):
         FingerGeometry(element_size=True)
+
+
+def test_an_exponent_below_the_bound_is_refused_and_every_allowed_one_runs():
+    with pytest.raises(ValueError, match=r"e2 = 0.01: superquadric exponent must be in \[0.02, 2\]"):
+        Superquadric(30.0, 30.0, 0.01)
+    for a1, a2 in ((15.0, 50.0), (50.0, 15.0), (30.0, 30.0)):  # simulate_grasp reports, never raises
+        r = simulate_grasp(FinRayDesign(0.8, 10.0), Superquadric(a1, a2, 0.02), 2.0)
+        assert r.status in ("ok", "overshot", "failed")
+
+
+def test_an_element_size_below_the_floor_is_refused():
+    with pytest.raises(ValueError, match="element_size = 0.001 mm: must be at least 0.25 mm"):
+        FingerGeometry(element_size=0.001)
+
+
+def test_export_refuses_ribs_too_thin_to_print(tmp_path):
+    from surrogate.export import export
+
+    with pytest.raises(ValueError, match="a = 0.004 mm: ribs thinner than 0.4 mm"):
+        export(FinRayDesign(0.004, 10.0), tmp_path / "x.stl")
+    assert not (tmp_path / "x.stl").exists()
+
+
+def test_fitting_refuses_a_line_of_points():
+    from surrogate.fitting import fit_superquadric
+
+    t = np.linspace(0.0, 50.0, 100)
+    with pytest.raises(ValueError, match="degenerate set"):
+        fit_superquadric(np.column_stack([t, 0.5 * t]))
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["export", "--a", "0.8", "--h", "10", "/proc/no/finger.stl"],
+        ["solve", "--a", "0.8", "--h", "10", "--force", "2", "--a1", "30", "--a2", "30", "--plot", "/proc/no/g.png"],
+    ],
+)
+def test_an_output_that_cannot_be_written_is_one_line(argv, capsys):
+    from surrogate.cli import main
+
+    with pytest.raises(SystemExit) as done:
+        main(argv)
+    err = capsys.readouterr().err
+    assert done.value.code == 2 and err.count("\n") == 1 and "cannot write /proc/no" in err

@@ -272,7 +272,9 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--force", type=float, required=True, help="grasp (closing) force, N")
     solve.add_argument("--a1", type=float, required=True, help="object half-size along the closing direction, mm")
     solve.add_argument("--a2", type=float, required=True, help="object half-size along the finger, mm")
-    solve.add_argument("--e2", type=float, default=1.0, help="superellipse exponent in (0, 2] (1 ellipse, ->0 box)")
+    solve.add_argument(
+        "--e2", type=float, default=1.0, help="superellipse exponent in [0.02, 2] (1 ellipse, ->0.02 box)"
+    )
     solve.add_argument("--gap", type=float, default=1.0, help="initial clearance to the object, mm (default 1)")
     solve.add_argument(
         "--element-size",
@@ -346,6 +348,9 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     except ValueError as err:
         parser.exit(2, f"surrogate {args.command}: error: {err}\n")
+    except OSError as err:  # an output that cannot be written (--plot, --export, export OUT)
+        where = f"{err.filename}: " if err.filename else ""
+        parser.exit(2, f"surrogate {args.command}: error: cannot write {where}{err.strerror or err}\n")
 
 
 if __name__ == "__main__":

@@ -18,6 +18,9 @@ __all__ = ["finger_profile", "export_dxf", "export_stl", "export"]
 DECIMALS = 2  # 0.01 mm
 
 
+MIN_PRINTABLE_RIB = 0.4  # mm: one extrusion line of the common 0.4 mm nozzle, the design box's floor
+
+
 def finger_profile(design: FinRayDesign, geometry: FingerGeometry | None = None):  # shapely Polygon
     """The finger's plane profile as a shapely Polygon (mm): outer boundary and the cells between ribs."""
     from shapely import set_precision
@@ -80,7 +83,12 @@ def export_stl(design: FinRayDesign, path: str | Path, geometry: FingerGeometry 
 def export(
     design: FinRayDesign, path: str | Path, *, fmt: str | None = None, geometry: FingerGeometry | None = None
 ) -> Path:
-    """Export as DXF or STL, by `fmt` or the file's suffix."""
+    """Export as DXF or STL, by `fmt` or the file's suffix; ValueError for a design thinner than
+    MIN_PRINTABLE_RIB, which a printer lays down as nothing or as a broken line."""
+    if design.a < MIN_PRINTABLE_RIB:
+        raise ValueError(
+            f"a = {design.a:g} mm: ribs thinner than {MIN_PRINTABLE_RIB} mm (one line of a 0.4 mm nozzle) do not print"
+        )
     kind = (fmt or Path(path).suffix.lstrip(".")).lower()
     if kind == "dxf":
         return export_dxf(design, path, geometry)

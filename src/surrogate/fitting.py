@@ -80,6 +80,9 @@ def _check_points(points: np.ndarray, source: str = "points") -> np.ndarray:
     return p
 
 
+MIN_SPREAD_RATIO = 0.02  # the narrower in-plane extent of a point set, over its longest, below which it is a line
+
+
 def fit_superquadric(points: np.ndarray, *, plane: str = "grasp", loss: str = "soft_l1") -> SuperquadricFit:
     """Fit a superellipse to (n, 2) contour points or a superquadric to an (n, 3) point cloud.
 
@@ -98,7 +101,15 @@ def fit_superquadric(points: np.ndarray, *, plane: str = "grasp", loss: str = "s
     centre = np.median(p, axis=0)
     _, _, vt = np.linalg.svd(p - centre, full_matrices=False)
     axes = vt.T  # columns: principal directions, largest spread first
-    scale = float(np.max(np.ptp((p - centre) @ axes, axis=0))) / 2
+    spread = np.ptp((p - centre) @ axes, axis=0)
+    scale = float(np.max(spread)) / 2
+    if spread[:2].min() < MIN_SPREAD_RATIO * spread[0]:
+        # A segment (or a sliver): any superellipse through it fits, its size along the thin
+        # direction is a guess.
+        raise ValueError(
+            f"points: a degenerate set ({spread[0]:.3g} mm long but {spread[1]:.3g} mm across); a contour or "
+            "a surface is needed to fit a shape"
+        )
     f_scale = 0.01 * scale  # residuals beyond about 1% of the size weigh like outliers
     fun = _residual_2d if d == 2 else _residual_3d
     if d == 2:

@@ -13,7 +13,9 @@ import numpy as np
 
 from ._checks import finite_number
 
-__all__ = ["FinRayDesign", "FingerGeometry", "Frame", "build_frame", "joint_offset"]
+__all__ = ["FinRayDesign", "FingerGeometry", "Frame", "build_frame", "joint_offset", "MIN_ELEMENT_SIZE"]
+
+MIN_ELEMENT_SIZE = 0.25  # mm: a tenth of the default, about 2000 elements over the finger
 
 
 def _finite(name: str, value: float, unit: str) -> float:
@@ -91,6 +93,9 @@ class FingerGeometry:
             value = _finite(key, getattr(self, key), "mm")
             if value <= 0:
                 raise ValueError(f"{key} = {value} mm: must be > 0")
+        if self.element_size < MIN_ELEMENT_SIZE:
+            # Converged well above this (the mesh test halves 2.5 mm); below it a case takes minutes.
+            raise ValueError(f"element_size = {self.element_size} mm: must be at least {MIN_ELEMENT_SIZE} mm")
         margin = _finite("tip_margin", self.tip_margin, "mm")
         if not 0 <= margin < self.L:
             raise ValueError(f"tip_margin = {margin} mm: must be in [0, L) = [0, {self.L})")

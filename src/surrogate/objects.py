@@ -30,9 +30,16 @@ def _check_positive(name: str, value: float) -> float:
     return float(value)
 
 
+# Below this the contour's corners are sharper than the closest-point search resolves (at e2 =
+# 0.01 its powers overflow); 0.02 is a box to within 0.1% of its size.
+MIN_EXPONENT = 0.02
+
+
 def _check_exponent(name: str, value: float) -> float:
-    if not finite_number(value) or not 0 < value <= 2:
-        raise ValueError(f"{name} = {value!r}: superquadric exponent must be in (0, 2]")
+    if not finite_number(value) or not MIN_EXPONENT <= value <= 2:
+        raise ValueError(
+            f"{name} = {value!r}: superquadric exponent must be in [{MIN_EXPONENT}, 2] (towards {MIN_EXPONENT} a box)"
+        )
     return float(value)
 
 
@@ -62,8 +69,8 @@ class Superquadric:
     Args:
         a1: half-size along the closing direction x, mm.
         a2: half-size along the finger y, mm.
-        e2: grasp-plane exponent in (0, 2]: 1 ellipse, -> 0 box, 2 diamond.
-        e1: out-of-plane exponent in (0, 2] (kept for the 3D inside-outside function).
+        e2: grasp-plane exponent in [MIN_EXPONENT, 2] = [0.02, 2]: 1 ellipse, -> 0.02 box, 2 diamond.
+        e1: out-of-plane exponent in [0.02, 2] (kept for the 3D inside-outside function).
         a3: half-size along z, mm; None when only the grasp plane is known.
     """
 

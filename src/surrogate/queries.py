@@ -40,7 +40,7 @@ def resolve_objects(object_params: Any) -> list[tuple[str, Superquadric]]:
         elif isinstance(item, dict):
             missing = {"a1", "a2", "e2"} - set(item)
             if missing:
-                raise ValueError(f"object_params = {item}: missing {sorted(missing)} (a1, a2 mm; e2 in (0, 2])")
+                raise ValueError(f"object_params = {item}: missing {sorted(missing)} (a1, a2 mm; e2 in [0.02, 2])")
             out.append(
                 (
                     str(item.get("name", f"object_{i}")),
