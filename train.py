@@ -1,15 +1,8 @@
-"""Train the surrogate: `python train.py +experiment=tpu95a` (see README). A thin Hydra entry."""
+"""Train the surrogate: `python train.py +experiment=tpu95a` (see README). A thin Hydra entry:
+a bad value ends it with one line and exit code 2, as `python -m surrogate.generate` does."""
 
-import hydra
-from omegaconf import DictConfig
-
-from surrogate.training import experiment_config, run
-
-
-@hydra.main(version_base="1.3", config_path="conf", config_name="config")
-def main(cfg: DictConfig) -> None:
-    run(experiment_config(cfg))
-
+from surrogate.generate import hydra_entry
+from surrogate.training import run
 
 if __name__ == "__main__":
-    main()
+    hydra_entry(run, "train.py")

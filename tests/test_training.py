@@ -3,7 +3,10 @@
 import json
 import logging
 import pickle
+import re
 import shutil
+import subprocess
+import sys
 
 import lightning as L
 import mlflow
@@ -11,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
-from conftest import compose_config
+from conftest import ROOT, compose_config
 from torch.utils.data import DataLoader, TensorDataset
 
 from surrogate.data import load_dataset
@@ -335,3 +338,60 @@ def test_an_edited_or_deleted_metadata_json_cannot_change_what_the_model_rests_o
     _, alone = load_model(model)
     for key in ("input_ranges", "material", "geometry", "grasp", "capacity_ceiling", "data"):
         assert alone[key] == meta[key]
+
+
+@pytest.mark.parametrize(
+    "override, word",
+    [
+        ("model.width=0", "model.width = 0"),
+        ("model.ensemble=0", "model.ensemble = 0"),
+        ("data.batch_size=0", "data.batch_size = 0"),
+        ("train.optim.lr=-1", "train.optim.lr = -1"),
+        ("trainer.max_epochs=0", "trainer.max_epochs = 0"),
+        ("name=../x", "name = '../x'"),
+        ("name=a/b", "name = 'a/b'"),
+    ],
+)
+def test_degenerate_or_unsafe_settings_are_refused_before_any_work(override, word):
+    from surrogate.training import check_config
+
+    with pytest.raises(ValueError, match=re.escape(word)):
+        check_config(compose_config("+experiment=small", override))
+
+
+def test_train_py_says_a_bad_value_in_one_line(tmp_path):
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "train.py",
+            "+experiment=small",
+            "model.width=0",
+            f"mlflow.tracking_uri=sqlite:///{tmp_path}/m.db",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 2 and proc.stderr.strip() == "train.py: error: model.width = 0: must be an integer >= 1"
+
+
+def test_a_sweeps_jobs_get_folders_of_their_own():
+    from surrogate.training import sweep_folders
+
+    cfg = compose_config("+experiment=small")
+    a, b = sweep_folders(cfg, "0_model.width=32"), sweep_folders(cfg, "1_model.width=48")
+    assert a["train"]["model_dir"] == "models/small/sweep/0_model.width=32"
+    assert a["train"]["report_dir"] != b["train"]["report_dir"] and cfg["train"]["model_dir"] == "models/small"
+
+
+def test_a_run_whose_process_died_is_marked_killed(tmp_path):
+    from surrogate.tracking import mark_orphaned_runs, process_tags
+
+    client = mlflow.MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'm.db'}")
+    exp = client.create_experiment("x")
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    gone = client.create_run(exp, tags=process_tags() | {"pid": str(dead.pid)}).info.run_id
+    alive = client.create_run(exp, tags=process_tags()).info.run_id  # this process
+    assert mark_orphaned_runs(client, exp, current="") == [gone]
+    assert client.get_run(gone).info.status == "KILLED" and client.get_run(alive).info.status == "RUNNING"

@@ -10,6 +10,8 @@ itself. So a test, a smoke run or a sweep leaves models:/finray-surrogate@champi
 from __future__ import annotations
 
 import logging
+import os
+import socket
 import warnings
 from pathlib import Path
 from typing import Any
@@ -18,7 +20,16 @@ import pandas as pd
 
 log = logging.getLogger(__name__)
 
-__all__ = ["hydra_job", "run_name", "champion_alias", "log_dataset", "log_baseline_run", "register"]
+__all__ = [
+    "hydra_job",
+    "process_tags",
+    "mark_orphaned_runs",
+    "run_name",
+    "champion_alias",
+    "log_dataset",
+    "log_baseline_run",
+    "register",
+]
 
 EXPERIMENT_KIND = "custom_model_development"  # the MLflow UI opens this experiment in its model-training view
 # Overrides that change where a run computes or logs, not the model it makes.
@@ -33,16 +44,49 @@ NEUTRAL_OVERRIDES = (
 )
 
 
-def hydra_job() -> tuple[list[str], bool]:
-    """The command-line overrides of the running Hydra job and whether it is one of a sweep
-    (([], False) outside a Hydra app, as when `training.run` is called from Python)."""
+def hydra_job() -> tuple[list[str], bool, str]:
+    """The command-line overrides of the running Hydra job, whether it is one of a sweep, and its
+    name in the sweep (`0_model.width=32`); ([], False, "") outside a Hydra app, as when
+    `training.run` is called from Python."""
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
     if not HydraConfig.initialized():
-        return [], False
+        return [], False, ""
     hc = HydraConfig.get()
-    return list(hc.overrides.task), hc.mode == RunMode.MULTIRUN
+    multirun = hc.mode == RunMode.MULTIRUN
+    job = f"{hc.job.num}_{hc.job.override_dirname}".rstrip("_") if multirun else ""
+    return list(hc.overrides.task), multirun, job.replace("/", "-")
+
+
+def process_tags() -> dict[str, str]:
+    """Which process runs a training run, so that a later run can tell that it was killed."""
+    return {"host": socket.gethostname(), "pid": str(os.getpid())}
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)  # no signal: only asks whether the process exists
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # someone else's: alive
+    return True
+
+
+def mark_orphaned_runs(client: Any, experiment_id: str, current: str) -> list[str]:
+    """Mark as KILLED the runs of this host still RUNNING whose process is gone (a SIGKILL or a
+    power cut leaves no chance to say so). Returns their ids."""
+    host, orphans = socket.gethostname(), []
+    for r in client.search_runs([experiment_id], filter_string="attributes.status = 'RUNNING'"):
+        pid = r.data.tags.get("pid", "")
+        if r.info.run_id == current or r.data.tags.get("host") != host or not pid.isdigit():
+            continue
+        if not _alive(int(pid)):
+            client.set_terminated(r.info.run_id, status="KILLED")
+            orphans.append(r.info.run_id)
+            log.warning("MLflow run %s (pid %s) was killed before it finished: marked KILLED", r.info.run_name, pid)
+    return orphans
 
 
 def run_name(name: str, overrides: list[str]) -> str:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import re
 import time
 import warnings
 from pathlib import Path
@@ -24,7 +25,17 @@ from .calibration import cross_validated_scale
 from .data import load_dataset, read_manifest
 from .model import INPUTS, SCALARS, Surrogate, SurrogateModule
 from .progress import BestCapacityEpoch, FitProgress
-from .tracking import champion_alias, hydra_job, log_baseline_run, log_dataset, register, run_name, set_experiment_kind
+from .tracking import (
+    champion_alias,
+    hydra_job,
+    log_baseline_run,
+    log_dataset,
+    mark_orphaned_runs,
+    process_tags,
+    register,
+    run_name,
+    set_experiment_kind,
+)
 
 log = logging.getLogger(__name__)
 
@@ -436,11 +447,69 @@ def _calibrate(
     return results
 
 
+NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")  # an experiment name: one folder under models/, reports/
+
+
+def check_config(cfg: dict) -> None:
+    """Refuse, before any work, a name that is no plain folder name and settings that train
+    nothing (the generate, material, geometry and grasp groups are checked against the dataset by
+    the generator). ValueError naming the key, the value and what is allowed."""
+    name = cfg.get("name")
+    if not (isinstance(name, str) and NAME.fullmatch(name) and ".." not in name):
+        raise ValueError(f"name = {name!r}: must be a plain folder name (letters, digits, _ . -), e.g. tpu95a")
+    model, optim = cfg["model"], cfg["train"]["optim"]
+    checks = [
+        ("model.width", model.get("width"), 1),
+        ("model.depth", model.get("depth"), 1),
+        ("model.ensemble", model.get("ensemble"), 1),
+        ("data.batch_size", cfg["data"].get("batch_size"), 1),
+    ]
+    for key, value, least in checks:
+        if not (isinstance(value, int) and not isinstance(value, bool) and value >= least):
+            raise ValueError(f"{key} = {value!r}: must be an integer >= {least}")
+    for key, value, ok, allowed in (
+        ("train.optim.lr", optim.get("lr"), lambda v: v > 0, "> 0"),
+        ("train.optim.weight_decay", optim.get("weight_decay"), lambda v: v >= 0, ">= 0"),
+        *((f"train.loss_weights.{k}", v, lambda v: v >= 0, ">= 0") for k, v in cfg["train"]["loss_weights"].items()),
+    ):
+        number = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        if not (number and ok(value)):
+            raise ValueError(f"{key} = {value!r}: must be a finite number {allowed}")
+    training_epochs(cfg, 1)  # trainer.max_epochs or train.steps
+
+
+def sweep_folders(cfg: dict, job: str) -> dict:
+    """cfg with the model, report and checkpoint folders of one job of a sweep under
+    NAME/sweep/JOB (job: its number and overrides), so that its jobs do not overwrite each other."""
+    t = dict(cfg["train"])
+    for key in ("model_dir", "report_dir", "checkpoint_dir"):
+        t[key] = str(Path(t[key]) / "sweep" / job)
+    return cfg | {"train": t}
+
+
 def run(cfg: dict) -> dict[str, float]:
-    """Generate the data if needed, train, test, compare with the baselines, log and save.
+    """Check the config, generate the data if needed, train, test, compare with the baselines,
+    log and save. A run that fails or is interrupted is marked so in MLflow, and not registered.
 
     Returns the flat metrics written to reports/NAME/metrics.json.
     """
+    from mlflow import MlflowClient
+
+    check_config(cfg)
+    overrides, multirun, job = hydra_job()
+    if multirun:
+        cfg = sweep_folders(cfg, job)
+    started: dict[str, str] = {}
+    try:
+        return _run(cfg, overrides, multirun, started)
+    except BaseException as err:
+        if "run_id" in started:
+            status = "KILLED" if isinstance(err, KeyboardInterrupt) else "FAILED"
+            MlflowClient(started["tracking_uri"]).set_terminated(started["run_id"], status=status)
+        raise
+
+
+def _run(cfg: dict, overrides: list[str], multirun: bool, started: dict[str, str]) -> dict[str, float]:
     import mlflow
     from lightning.pytorch.callbacks import ModelCheckpoint
     from lightning.pytorch.loggers import MLFlowLogger
@@ -477,16 +546,17 @@ def run(cfg: dict) -> dict[str, float]:
 
     ml = cfg["mlflow"]
     mlflow.set_tracking_uri(ml["tracking_uri"])
-    overrides, multirun = hydra_job()
     title = run_name(name, overrides)
     logger = MLFlowLogger(
         experiment_name=ml["experiment"],
         tracking_uri=ml["tracking_uri"],
         run_name=title,
         log_model=False,
-        tags={"role": "surrogate", "overrides": " ".join(overrides)},
+        tags={"role": "surrogate", "overrides": " ".join(overrides)} | process_tags(),
     )
     logger.log_hyperparams(_flatten(cfg))
+    started.update(run_id=logger.run_id, tracking_uri=ml["tracking_uri"])
+    mark_orphaned_runs(logger.experiment, logger.experiment_id, logger.run_id)
     set_experiment_kind(logger.experiment, logger.experiment_id)
     dataset = log_dataset(logger.run_id, df, str(data_dir), manifest_hash(data_dir), data_dir.name)
     ckpt_dir = Path(t_cfg["checkpoint_dir"])
@@ -597,6 +667,7 @@ def run(cfg: dict) -> dict[str, float]:
         + ", ".join(f"{k} {v:.4g}" for k, v in results.items() if k.startswith("test/") and k != "test/n"),
     )
     log.info("model %s version %s (run %s)", ml["registered_model"], version, title)
+    client.set_terminated(logger.run_id, status="FINISHED")  # complete: registered and all logged
     log.info(
         "done in %.0f s (dataset %.0f s, fit %.0f s): %s",
         time.perf_counter() - start,
@@ -605,10 +676,3 @@ def run(cfg: dict) -> dict[str, float]:
         {k: round(v, 4) for k, v in results.items() if k.startswith("test/")},
     )
     return results
-
-
-def experiment_config(cfg: Any) -> dict:
-    """A Hydra DictConfig as a plain, resolved dict."""
-    from omegaconf import OmegaConf
-
-    return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
