@@ -21,6 +21,7 @@ import pandas as pd
 import torch
 from torch.utils.data import DataLoader, TensorDataset
 
+from ._checks import finite_number, whole_number
 from .calibration import cross_validated_scale
 from .data import load_dataset, read_manifest
 from .model import INPUTS, SCALARS, Surrogate, SurrogateModule
@@ -465,15 +466,14 @@ def check_config(cfg: dict) -> None:
         ("data.batch_size", cfg["data"].get("batch_size"), 1),
     ]
     for key, value, least in checks:
-        if not (isinstance(value, int) and not isinstance(value, bool) and value >= least):
+        if not (whole_number(value) and value >= least):
             raise ValueError(f"{key} = {value!r}: must be an integer >= {least}")
     for key, value, ok, allowed in (
         ("train.optim.lr", optim.get("lr"), lambda v: v > 0, "> 0"),
         ("train.optim.weight_decay", optim.get("weight_decay"), lambda v: v >= 0, ">= 0"),
         *((f"train.loss_weights.{k}", v, lambda v: v >= 0, ">= 0") for k, v in cfg["train"]["loss_weights"].items()),
     ):
-        number = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-        if not (number and ok(value)):
+        if not (finite_number(value) and ok(value)):
             raise ValueError(f"{key} = {value!r}: must be a finite number {allowed}")
     training_epochs(cfg, 1)  # trainer.max_epochs or train.steps
 
