@@ -190,12 +190,17 @@ def test_bad_options_raise(model_dir):
         predict_design(IN_RANGE, 2.0, model=model_dir, tolerance=0.05)
 
 
-def test_the_model_can_come_from_the_mlflow_registry(trained):
+def test_the_model_can_come_from_the_mlflow_registry_without_running_its_code(trained, monkeypatch):
     import mlflow
 
     cfg, _, tmp = trained
     mlflow.set_tracking_uri(cfg["mlflow"]["tracking_uri"])
     name = cfg["mlflow"]["registered_model"]
+
+    def no_code(*args, **kwargs):
+        raise AssertionError("the pyfunc flavour runs the logged model's code")
+
+    monkeypatch.setattr(mlflow.pyfunc, "load_model", no_code)  # the weights-only file is loaded instead
     c = predict_design(IN_RANGE, 2.0, model=f"models:/{name}/latest", min_feasible=0.0)
     d = predict_design(IN_RANGE, 2.0, model=str(tmp / "models"), min_feasible=0.0)
     assert (c.a, c.h) == (d.a, d.h) and c.quality == pytest.approx(d.quality, abs=1e-6)

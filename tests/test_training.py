@@ -395,3 +395,20 @@ def test_a_run_whose_process_died_is_marked_killed(tmp_path):
     alive = client.create_run(exp, tags=process_tags()).info.run_id  # this process
     assert mark_orphaned_runs(client, exp, current="") == [gone]
     assert client.get_run(gone).info.status == "KILLED" and client.get_run(alive).info.status == "RUNNING"
+
+
+@pytest.mark.parametrize(
+    "row, word",
+    [
+        ([0.8, 10.0, float("nan"), 37.5, 37.5, 1.0], "F = nan"),
+        ([0.8, 10.0, -1.0, 37.5, 37.5, 1.0], "F = -1.0"),
+        ([12.0, 10.0, 3.0, 37.5, 37.5, 1.0], "h = 10.0: must be a finite number > a"),
+        ([0.8, 10.0, 3.0, 37.5, 37.5, 5.0], "e2 = 5.0"),
+    ],
+)
+def test_the_served_model_refuses_inputs_the_fe_could_not_have_made(trained, row, word):
+    cfg, _, _ = trained
+    mlflow.set_tracking_uri(cfg["mlflow"]["tracking_uri"])
+    served = mlflow.pyfunc.load_model(f"models:/{cfg['mlflow']['registered_model']}/latest")
+    with pytest.raises(Exception, match=re.escape(word)):
+        served.predict(pd.DataFrame([row], columns=list(INPUTS)))

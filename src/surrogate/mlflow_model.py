@@ -1,5 +1,7 @@
-"""The registered MLflow model, logged as code (MLflow "models from code"): loading it runs this
-file and reads the weights with torch.load(weights_only=True); nothing is unpickled."""
+"""The registered MLflow model, logged as code (MLflow "models from code"): loading it with
+mlflow.pyfunc (as `mlflow models serve` does) runs this file, then reads the weights with
+torch.load(weights_only=True); nothing is unpickled. predict_design loads the weights-only file
+beside it instead, and runs no code of the logged model (surrogate.selector_model)."""
 
 import mlflow
 import pandas as pd
@@ -15,8 +17,10 @@ class SurrogatePyfunc(PythonModel):
         self.net, self.meta = load_model(context.artifacts["model_dir"])
 
     def predict(self, context, model_input: pd.DataFrame, params=None) -> pd.DataFrame:
+        from surrogate.queries import check_input_table
         from surrogate.training import predict_frame
 
+        check_input_table(model_input)  # what the FE could not have made gets an error, not a number
         return predict_frame(self.net, model_input)
 
 

@@ -14,7 +14,15 @@ from .geometry import FingerGeometry
 from .materials import Material
 from .objects import Superquadric, find_object
 
-__all__ = ["resolve_objects", "grasp_forces", "design_box", "out_of_range", "physics", "POINT_FILES"]
+__all__ = [
+    "resolve_objects",
+    "grasp_forces",
+    "design_box",
+    "out_of_range",
+    "physics",
+    "check_input_table",
+    "POINT_FILES",
+]
 
 POINT_FILES = (".npy", ".xyz", ".ply", ".stl", ".obj")  # accepted in place of object parameters
 
@@ -104,3 +112,34 @@ def out_of_range(meta: dict, objects: list[tuple[str, Superquadric]], forces: li
 def physics(meta: dict) -> tuple[Material, FingerGeometry, dict]:
     """The material, geometry and simulate_grasp options a model's data was made with."""
     return Material(**meta["material"]), FingerGeometry(**meta["geometry"]), dict(meta.get("grasp", {}))
+
+
+def check_input_table(frame: Any, columns: tuple[str, ...] = ("a", "h", "F", "a1", "a2", "e2")) -> None:
+    """Refuse a table of surrogate inputs (a DataFrame with the columns a, h mm, F N, a1, a2 mm,
+    e2) that the FE could not have made: a missing column, a value that is no finite number, a
+    rib no thinner than its spacing, a force, size or exponent out of bounds. ValueError naming
+    the first offending row, column and value."""
+    import pandas as pd
+
+    if not isinstance(frame, pd.DataFrame):
+        raise ValueError(f"model input: a table (DataFrame) with columns {list(columns)}, got {type(frame).__name__}")
+    missing = [c for c in columns if c not in frame.columns]
+    if missing:
+        raise ValueError(f"model input: missing columns {missing} (need {list(columns)})")
+    if len(frame) == 0:
+        raise ValueError("model input: no rows")
+    lo_e2 = 0.02  # objects.MIN_EXPONENT
+    rules = {
+        "a": (lambda v, row: v > 0, "> 0 mm"),
+        "h": (lambda v, row: v > row["a"], "> a (ribs thinner than their spacing)"),
+        "F": (lambda v, row: v > 0, "> 0 N"),
+        "a1": (lambda v, row: v > 0, "> 0 mm"),
+        "a2": (lambda v, row: v > 0, "> 0 mm"),
+        "e2": (lambda v, row: lo_e2 <= v <= 2, f"in [{lo_e2}, 2]"),
+    }
+    for i, row in enumerate(frame[list(columns)].to_dict("records")):
+        for key in columns:
+            value = row[key]
+            ok, allowed = rules[key]
+            if not finite_number(value) or not ok(value, row):
+                raise ValueError(f"model input row {i}: {key} = {value!r}: must be a finite number {allowed}")

@@ -66,13 +66,19 @@ def _from_mlflow(uri: str) -> tuple[Surrogate, dict]:
 
 @lru_cache(maxsize=8)
 def _from_registry(uri: str, tracking_uri: str) -> tuple[Surrogate, dict]:
+    """The weights-only model file that the logged model carries, loaded as a folder would be: no
+    code of the logged model runs (MLflow's pyfunc flavour would execute its mlflow_model.py)."""
     import mlflow
 
     with warnings.catch_warnings():  # MLflow's notices about its own internals, not about the model
         warnings.simplefilter("ignore")
-        wrapped = mlflow.pyfunc.load_model(uri).unwrap_python_model()
-    wrapped.net.requires_grad_(False)
-    return wrapped.net, dict(wrapped.meta, source=_described(_registry_name(uri), wrapped.meta))
+        local = Path(mlflow.artifacts.download_artifacts(artifact_uri=uri))
+    files = sorted(local.glob("artifacts/*/surrogate.pt"))
+    if len(files) != 1:
+        raise ModelFileError(f"{uri}: expected one surrogate.pt among the logged model's artifacts, found {len(files)}")
+    net, meta = load_model(files[0])
+    net.requires_grad_(False)
+    return net, dict(meta, source=_described(_registry_name(uri), meta))
 
 
 def _registry_name(uri: str) -> str:
