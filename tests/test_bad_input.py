@@ -2,6 +2,7 @@
 (Python counts True as 1), NaN, infinities, strings and None, in every public constructor and call."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -117,3 +118,110 @@ def test_an_output_that_cannot_be_written_is_one_line(argv, capsys):
         main(argv)
     err = capsys.readouterr().err
     assert done.value.code == 2 and err.count("\n") == 1 and "cannot write /proc/no" in err
+
+
+SOLVE = ["solve", "--a", "0.8", "--h", "10", "--force", "3", "--a1", "30", "--a2", "30"]
+
+
+def _with(argv: list[str], flag: str, value: str) -> list[str]:
+    out = list(argv)
+    if flag in out:
+        out[out.index(flag) + 1] = value
+    else:
+        out += [flag, value]
+    return out
+
+
+CLI_CASES = [
+    *[
+        (_with(SOLVE, flag, v), flag.strip("-"))
+        for flag in ("--a", "--h", "--force")
+        for v in ("0", "-1", "nan", "inf")
+    ],
+    *[(_with(SOLVE, flag, v), flag.strip("-")) for flag in ("--a1", "--a2") for v in ("0", "-5", "nan")],
+    *[(_with(SOLVE, "--e2", v), "e2") for v in ("0", "0.01", "2.5", "nan")],
+    *[(_with(SOLVE, "--gap", v), "gap") for v in ("-1", "nan")],
+    (_with(SOLVE, "--element-size", "0.001"), "element_size"),
+    (_with(SOLVE, "--element-size", "0"), "element_size"),
+    (_with(SOLVE, "--a", "12"), "rib thickness"),
+    (["solve", "--a", "x", "--h", "10", "--force", "3", "--a1", "30", "--a2", "30"], "invalid float"),
+    (["solve", "--h", "10", "--force", "3", "--a1", "30", "--a2", "30"], "required"),
+    (["export", "--a", "0.2", "--h", "10", "f.stl"], "ribs thinner"),
+    (["export", "--a", "0.8", "--h", "10", "f.step"], "must be dxf or stl"),
+    (["export", "--a", "0.8", "--h", "0.5", "f.stl"], "h"),
+    (["design", "--force", "3"], "--object"),
+    (["design", "--object", "no_such_thing", "--force", "3"], "not in the library"),
+    (["design", "--a1", "30", "--a2", "25", "--force", "0"], "force"),
+    (["design", "--a1", "30", "--a2", "25", "--force", "nan"], "force"),
+    (["design", "--a1", "30", "--a2", "25", "--e2", "9", "--force", "2"], "e2"),
+    (["design", "--a1", "30", "--a2", "25", "--force", "2", "--model", "/no/such/model"], "no such model file"),
+    (["design", "--a1", "30", "--a2", "25", "--force", "2", "--threads", "0"], "threads"),
+    (["design", "--a1", "30", "--a2", "25", "--force", "2", "--top-k", "0"], "top_k"),
+    (["design", "--a1", "30", "--a2", "25", "--force", "2", "--min-feasible", "1.5"], "min_feasible"),
+    (["design", "--a1", "30", "--a2", "25", "--force", "2", "--risk", "-1"], "risk"),
+    (["fit", "/no/such/scan.ply"], "scan.ply"),
+    (["nosuchcommand"], "invalid choice"),
+]
+
+
+@pytest.mark.parametrize("argv, word", CLI_CASES, ids=lambda v: " ".join(v) if isinstance(v, list) else v)
+def test_the_cli_refuses_bad_input_in_one_line(argv, word, capsys, tmp_path, monkeypatch):
+    from surrogate.cli import main
+
+    monkeypatch.chdir(tmp_path)  # nothing written where the tests run
+    monkeypatch.setenv("SURROGATE_MODEL", str(tmp_path / "no_model"))  # design: the model is checked last
+    with pytest.raises(SystemExit) as done:
+        main(argv)
+    err = capsys.readouterr().err
+    assert done.value.code == 2, err
+    assert "Traceback" not in err and word in err, err
+
+
+OVERRIDES = [
+    ("generate.n_cases=-3", "generate.n_cases"),
+    ("generate.n_cases=true", "generate.n_cases"),
+    ("generate.n_cases=2.5", "generate.n_cases"),
+    ("generate.forces_per_case=-1", "generate.forces_per_case"),
+    ("generate.n_jobs=0", "generate.n_jobs"),
+    ("generate.chunk_size=0", "generate.chunk_size"),
+    ("generate.probe=0.5", "generate.probe"),
+    ("generate.probe=true", "generate.probe"),
+    ("generate.force=[5.0,1.0]", "generate.force"),
+    ("generate.force=[0.0,5.0]", "generate.force"),
+    ("generate.design.a=[0.0,1.6]", "generate.design.a"),
+    ("generate.design.a=[1.6,0.4]", "generate.design.a"),
+    ("generate.object.a1=[-1.0,50.0]", "generate.object.a1"),
+    ("generate.object.e2=[0.0,1.5]", "generate.object.e2"),
+    ("model.width=-4", "model.width"),
+    ("model.depth=0", "model.depth"),
+    ("model.width=true", "model.width"),
+    ("data.batch_size=-1", "data.batch_size"),
+    ("train.optim.lr=0", "train.optim.lr"),
+    ("train.optim.lr=.nan", "train.optim.lr"),
+    ("train.optim.weight_decay=-0.1", "train.optim.weight_decay"),
+    ("train.loss_weights.flank=-1", "train.loss_weights.flank"),
+    ("trainer.max_epochs=1.5", "trainer.max_epochs"),
+    ("trainer.max_epochs=-2", "trainer.max_epochs"),
+    ("name=.hidden", "name"),
+    ("name=''", "name"),
+    ("material.E=0", "E = 0"),
+    ("material.nu=0.5", "nu = 0.5"),
+    ("geometry.element_size=0.01", "element_size"),
+    ("grasp.gap=-1", "gap = -1"),
+    ("grasp.safety_factor=0.5", "safety_factor = 0.5"),
+]
+
+
+@pytest.mark.parametrize("override, word", OVERRIDES)
+def test_a_bad_override_is_refused_before_any_work_naming_its_key(override, word):
+    from conftest import compose_config
+
+    from surrogate.generate import Settings, physics_from_config
+    from surrogate.training import check_config
+
+    cfg = compose_config("+experiment=small", override)
+    with pytest.raises(ValueError, match=re.escape(word)):
+        check_config(cfg)
+        Settings.from_config(cfg["generate"])
+        _, _, grasp, _ = physics_from_config(cfg)
+        GraspOptions(**grasp)

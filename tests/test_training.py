@@ -412,3 +412,20 @@ def test_the_served_model_refuses_inputs_the_fe_could_not_have_made(trained, row
     served = mlflow.pyfunc.load_model(f"models:/{cfg['mlflow']['registered_model']}/latest")
     with pytest.raises(Exception, match=re.escape(word)):
         served.predict(pd.DataFrame([row], columns=list(INPUTS)))
+
+
+def test_a_config_whose_physics_differs_from_the_datasets_is_refused_not_relabelled(small_dataset, tmp_path):
+    from surrogate.training import run
+
+    cfg = compose_config(
+        "+experiment=small",
+        f"generate.out={small_dataset}",
+        "generate.n_cases=16",
+        "generate.chunk_size=4",
+        "material.E=50",
+        f"mlflow.tracking_uri=sqlite:///{tmp_path / 'm.db'}",
+        f"train.model_dir={tmp_path / 'models'}",
+    )
+    with pytest.raises(ValueError, match="not as in this config: material"):
+        run(cfg)
+    assert not (tmp_path / "models").exists()

@@ -488,11 +488,14 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
         if manifest_path.exists():
             previous = read_manifest(out)
             if previous.get("plan_hash") != plan_hash or previous.get("physics_hash") != physics_hash:
+                now = {"material": asdict(material), "geometry": asdict(geometry), "grasp": grasp}
+                differ = [k for k, v in now.items() if json.loads(json.dumps(v)) != previous.get(k)]
+                if previous.get("plan_hash") != plan_hash:
+                    differ.insert(0, "the sampling plan (generate.*)")
                 raise ValueError(
-                    f"generate.out = {str(out)!r} holds a dataset of another plan or physics "
-                    f"(plan {previous.get('plan_hash')} vs {plan_hash}, physics {previous.get('physics_hash')} vs "
-                    f"{physics_hash}): "
-                    "choose another folder or remove it"
+                    f"generate.out = {str(out)!r} holds a dataset of another plan or physics (not as in this "
+                    f"config: {', '.join(differ) or 'the physics'}; plan {previous.get('plan_hash')} vs {plan_hash}, "
+                    f"physics {previous.get('physics_hash')} vs {physics_hash}); choose another folder or remove it"
                 )
         return _generate(cfg, s, material, geometry, grasp, physics_hash, samples, chunks, progress, start)
 
