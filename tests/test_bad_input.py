@@ -225,3 +225,19 @@ def test_a_bad_override_is_refused_before_any_work_naming_its_key(override, word
         Settings.from_config(cfg["generate"])
         _, _, grasp, _ = physics_from_config(cfg)
         GraspOptions(**grasp)
+
+
+EDGE_DESIGNS = [(0.4, 30.0), (1.6, 4.0), (1.6, 1.7), (0.4, 0.45)]  # the box's corners, and ribs nearly as thick as h
+EDGE_OBJECTS = [(1.0, 1.0, 1.0), (500.0, 500.0, 1.0), (30.0, 30.0, 0.02), (30.0, 30.0, 2.0), (15.0, 50.0, 0.02)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("force", [0.5, 100.0])
+@pytest.mark.parametrize("design", EDGE_DESIGNS, ids=str)
+def test_the_fe_at_the_edges_reports_and_never_raises(design, force):
+    # tiny and huge objects, a box's corners and a diamond, forces far past any capacity
+    for a1, a2, e2 in EDGE_OBJECTS:
+        r = simulate_grasp(FinRayDesign(*design), Superquadric(a1, a2, e2), force)
+        assert r.status in ("ok", "overshot", "failed") and (r.status == "ok") == (r.reason == "")
+        if r.status == "ok":  # it held: then it reached the force
+            assert r.contact_force == pytest.approx(force, rel=5e-3)

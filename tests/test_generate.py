@@ -95,7 +95,8 @@ def test_rerun_of_a_finished_dataset_does_nothing(small_dataset):
 
 
 @pytest.mark.slow
-def test_sigkill_then_rerun_gives_exactly_the_uninterrupted_rows(small_dataset, tmp_path):
+@pytest.mark.parametrize("after", [1, 5])
+def test_sigkill_then_rerun_gives_exactly_the_uninterrupted_rows(small_dataset, tmp_path, after):
     out = tmp_path / "killed"
     args = [
         sys.executable,
@@ -105,18 +106,18 @@ def test_sigkill_then_rerun_gives_exactly_the_uninterrupted_rows(small_dataset, 
         f"generate.out={out}",
         "generate.n_cases=16",
         "generate.n_jobs=2",
-        "generate.chunk_size=4",
+        "generate.chunk_size=2",
     ]
     proc = subprocess.Popen(
         args, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )
     deadline = time.time() + 120
-    while time.time() < deadline and len(list(out.glob("chunk_*.parquet"))) < 1:
-        time.sleep(0.05)
+    while time.time() < deadline and len(list(out.glob("chunk_*.parquet"))) < after:
+        time.sleep(0.02)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     done = len(list(out.glob("chunk_*.parquet")))
-    assert 1 <= done < 4, "the kill should land part-way"
+    assert after <= done < 8, "the kill should land part-way"
     assert not read_manifest(out)["complete"]
     with pytest.raises(DatasetError, match="not finished"):
         load_dataset(out)
