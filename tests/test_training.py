@@ -7,6 +7,7 @@ import re
 import shutil
 import subprocess
 import sys
+import time
 
 import lightning as L
 import mlflow
@@ -429,3 +430,29 @@ def test_a_config_whose_physics_differs_from_the_datasets_is_refused_not_relabel
     with pytest.raises(ValueError, match="not as in this config: material"):
         run(cfg)
     assert not (tmp_path / "models").exists()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("when", ["ckpt/best.ckpt", "reports/metrics.json"])  # in its fit, or past its tests
+def test_a_training_killed_outright_is_marked_killed_and_registers_nothing(small_dataset, tmp_path, when):
+    db = tmp_path / "m.db"
+    args = [sys.executable, "train.py", "+experiment=small", f"generate.out={small_dataset}", "generate.n_cases=16"]
+    args += ["generate.chunk_size=4", "trainer.max_epochs=100", "train.capacity_cv.folds=0", "train.progress=false"]
+    args += [f"mlflow.tracking_uri=sqlite:///{db}", f"train.model_dir={tmp_path / 'models'}"]
+    args += [f"train.report_dir={tmp_path / 'reports'}", f"train.checkpoint_dir={tmp_path / 'ckpt'}"]
+    proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    client = mlflow.MlflowClient(tracking_uri=f"sqlite:///{db}")
+    deadline = time.time() + 120
+    while time.time() < deadline and not (tmp_path / when).exists():
+        time.sleep(0.05)
+    proc.kill()
+    proc.wait()
+    exp = client.get_experiment_by_name("finray-surrogate")
+    (killed,) = client.search_runs([exp.experiment_id], filter_string="tags.role = 'surrogate'")
+    assert killed.info.status == "RUNNING" and not client.search_model_versions("name = 'finray-surrogate'")
+    done = subprocess.run([*args[:-6], "trainer.max_epochs=1", *args[-5:]], cwd=ROOT, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert client.get_run(killed.info.run_id).info.status == "KILLED"
+    versions = client.search_model_versions("name = 'finray-surrogate'")
+    assert [v.run_id for v in versions] != [killed.info.run_id] and len(versions) == 1
+    assert (tmp_path / "models" / "surrogate.pt").exists()

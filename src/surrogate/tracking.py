@@ -128,6 +128,8 @@ def log_dataset(run_id: str, df: pd.DataFrame, source: str, digest: str, name: s
         dataset = mlflow.data.from_pandas(df[scalar], source=str(Path(source).resolve()), name=name, digest=digest[:36])
     with mlflow.start_run(run_id=run_id):
         mlflow.log_input(dataset, context="training")
+    # Leaving the block ended the run (FINISHED): it is not until it is registered.
+    mlflow.MlflowClient().update_run(run_id, status="RUNNING")
     return dataset
 
 

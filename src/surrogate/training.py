@@ -574,6 +574,8 @@ def _run(cfg: dict, overrides: list[str], multirun: bool, started: dict[str, str
     )
     fit_start = time.perf_counter()
     trainer.fit(module, loaders["train"], loaders["val"])
+    # Lightning marks the run FINISHED when the fit ends; it is not until it is registered.
+    logger.experiment.update_run(logger.run_id, status="RUNNING")
     fit_time = time.perf_counter() - fit_start
     best_epoch = epochs - 1
     if checkpoint.best_model_path:
