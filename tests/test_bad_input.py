@@ -241,3 +241,12 @@ def test_the_fe_at_the_edges_reports_and_never_raises(design, force):
         assert r.status in ("ok", "overshot", "failed") and (r.status == "ok") == (r.reason == "")
         if r.status == "ok":  # it held: then it reached the force
             assert r.contact_force == pytest.approx(force, rel=5e-3)
+
+
+def test_a_force_far_beyond_reach_is_overshot_at_the_limit_point_that_a_modest_one_finds():
+    # Traced towards 100 N in steps sized for it, this finger failed at its fold near 3.8 N
+    # (20 N found the limit point): the retrace towards a few times the force reached finds it.
+    obj = Superquadric(37.3766, 43.1769, 1.44914)
+    far, near = (simulate_grasp(FinRayDesign(0.74, 9.6), obj, F) for F in (100.0, 20.0))
+    assert (far.status, near.status) == ("overshot", "overshot")
+    assert "limit point" in far.reason and far.capacity == pytest.approx(near.capacity, rel=0.03)

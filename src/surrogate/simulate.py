@@ -157,6 +157,11 @@ def resample_polyline(points: np.ndarray, n: int) -> np.ndarray:
     return np.column_stack([np.interp(target, s, points[:, 0]), np.interp(target, s, points[:, 1])])
 
 
+# A target force this many times the highest force a failed trace reached is retraced towards
+# that multiple (see simulate_forces).
+FAR_BEYOND = 4.0
+
+
 def _check_force(force: float, name: str) -> float:
     if not finite_number(force) or force <= 0:
         raise ValueError(f"{name} = {force!r} N: grasp force must be a finite number > 0")
@@ -263,31 +268,50 @@ def simulate_forces(
     try:
         st = Structure(frame, material)
         newton = NewtonOptions(tol=opts.tol, max_iter=opts.max_iter)
-        penalty = opts.penalty * max(targets) / g.t
-        for _ in range(4):
-            contact = RigidContact.on_flank(frame, obj, centre, penalty, opts.smoothing * g.t, spacing)
-            trace = press_forces(
-                st,
-                contact,
-                targets,
-                steps=opts.steps,
-                max_delta=max_delta,
-                options=newton,
-                path_smoothing=opts.path_smoothing,
-                probe=probe_force,
-            )
-            penetrations = [max(0.0, -float(np.min(r.contact.gap))) for r in trace.results]
-            reached = [p for p, r in zip(penetrations, trace.results) if r.status == "ok"]
-            if not reached or max(reached) <= opts.max_penetration * g.t:
-                break
-            penalty *= 10.0
+
+        def trace_with(forces: list[float]) -> tuple[list[PressResult], list[float]]:
+            # The penalty that keeps the penetration in bounds at the highest force, stiffened
+            # tenfold while a reached state penetrates further.
+            penalty = opts.penalty * max(forces) / g.t
+            for _ in range(4):
+                contact = RigidContact.on_flank(frame, obj, centre, penalty, opts.smoothing * g.t, spacing)
+                trace = press_forces(
+                    st,
+                    contact,
+                    forces,
+                    steps=opts.steps,
+                    max_delta=max_delta,
+                    options=newton,
+                    path_smoothing=opts.path_smoothing,
+                    probe=probe_force,
+                )
+                penetrations = [max(0.0, -float(np.min(r.contact.gap))) for r in trace.results]
+                reached = [p for p, r in zip(penetrations, trace.results) if r.status == "ok"]
+                if not reached or max(reached) <= opts.max_penetration * g.t:
+                    break
+                penalty *= 10.0
+            return trace.results, penetrations
+
+        results, penetrations = trace_with(targets)
+        got = max(r.force_reached for r in results)
+        if any(r.status == "failed" for r in results) and 0 < FAR_BEYOND * got < max(targets):
+            # A force far beyond the finger's reach takes steps (and a penalty) sized for it, too
+            # coarse to follow the fold the trace meets long before: trace once more towards a few
+            # times the force it reached. A capped force the finger cannot reach stands for the
+            # larger one it replaced (over-shot at the same limit point); one it can reach says
+            # nothing about the larger one, which stays failed.
+            capped = [min(f, FAR_BEYOND * got) for f in targets]
+            again, again_penetrations = trace_with(capped)
+            for i, (c, f, r) in enumerate(zip(capped, targets, again)):
+                if results[i].status == "failed" and r.status != "failed" and (c == f or r.status == "unreachable"):
+                    results[i], penetrations[i] = r, again_penetrations[i]
     except (ArithmeticError, np.linalg.LinAlgError, ValueError) as err:
         return [_failed(f, f"{type(err).__name__}: {err}", opts.n_stations, start) for f in targets]
 
     elapsed = time.perf_counter() - start
     return [
         _score(frame, material, r, f, centre, opts, p, elapsed, keep_state)
-        for r, f, p in zip(trace.results, targets, penetrations)
+        for r, f, p in zip(results, targets, penetrations)
     ]
 
 
