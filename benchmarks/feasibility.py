@@ -24,7 +24,8 @@ import torch
 import yaml
 
 from surrogate.data import load_dataset
-from surrogate.training import load_model, split, to_tensors, unseen_object_rows
+from surrogate.model_files import load_model
+from surrogate.training import split, to_tensors, unseen_object_rows
 
 
 def main() -> None:

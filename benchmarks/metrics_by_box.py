@@ -16,7 +16,8 @@ import torch
 import yaml
 
 from surrogate.data import load_dataset
-from surrogate.training import load_model, metrics, predict_surrogate, split, to_tensors
+from surrogate.model_files import load_model
+from surrogate.training import metrics, predict_surrogate, split, to_tensors
 
 KEYS = ("flank_rmse_rel", "quality_mae", "feasible_acc", "feasible_brier", "capacity_rmse_rel", "n")
 

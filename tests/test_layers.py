@@ -43,7 +43,8 @@ LAYERS: list[list[str]] = [
     ],
     ["data", "queries"],
     ["generate"],
-    ["model"],
+    ["model", "model_files"],
+    ["module"],
     ["calibration"],
     ["progress", "tracking"],
     ["training"],
@@ -137,3 +138,12 @@ def test_an_upward_import_is_caught_even_inside_a_function(tmp_path, source, wor
 def test_a_cycle_is_caught():
     graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}}
     assert any(v.startswith("cycle: ") for v in violations(graph, [["a", "b", "c"]]))
+
+
+def test_the_design_tool_does_not_load_the_training_stack():
+    import subprocess
+    import sys
+
+    probe = "import surrogate.select, sys; print(sorted(m for m in sys.modules if m.split('.')[0] == 'lightning'))"
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

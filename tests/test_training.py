@@ -19,14 +19,13 @@ from conftest import ROOT, compose_config
 from torch.utils.data import DataLoader, TensorDataset
 
 from surrogate.data import load_dataset
-from surrogate.model import INPUTS, Surrogate, SurrogateModule
+from surrogate.model import INPUTS, Surrogate
+from surrogate.model_files import ModelFileError, load_model, save_model
+from surrogate.module import SurrogateModule
 from surrogate.progress import BestCapacityEpoch, FitProgress
 from surrogate.training import (
-    ModelFileError,
-    load_model,
     metrics,
     predict_surrogate,
-    save_model,
     split,
     to_tensors,
     training_epochs,

@@ -15,7 +15,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from .model import CAPACITY_COLUMNS, Surrogate, linear_layers, one_cycle, run_stacked, spread_scale, stack_layers
+from .model import CAPACITY_COLUMNS, Surrogate, linear_layers, run_stacked, spread_scale, stack_layers
+from .module import one_cycle
 
 __all__ = ["fit_capacity_heads", "fit_and_predict", "out_of_fold", "cross_validated_scale"]
 

@@ -12,13 +12,13 @@ class SurrogatePyfunc(PythonModel):
     """Serves Surrogate predictions for a DataFrame with columns a, h, F, a1, a2, e2."""
 
     def load_context(self, context) -> None:  # MLflow's PythonModelContext
-        from surrogate.training import load_model
+        from surrogate.model_files import load_model
 
         self.net, self.meta = load_model(context.artifacts["model_dir"])
 
     def predict(self, context, model_input: pd.DataFrame, params=None) -> pd.DataFrame:
+        from surrogate.model_files import predict_frame
         from surrogate.queries import check_input_table
-        from surrogate.training import predict_frame
 
         check_input_table(model_input)  # what the FE could not have made gets an error, not a number
         return predict_frame(self.net, model_input)

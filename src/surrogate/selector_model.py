@@ -10,8 +10,8 @@ from functools import lru_cache
 from pathlib import Path
 
 from .model import Surrogate
+from .model_files import ModelFileError, load_model
 from .paths import project_path
-from .training import ModelFileError, load_model
 
 __all__ = ["DEFAULT_MODEL", "CHAMPION_URI", "load_selector_model", "default_model"]
 

@@ -1,0 +1,97 @@
+"""Training of a Surrogate as a LightningModule: masked losses on both heads, the one-cycle schedule.
+
+Kept apart from the networks (surrogate.model) so that what only predicts, a design query or a
+served model, never imports Lightning.
+"""
+
+from __future__ import annotations
+
+import lightning as L
+import torch
+from torch import nn
+
+from .model import SCALARS, Surrogate
+
+__all__ = ["SurrogateModule", "one_cycle"]
+
+
+def one_cycle(opt: torch.optim.Optimizer, lr: float, total_steps: int) -> torch.optim.lr_scheduler.OneCycleLR:
+    """The one-cycle schedule of training: up to lr over the first 10% of the steps, then down.
+
+    torch divides by zero when 10% of the steps is exactly one step (10 steps in all): the
+    schedule then runs over one step more, which the run never reaches."""
+    total = max(int(total_steps), 1)
+    if 0.1 * total == 1.0:
+        total += 1
+    return torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=lr, total_steps=total, pct_start=0.1)
+
+
+class SurrogateModule(L.LightningModule):
+    """Training of a Surrogate: masked losses on both heads, summed over the ensemble members.
+
+    Batches: (x (B, 6), disp (B, S, 2) mm, scalars (B, 4), masks (B, 4), capacity (B, 2)); the
+    masks say which targets a row has (w_G only for feasible grasps, the flank and stress only
+    where the force was reached, nothing for failed cases); capacity holds the log capacity (log N)
+    and whether it is exact (1) or a lower bound (0).
+    """
+
+    def __init__(self, model: dict, optim: dict, loss_weights: dict) -> None:
+        super().__init__()
+        # Kept in the checkpoint, not logged: training.run logs the whole config once.
+        self.save_hyperparameters(logger=False)
+        self.net = Surrogate(**model)
+
+    def losses(self, batch: tuple[torch.Tensor, ...]) -> dict[str, torch.Tensor]:
+        """Each head's masked loss, averaged over the members, and their weighted `total`."""
+        x, disp, scalars, masks, capacity = batch
+        d_pred, s_pred, c_pred = self.net.normalised(x)  # (K, B, S, 2), (K, B, 4), (K, B)
+        d_true = (disp - self.net.d_mean) / self.net.d_std
+        s_true = (scalars - self.net.s_mean) / self.net.s_std
+        m_flank = masks[:, 2]
+        flank = (((d_pred - d_true) ** 2).mean(dim=(2, 3)) * m_flank).sum(1) / m_flank.sum().clamp_min(1)
+        losses = {"flank": flank.mean()}
+        for j, name in enumerate(SCALARS):
+            m = masks[:, j]
+            if name == "overshot_logit":
+                target = scalars[:, j].expand_as(s_pred[..., j])
+                per = nn.functional.binary_cross_entropy_with_logits(s_pred[..., j], target, reduction="none")
+            else:
+                per = (s_pred[..., j] - s_true[:, j]) ** 2
+            losses[name] = ((per * m).sum(1) / m.sum().clamp_min(1)).mean()
+        per = self.net.capacity_nll(c_pred, capacity)  # censored: a bound where only F was reached
+        m = masks[:, 1]
+        losses["capacity"] = ((per * m).sum(1) / m.sum().clamp_min(1)).mean()
+        w = self.hparams.loss_weights
+        losses["total"] = sum(w.get(k, 1.0) * v for k, v in losses.items())
+        return losses
+
+    def _loss(self, batch: tuple[torch.Tensor, ...], stage: str) -> torch.Tensor:
+        losses = self.losses(batch)
+        batch_size = batch[0].shape[0]
+        self.log(
+            f"{stage}/loss",
+            losses["total"],
+            on_epoch=True,
+            on_step=False,
+            prog_bar=stage == "val",
+            batch_size=batch_size,
+        )
+        heads = losses["total"] - self.hparams.loss_weights.get("capacity", 1.0) * losses["capacity"]
+        self.log(f"{stage}/loss_heads", heads, on_epoch=True, on_step=False, batch_size=batch_size)
+        for k, v in losses.items():
+            if k != "total":
+                self.log(f"{stage}/loss_{k}", v, on_epoch=True, on_step=False, batch_size=batch_size)
+        return losses["total"]
+
+    def training_step(self, batch: tuple[torch.Tensor, ...], batch_idx: int) -> torch.Tensor:
+        return self._loss(batch, "train")
+
+    def validation_step(self, batch: tuple[torch.Tensor, ...], batch_idx: int) -> None:
+        self._loss(batch, "val")
+
+    def configure_optimizers(self):  # type: ignore[override]
+        o = self.hparams.optim
+        opt = torch.optim.AdamW(self.parameters(), lr=o["lr"], weight_decay=o["weight_decay"])
+        steps = self.trainer.estimated_stepping_batches
+        sched = one_cycle(opt, o["lr"], int(steps))
+        return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}
