@@ -49,6 +49,7 @@ LAYERS: list[list[str]] = [
     ["progress", "tracking"],
     ["training"],
     ["mlflow_model", "selector_model", "baselines", "select"],
+    ["pareto"],
     ["evaluate", "report"],
     ["cli", ""],  # "" is the package root, the public API
 ]

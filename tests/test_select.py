@@ -15,8 +15,8 @@ from surrogate.cli import main
 from surrogate.select import (
     DesignChoice,
     NoFeasibleDesign,
-    _inputs,
     _printed,
+    design_inputs,
     load_selector_model,
     predict_design,
 )
@@ -136,7 +136,7 @@ def test_a_set_of_objects_gets_a_finger_no_worse_in_its_worst_case(model_dir):
     def worst(a: float, h: float) -> float:
         # The documented score from the full forward pass: w_G as mean - std over the members,
         # worst over the objects (min_feasible=0 below leaves the constraint out).
-        x = _inputs(
+        x = design_inputs(
             torch.tensor([a]), torch.tensor([h]), [("o", Superquadric(**o)) for o in objects], [2.0, 2.0]
         ).reshape(-1, 6)
         with torch.no_grad():

@@ -17,9 +17,9 @@ from .materials import Material
 from .model import INPUTS
 from .objects import Superquadric
 from .queries import design_box, grasp_forces, physics, resolve_objects
-from .simulate import simulate_grasp
+from .simulate import simulate_forces, simulate_grasp
 
-__all__ = ["select_lookup", "select_knn", "select_fe", "fe_quality_map"]
+__all__ = ["select_lookup", "select_knn", "select_fe", "fe_quality_map", "fe_objective_maps"]
 
 
 def select_lookup(
@@ -148,4 +148,50 @@ def select_fe(
         "a_values": a_values,
         "h_values": h_values,
         "wall_time": time.perf_counter() - start,
+    }
+
+
+def _fe_trace(args: tuple) -> tuple[list[tuple[str, float, float]], float, bool]:
+    a, h, obj, forces, probe, material, geometry, grasp = args
+    rows = simulate_forces(
+        FinRayDesign(a, h), obj, forces, probe_force=probe, material=material, geometry=geometry, **grasp
+    )
+    return [(r.status, r.quality, r.max_stress) for r in rows], float(rows[0].capacity), bool(rows[0].capacity_exact)
+
+
+def fe_objective_maps(
+    obj: Superquadric,
+    forces: list[float],
+    a_values: np.ndarray,
+    h_values: np.ndarray,
+    *,
+    probe: float,
+    material: Material,
+    geometry: FingerGeometry,
+    grasp: dict,
+    n_jobs: int = 2,
+    progress: bool = True,
+) -> dict[str, np.ndarray]:
+    """The FE on the grid a_values x h_values, one trace per design through `forces` (N, ascending)
+    and on to `probe` N for the capacity: {"status" (na, nh, k) str, "quality" (na, nh, k) w_G,
+    "max_stress" (na, nh, k) MPa, "capacity" (na, nh) N, "capacity_exact" (na, nh) bool}."""
+    from tqdm.auto import tqdm
+
+    forces = sorted(float(f) for f in forces)
+    jobs = [(float(a), float(h), obj, forces, probe, material, geometry, grasp) for a in a_values for h in h_values]
+    bar = tqdm(total=len(jobs), unit="trace", desc="FE objectives", disable=not progress, leave=False)
+    out = []
+    with ProcessPoolExecutor(n_jobs) as pool:
+        for r in pool.map(_fe_trace, jobs, chunksize=8):
+            out.append(r)
+            bar.update()
+    bar.close()
+    shape = (len(a_values), len(h_values))
+    return {
+        "status": np.array([[s for s, _, _ in rows] for rows, _, _ in out]).reshape(*shape, len(forces)),
+        "quality": np.array([[q for _, q, _ in rows] for rows, _, _ in out]).reshape(*shape, len(forces)),
+        "max_stress": np.array([[m for _, _, m in rows] for rows, _, _ in out]).reshape(*shape, len(forces)),
+        "capacity": np.array([c for _, c, _ in out]).reshape(shape),
+        "capacity_exact": np.array([e for _, _, e in out]).reshape(shape),
+        "forces": np.array(forces),
     }

@@ -89,18 +89,25 @@ def _design(args: argparse.Namespace) -> int:
         obj = {"name": "object", "a1": args.a1, "a2": args.a2, "e2": args.e2}
     else:
         raise ValueError("give --object NAME (see data/objects/ycb.csv) or --a1 and --a2 (mm) [--e2]")
+    if (args.force is None) == (args.force_band is None):
+        raise ValueError("give --force N or --force-band LO HI (N), one of them")
+    force = args.force if args.force is not None else tuple(args.force_band)
+    constraints = {k: v for k, v in (("max_stress", args.max_stress), ("margin", args.margin)) if v is not None}
     space = None
     if args.a_range or args.h_range:  # a box of the user's own inside the model's, the rest from the model
         box = load_selector_model(args.model)[1].get("input_ranges", {}).get("design", {})
         space = {"a": args.a_range or box.get("a"), "h": args.h_range or box.get("h")}
+    if args.pareto:
+        return _pareto(args, obj, force, space)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
             choice = predict_design(
                 obj,
-                args.force,
+                force,
                 model=args.model,
                 design_space=space,
+                constraints=constraints or None,
                 risk=args.risk,
                 min_feasible=args.min_feasible,
                 verify=args.verify,
@@ -114,7 +121,7 @@ def _design(args: argparse.Namespace) -> int:
         sys.stderr.write(f"warning: {w.message}\n")
     out = {
         "object": choice.objects[0],
-        "force": choice.forces[0],
+        "force": list(force) if isinstance(force, tuple) else force,
         "a": choice.a,
         "h": choice.h,
         "verified": choice.verified,
@@ -143,7 +150,7 @@ def _design(args: argparse.Namespace) -> int:
         drawn = simulate_grasp(
             FinRayDesign(choice.a, choice.h),
             obj_sq,
-            choice.forces[0],
+            max(choice.forces),  # a band's top: where it must hold
             material=material,
             geometry=geometry,
             keep_state=True,
@@ -153,7 +160,7 @@ def _design(args: argparse.Namespace) -> int:
             drawn,
             obj_sq,
             args.plot,
-            title=f"{choice.objects[0]} at {choice.forces[0]:g} N: a = {choice.a:g} mm, h = {choice.h:g} mm (FE)",
+            title=f"{choice.objects[0]} at {max(choice.forces):g} N: a = {choice.a:g} mm, h = {choice.h:g} mm (FE)",
         )
         out["plot"] = {
             "path": args.plot,
@@ -171,7 +178,8 @@ def _design(args: argparse.Namespace) -> int:
         sys.stdout.write("\n")
         return 0
     checked = " (FE-verified)" if choice.verified else ""
-    print(f"{out['object']} at {out['force']:g} N: print a = {choice.a:g} mm, h = {choice.h:g} mm{checked}")
+    at = f"{force[0]:g}-{force[1]:g} N" if isinstance(force, tuple) else f"{force:g} N"
+    print(f"{out['object']} at {at}: print a = {choice.a:g} mm, h = {choice.h:g} mm{checked}")
     if choice.verified:
         print(f"  FE w_G {choice.fe_choice['fe_quality']:.4f}, the grasp holds")
     print(
@@ -202,9 +210,46 @@ def _design(args: argparse.Namespace) -> int:
         print(choice.fe[["a", "h", "status", "fe_quality", "surrogate_quality"]].to_string(index=False))
     if drawn is not None:
         print(
-            f"  plot: {args.plot} (FE at {choice.forces[0]:g} N: {drawn.status}, w_G {drawn.quality:.4f}, "
+            f"  plot: {args.plot} (FE at {max(choice.forces):g} N: {drawn.status}, w_G {drawn.quality:.4f}, "
             f"max stress {drawn.max_stress:.2f} MPa, closing force {drawn.contact_force:.3g} N)"
         )
+    return 0
+
+
+def _pareto(args: argparse.Namespace, obj, force, space) -> int:
+    """`surrogate design --pareto`: the non-dominated designs, as a table or JSON, and the plot."""
+    from .pareto import pareto_designs
+    from .select import NoFeasibleDesign, predict_design
+
+    if isinstance(force, tuple):
+        raise ValueError("--pareto takes one --force (a band's trade-offs are not defined)")
+    front = pareto_designs(
+        obj, force, model=args.model, verify=args.verify, risk=args.risk, min_feasible=args.min_feasible,
+        design_space=space, threads=args.threads,
+    )  # fmt: skip
+    if front.empty:
+        sys.stderr.write(f"surrogate design: no design in the box reaches P(feasible) >= {args.min_feasible:g}\n")
+        return 1
+    try:
+        pick = predict_design(obj, force, model=args.model, design_space=space, risk=args.risk)
+        chosen = (pick.a, pick.h)
+    except NoFeasibleDesign:
+        chosen = None
+    if args.plot:
+        from .plotting import plot_front
+
+        name = obj if isinstance(obj, str) else "object"
+        plot_front(front, args.plot, title=f"{name} at {force:g} N: trade-offs on the surrogate", chosen=chosen)
+    if args.json:
+        json.dump({"chosen": chosen, "front": front.to_dict("records")}, sys.stdout, indent=2, default=float)
+        sys.stdout.write("\n")
+        return 0
+    print(f"{len(front)} non-dominated designs (w_G up, force margin up, stress / yield down); best w_G first:")
+    print(front.to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+    if chosen is not None:
+        print(f"predict_design's choice: a = {chosen[0]:g} mm, h = {chosen[1]:g} mm")
+    if args.plot:
+        print(f"plot: {args.plot}")
     return 0
 
 
@@ -240,7 +285,10 @@ def _fit(args: argparse.Namespace) -> int:
 EXAMPLES = {
     "solve": "surrogate solve --a 0.8 --h 10 --force 3 --a1 37.5 --a2 37.5 --e2 1 --plot grasp.png",
     "design": "surrogate design --object chips_can --force 3 --verify\n"
-    "  surrogate design --a1 30 --a2 25 --e2 0.8 --force 2 --model models:/finray-surrogate@champion --json",
+    "  surrogate design --a1 30 --a2 25 --e2 0.8 --force 2 --model models:/finray-surrogate@champion --json\n"
+    "  surrogate design --object chips_can --force 3 --max-stress 4 --margin 1.3\n"
+    "  surrogate design --object chips_can --force-band 1 3\n"
+    "  surrogate design --object chips_can --force 3 --pareto --plot front.png",
     "export": "surrogate export --a 0.8 --h 10 finger.stl",
     "fit": "surrogate fit scan.ply   |   surrogate fit --mesh bottle.stl",
 }
@@ -299,7 +347,15 @@ def build_parser() -> argparse.ArgumentParser:
     design.add_argument("--a1", type=float, help="or the object's half-size along the closing direction, mm")
     design.add_argument("--a2", type=float, help="... and along the finger, mm")
     design.add_argument("--e2", type=float, default=1.0, help="... and its superellipse exponent (default 1)")
-    design.add_argument("--force", type=float, required=True, help="grasp force, N")
+    design.add_argument("--force", type=float, help="grasp force, N")
+    design.add_argument(
+        "--force-band", type=float, nargs=2, metavar=("LO", "HI"), help="or a band of forces, N: best worst case"
+    )
+    design.add_argument("--max-stress", type=float, help="constraint: max stress at most this, MPa")
+    design.add_argument("--margin", type=float, help="constraint: capacity at least this times the force")
+    design.add_argument(
+        "--pareto", action="store_true", help="list the trade-offs (w_G, force margin, stress) instead of one design"
+    )
     design.add_argument(
         "--model",
         help="model folder or MLflow URI, e.g. models:/finray-surrogate@champion "

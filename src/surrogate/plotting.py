@@ -136,6 +136,39 @@ def flank_examples(
     return _save(fig, path, dpi=110)
 
 
+def plot_front(front, path: str | Path, *, title: str = "", chosen: tuple[float, float] | None = None) -> Path:
+    """The design trade-offs of `pareto_designs` (a DataFrame with a, h, quality, margin, stress):
+    w_G against the force margin, coloured by the stress ratio, beside the same designs in the
+    (h, a) plane; `chosen` (a, h) mm marked; the FE's values as hollow circles where checked."""
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10.5, 4.2))
+    colour = front["stress"] if "stress" in front else None
+    sc = ax.scatter(front["margin"], front["quality"], c=colour, s=14, cmap="viridis", label="surrogate front")
+    if "fe_quality" in front and "fe_margin" in front:
+        held = front["fe_status"] == "ok"
+        ax.scatter(
+            front["fe_margin"][held], front["fe_quality"][held], s=30, facecolors="none", edgecolors="tab:red", lw=0.8,
+            label="FE of the same designs",
+        )  # fmt: skip
+    if colour is not None:
+        fig.colorbar(sc, ax=ax, label="max stress / yield strength")
+    ax2.scatter(front["h"], front["a"], c=colour, s=14, cmap="viridis")
+    if chosen is not None:
+        row = front[(front.a == chosen[0]) & (front.h == chosen[1])]
+        if len(row):
+            ax.plot(row["margin"], row["quality"], "*", color="tab:red", ms=14, mec="w", label="predict_design")
+        ax2.plot(chosen[1], chosen[0], "*", color="tab:red", ms=14, mec="w", label="predict_design")
+        ax2.legend(fontsize=8)
+    ax.set_xlabel("force margin, capacity / F")
+    ax.set_ylabel("w_G")
+    ax.legend(fontsize=8, loc="lower left")
+    ax2.set_xlabel("rib spacing h (mm)")
+    ax2.set_ylabel("rib thickness a (mm)")
+    ax2.set_title(f"the {len(front)} non-dominated designs", fontsize=9)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path, dpi=120)
+
+
 def _save(fig, path: str | Path, **savefig) -> Path:  # a matplotlib Figure
     """Write a figure (creating its folder) and free it."""
     out = Path(path)

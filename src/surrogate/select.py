@@ -36,6 +36,8 @@ __all__ = [
     "DesignChoice",
     "NoFeasibleDesign",
     "capacity_ceiling",
+    "design_inputs",
+    "torch_threads",
     "predict_design",
     "load_selector_model",
     "resolve_objects",
@@ -44,6 +46,8 @@ __all__ = [
 RESOLUTION = 0.05  # mm, what a printer resolves
 CAUTIOUS_TOLERANCE = (0.05, 0.5)  # mm on (a, h): the margin verify=True falls back to
 SEARCH_THREADS = 1  # torch threads of a search: its batches are small, and threads wait on busy cores
+BAND_POINTS = 5  # forces a band is checked at, evenly from its low to its high end
+STRESS_ERROR_PER_MAE = 1.25  # a normal error's standard deviation over its mean absolute value
 
 
 @dataclass
@@ -106,15 +110,15 @@ class NoFeasibleDesign(ValueError):
         capable: tuple[float, float] | None = None,
         capacity: float | None = None,
         fe: pd.DataFrame | None = None,
+        ceiling: float = math.inf,
     ) -> None:
         self.objects, self.forces, self.feasible_prob = objects, forces, feasible_prob
         self.capable, self.capacity, self.fe = capable, capacity, fe
         query = ", ".join(f"{o} at {F:g} N" for o, F in zip(objects, forces))
-        reach = (
-            f"; the most capable design (a = {capable[0]:g} mm, h = {capable[1]:g} mm) reaches about {capacity:.3g} N"
-            if capable is not None and capacity is not None
-            else ""
-        )
+        reach = ""
+        if capable is not None and capacity is not None:
+            about = f"about {capacity:.3g} N" if capacity < ceiling else f"beyond the {ceiling:g} N its data measured"
+            reach = f"; the most capable design (a = {capable[0]:g} mm, h = {capable[1]:g} mm) reaches {about}"
         super().__init__(f"no feasible design for {query}: {why}{reach}")
 
 
@@ -139,7 +143,7 @@ def torch_threads(n: int | None) -> Iterator[None]:
         torch.set_num_threads(was)
 
 
-def _inputs(
+def design_inputs(
     a: torch.Tensor, h: torch.Tensor, objects: list[tuple[str, Superquadric]], forces: list[float]
 ) -> torch.Tensor:
     """(n_objects, B, 6) inputs for designs (a, h) of shape (B,)."""
@@ -160,13 +164,18 @@ def _objective(
     min_feasible: float,
     aggregate: str,
     dtype: torch.dtype = torch.float32,
+    *,
+    constraints: tuple[tuple[str, float], ...] = (),
 ) -> dict[str, torch.Tensor]:
-    x = _inputs(a, h, objects, forces)  # (n_obj, B, 6)
+    x = design_inputs(a, h, objects, forces)  # (n_obj, B, 6)
     flat = x.reshape(-1, 6)
     scalars, (cap_mean, cap_spread) = net.search_heads(flat, dtype)
     q = scalars[..., 0].reshape(-1, x.shape[0], x.shape[1])  # (K, n_obj, B) w_G
-    # (K, n_obj, B): each member's P(F < capacity), the target force within reach
-    pk = net.feasibility((cap_mean.reshape(q.shape), cap_spread.reshape(q.shape)), x[..., 2])
+    limits = dict(constraints)
+    # (K, n_obj, B): each member's P(margin x F < capacity): the target force within reach, with
+    # the margin asked for (1: feasible, not over-shot)
+    log_capacity = (cap_mean.reshape(q.shape), cap_spread.reshape(q.shape))
+    pk = net.feasibility(log_capacity, x[..., 2] * limits.get("margin", 1.0))
 
     def spread(t: torch.Tensor) -> torch.Tensor:
         return t.std(0, unbiased=False) if t.shape[0] > 1 else torch.zeros_like(t[0])
@@ -174,6 +183,13 @@ def _objective(
     # Risk applies to feasibility too: the best designs sit at the edge of collapse, where a
     # confident-looking mean hides members that disagree.
     p = (pk.mean(0) - risk * spread(pk)).clamp(0.0, 1.0)
+    if "max_stress" in limits:
+        # P(max stress <= the limit), normal about the ensemble mean with the members' spread and
+        # the model's measured test error in quadrature (the members alone agree too well).
+        stress = scalars[..., 2].reshape(q.shape)
+        sigma = torch.sqrt(spread(stress) ** 2 + limits.get("stress_error", 0.0) ** 2).clamp_min(1e-6)
+        z = (limits["max_stress"] - stress.mean(0)) / sigma
+        p = torch.minimum(p, 0.5 * (1.0 + torch.erf(z / math.sqrt(2.0))))
     q_mean, q_std = q.mean(0), spread(q)
     # Chance-constrained: the most w_G that holds with P(feasible) >= min_feasible. The expected
     # quality P * w_G instead trades w_G against P all the way up: with the capacity spreads
@@ -237,6 +253,7 @@ def predict_design(
     refine_steps: int = 4,
     tolerance: tuple[float, float] = (0.0, 0.0),
     threads: int | None = SEARCH_THREADS,
+    constraints: dict[str, float] | None = None,
 ) -> DesignChoice:
     """The fin-ray design (a, h) to print for an object (or a set of objects) and a grasp force.
 
@@ -246,7 +263,10 @@ def predict_design(
             .xyz, .ply) or a mesh (.stl, .obj; z = its height) to fit, or a list of them; a
             list picks the one finger that maximises the worst-case (aggregate="min") or mean
             quality over the set.
-        force: grasp force, N (one for all, or one per object).
+        force: grasp force, N: one for all, a list of one per object, or a tuple (low, high), a
+            band the controller holds: the finger whose worst (aggregate="min") or mean quality
+            over BAND_POINTS forces of the band is best, feasible up to its top (with a set of
+            objects, over every object and force).
         model: a model folder or file, or an MLflow model URI (models:/finray-surrogate@champion);
             None: $SURROGATE_MODEL, else models/tpu95a (see surrogate.selector_model).
         design_space: {"a": [lo, hi], "h": [lo, hi]} mm; the model's training ranges when None.
@@ -265,6 +285,9 @@ def predict_design(
             edge; the FE optimum it is measured against assumes an exact print, so 0 by default).
         threads: torch intra-op threads of the search (restored after); one is fastest for its
             small batches when other work keeps the cores busy. None: torch's own setting.
+        constraints: {"max_stress": MPa, "margin": capacity / F >= this}, held as chance
+            constraints with feasibility: feasible_prob is then P(feasible and every constraint),
+            and with verify=True the FE must meet them too.
     Returns:
         DesignChoice. A query outside the training ranges warns and sets in_distribution=False.
     Raises:
@@ -293,8 +316,19 @@ def predict_design(
     if not (math.isfinite(ta) and math.isfinite(th) and ta >= 0 and th >= 0):
         raise ValueError(f"tolerance = {tolerance!r}: da and dh must be finite and >= 0 mm")
     objects = resolve_objects(object_params)
-    forces = grasp_forces(force, len(objects))
+    band = _band(force)
+    if band is not None:  # every object at every force of the band
+        points = np.linspace(*band, BAND_POINTS).tolist()
+        objects = [named for named in objects for _ in points]
+        forces = points * (len(objects) // len(points))
+    else:
+        forces = grasp_forces(force, len(objects))
+    limits = _constraints(constraints)
     net, meta = load_selector_model(model)
+    if "max_stress" in limits:
+        limits["stress_error"] = STRESS_ERROR_PER_MAE * float(
+            meta.get("metrics", {}).get("test/max_stress_mae_mpa", 0.0)
+        )
     start = time.perf_counter()  # the answer's latency: the search, with the model loaded
     space = design_box(meta, design_space)
     ceiling = capacity_ceiling(meta)
@@ -308,9 +342,10 @@ def predict_design(
     reasons = out_of_range(meta, objects, forces)
     if reasons:
         warnings.warn("query outside the surrogate's training ranges: " + "; ".join(reasons), UserWarning, stacklevel=2)
-    settings = _Settings(objects, forces, risk, min_feasible, aggregate)
+    settings = _Settings(objects, forces, risk, min_feasible, aggregate, tuple(sorted(limits.items())))
     with torch_threads(threads):
         found = _search(net, space, settings, grid, refine_steps, resolution, (ta, th), top_k)
+        found.ceiling = ceiling
         if float(found.ranked["feasible"][found.order[0]]) < min_feasible:
             raise found.infeasible(None)
         choice = _choice(net, found, int(found.order[0]), resolution, top_k, reasons, meta)
@@ -318,6 +353,37 @@ def predict_design(
     if verify:
         _verify_choice(choice, net, found, meta, (ta, th), resolution, top_k)
     return choice
+
+
+def _band(force: Any) -> tuple[float, float] | None:
+    """(low, high) N when force is a band (a tuple of two), else None."""
+    if not isinstance(force, tuple):
+        return None
+    if len(force) != 2:
+        raise ValueError(f"force = {force!r}: a band is a tuple (low, high) N; give one force per object as a list")
+    lo, hi = grasp_forces(list(force), 2)
+    if not lo < hi:
+        raise ValueError(f"force = {force!r}: a band needs low < high N")
+    return lo, hi
+
+
+def _constraints(constraints: dict | None) -> dict[str, float]:
+    """Checked constraints: max_stress (MPa, > 0) and margin (capacity / F, >= 1)."""
+    if constraints is None:
+        return {}
+    if not isinstance(constraints, dict):
+        raise ValueError(f"constraints = {constraints!r}: a dict such as {{'max_stress': 6.0, 'margin': 1.3}}")
+    out = {}
+    for key, value in constraints.items():
+        if key == "max_stress" and finite_number(value) and value > 0:
+            out[key] = float(value)
+        elif key == "margin" and finite_number(value) and value >= 1:
+            out[key] = float(value)
+        else:
+            raise ValueError(
+                f"constraints[{key!r}] = {value!r}: allowed are max_stress (MPa, > 0) and margin (capacity / F, >= 1)"
+            )
+    return out
 
 
 @dataclass(frozen=True)
@@ -330,8 +396,13 @@ class _Settings:
     min_feasible: float
     aggregate: str
 
+    constraints: tuple[tuple[str, float], ...] = ()
+
     def objective(self, net: Surrogate, a: torch.Tensor, h: torch.Tensor, dtype=torch.float32) -> dict:
-        return _objective(net, a, h, self.objects, self.forces, self.risk, self.min_feasible, self.aggregate, dtype)
+        s = self
+        return _objective(
+            net, a, h, s.objects, s.forces, s.risk, s.min_feasible, s.aggregate, dtype, constraints=s.constraints
+        )
 
 
 @dataclass
@@ -347,12 +418,15 @@ class _Found:
     order: torch.Tensor
     capable: tuple[float, float]
     capacity: float
+    ceiling: float = math.inf  # N, the force up to which the model's data measured capacities
 
     def infeasible(self, fe: pd.DataFrame | None) -> NoFeasibleDesign:
         """The error for this search: nothing meets min_feasible, or (fe given) nothing the FE checked holds."""
         s, best = self.settings, float(self.ranked["feasible"].max())
+        asked = [f"{k} {'>=' if k == 'margin' else '<='} {v:g}" for k, v in s.constraints if k != "stress_error"]
+        held = f"P(feasible{', ' + ', '.join(asked) if asked else ''})"
         if fe is None:
-            why = f"no design in the box reaches P(feasible) >= {s.min_feasible:g} (the best: {best:.3f})"
+            why = f"no design in the box reaches {held} >= {s.min_feasible:g} (the best: {best:.3f})"
         else:
             why = f"the FE confirms none of the {len(fe[['a', 'h']].drop_duplicates())} designs it checked"
         return NoFeasibleDesign(
@@ -363,6 +437,7 @@ class _Found:
             capable=self.capable,
             capacity=self.capacity,
             fe=fe,
+            ceiling=self.ceiling,
         )
 
 
@@ -445,7 +520,8 @@ def _choice(
     s, r, cand = found.settings, found.ranked, found.cand
     a_best, h_best = (float(v) for v in _printed(cand[best], resolution))
     with torch.no_grad():
-        full = net(_inputs(cand[best : best + 1, 0], cand[best : best + 1, 1], s.objects, s.forces).reshape(-1, 6))
+        x = design_inputs(cand[best : best + 1, 0], cand[best : best + 1, 1], s.objects, s.forces)
+        full = net(x.reshape(-1, 6))
     flank = full.flank.numpy()
     return DesignChoice(
         a=a_best,
@@ -478,7 +554,8 @@ def _verify_choice(
     """FE-check the top k and make the best that holds the answer (in place); the surrogate's own
     pick moves to choice.surrogate_pick. Raises NoFeasibleDesign when none holds."""
     s = found.settings
-    fe, fe_choice = _verify(choice.alternatives, s.objects, s.forces, meta, s.aggregate)
+    limits = dict(s.constraints)
+    fe, fe_choice = _verify(choice.alternatives, s.objects, s.forces, meta, s.aggregate, limits)
     ta, th = tolerance
     if fe_choice is None and (ta < CAUTIOUS_TOLERANCE[0] or th < CAUTIOUS_TOLERANCE[1]):
         # None of the top k holds under the FE: here the surrogate is bolder than the physics
@@ -487,8 +564,9 @@ def _verify_choice(
         with torch.no_grad():
             safer, safer_order = _rank(net, found.cand, found.contenders, cautious, s)
         more, fe_choice = _verify(
-            _alternatives(found.cand, safer, safer_order, top_k, resolution), s.objects, s.forces, meta, s.aggregate
-        )
+            _alternatives(found.cand, safer, safer_order, top_k, resolution), s.objects, s.forces, meta, s.aggregate,
+            limits,
+        )  # fmt: skip
         fe = pd.concat([fe, more], ignore_index=True)
     if fe_choice is None:
         raise found.infeasible(fe)
@@ -547,17 +625,25 @@ def _alternatives(
 
 
 def _verify(
-    alternatives: pd.DataFrame, objects, forces, meta: dict, aggregate: str
+    alternatives: pd.DataFrame, objects, forces, meta: dict, aggregate: str, limits: dict | None = None
 ) -> tuple[pd.DataFrame, dict | None]:
     """FE results of the alternatives on every object, and the best of those that hold on all
-    of them ({a, h, fe_quality}, or None when none does)."""
+    of them, within the constraints when given ({a, h, fe_quality}, or None when none does)."""
     material, geometry, grasp = physics(meta)
+    limits = limits or {}
+    margin = limits.get("margin", 1.0)
     rows, held = [], []  # held: (aggregate FE quality, a, h) of the designs that hold on every object
     for _, alt in alternatives.iterrows():
         qs, ok = [], True
         for (name, obj), F in zip(objects, forces):
             r = simulate_grasp(
-                FinRayDesign(float(alt.a), float(alt.h)), obj, F, material=material, geometry=geometry, **grasp
+                FinRayDesign(float(alt.a), float(alt.h)),
+                obj,
+                F,
+                material=material,
+                geometry=geometry,
+                probe_force=margin * F if margin > 1 else None,
+                **grasp,
             )
             rows.append(
                 {
@@ -570,10 +656,12 @@ def _verify(
                     "fe_quality": r.quality,
                     "surrogate_quality": alt.quality,
                     "max_stress": r.max_stress,
+                    "capacity": r.capacity,
                 }
             )
             qs.append(r.quality)
-            ok = ok and r.status == "ok"
+            within = r.max_stress <= limits.get("max_stress", math.inf) and r.capacity >= margin * F * (1 - 1e-6)
+            ok = ok and r.status == "ok" and (within or not limits)
         aggregated = min(qs) if aggregate == "min" else float(np.mean(qs))
         rows[-1]["aggregate_fe_quality"] = aggregated
         if ok:
