@@ -23,7 +23,7 @@ def test_design_walkthrough_executes_with_its_figures(trained, small_dataset, tm
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     page = (tmp_path / "design_walkthrough.html").read_text()
-    assert page.count('<div class="jp-RenderedImage') == 2  # the dataset's figure and the quality maps, inline
+    assert page.count('<div class="jp-RenderedImage') == 3  # the dataset, the quality maps, the front: inline
     for name in ("chips_can", "toothpaste_box", "juice_bottle"):
         assert f"{name} " in page
     assert str(run / "models") in page  # the answer says which model answered

@@ -44,20 +44,20 @@ DEFAULT_OBJECTIVES = ("quality", "margin", "stress")
 
 def non_dominated(values: np.ndarray) -> np.ndarray:
     """Mask (n,) of the rows of values (n, m), all to be raised, that no other row dominates (as
-    good in every column and better in one). Duplicates are kept once (the first)."""
-    n = len(values)
-    keep = np.ones(n, dtype=bool)
-    for i in range(n):
-        if not keep[i]:
+    good in every column and better in one). Duplicates are kept once (the first).
+
+    Rows are visited best first in lexicographic order, so that only rows already kept can
+    dominate the next one: each is compared with the front so far, not with all n."""
+    v = np.asarray(values, dtype=float)
+    order = np.lexsort(v.T[::-1] * -1.0)  # by the first column, best first, then the next ...
+    keep = np.zeros(len(v), dtype=bool)
+    front = np.empty((0, v.shape[1]))
+    for i in order:
+        row = v[i]
+        if len(front) and np.any(np.all(front >= row, axis=1)):  # dominated by, or equal to, one kept
             continue
-        ge = np.all(values >= values[i], axis=1)
-        gt = np.any(values > values[i], axis=1)
-        if np.any(ge & gt):
-            keep[i] = False
-            continue
-        same = np.all(values == values[i], axis=1)
-        same[: i + 1] = False
-        keep[same] = False
+        keep[i] = True
+        front = np.vstack([front, row])
     return keep
 
 
@@ -133,16 +133,18 @@ def pareto_designs(
             "stress": scalars[..., 2].reshape(shape) / yield_strength,
             "force": scalars[..., 3].reshape(shape),
         }
-    p = (pk.mean(0) - risk * _spread(pk)).clamp(0.0, 1.0).min(0).values.numpy()
-    table = {"a": np.repeat(a, len(h)), "h": np.tile(h, len(a))}  # as the grid's rows, exact decimals
-    pessimistic = []
-    for name in objectives:
-        sign = OBJECTIVES[name][1]
-        m, s = members[name].mean(0), _spread(members[name])
-        worst = (m - sign * risk * s) * sign  # raised: the pessimistic value, signed to raise
-        table[name] = (m.min(0).values if sign > 0 else m.max(0).values).numpy()
-        table[f"{name}_std"] = s.max(0).values.numpy()
-        pessimistic.append(worst.min(0).values.numpy())
+        # Every reduction inside the block: on torch's default threads these small ops wait on
+        # busy cores (tens of ms each), as the search's do.
+        p = (pk.mean(0) - risk * _spread(pk)).clamp(0.0, 1.0).amin(0).numpy()
+        table = {"a": np.repeat(a, len(h)), "h": np.tile(h, len(a))}  # as the grid's rows, exact decimals
+        pessimistic = []
+        for name in objectives:
+            sign = OBJECTIVES[name][1]
+            m, s = members[name].mean(0), _spread(members[name])
+            worst = (m - sign * risk * s) * sign  # raised: the pessimistic value, signed to raise
+            table[name] = (m.amin(0) if sign > 0 else m.amax(0)).numpy()
+            table[f"{name}_std"] = s.amax(0).numpy()
+            pessimistic.append(worst.amin(0).numpy())
     table["feasible_prob"] = p
     frame = pd.DataFrame(table)
     feasible = p >= min_feasible

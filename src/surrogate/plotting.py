@@ -136,10 +136,11 @@ def flank_examples(
     return _save(fig, path, dpi=110)
 
 
-def plot_front(front, path: str | Path, *, title: str = "", chosen: tuple[float, float] | None = None) -> Path:
+def plot_front(front, path: str | Path | None, *, title: str = "", chosen: tuple[float, float] | None = None):
     """The design trade-offs of `pareto_designs` (a DataFrame with a, h, quality, margin, stress):
     w_G against the force margin, coloured by the stress ratio, beside the same designs in the
-    (h, a) plane; `chosen` (a, h) mm marked; the FE's values as hollow circles where checked."""
+    (h, a) plane; `chosen` (a, h) mm marked; the FE's values as hollow circles where checked.
+    Returns the path written, or the Figure when path is None (to show inline)."""
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10.5, 4.2))
     colour = front["stress"] if "stress" in front else None
     sc = ax.scatter(front["margin"], front["quality"], c=colour, s=14, cmap="viridis", label="surrogate front")
@@ -166,7 +167,7 @@ def plot_front(front, path: str | Path, *, title: str = "", chosen: tuple[float,
     ax2.set_title(f"the {len(front)} non-dominated designs", fontsize=9)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    return _save(fig, path, dpi=120)
+    return fig if path is None else _save(fig, path, dpi=120)
 
 
 def _save(fig, path: str | Path, **savefig) -> Path:  # a matplotlib Figure
