@@ -4,16 +4,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+# No backend is forced: without a display matplotlib draws with Agg by itself, and in a notebook
+# the inline backend shows what plot_front returns. Figures written to files are closed at once.
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")  # files only: no display on servers or in CI
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from .objects import Superquadric
+from .simulate import GraspResult
 
-from .objects import Superquadric  # noqa: E402
-from .simulate import GraspResult  # noqa: E402
-
-__all__ = ["plot_grasp"]
+__all__ = ["plot_grasp", "parity_plots", "flank_examples", "plot_front"]
 
 
 def plot_grasp(result: GraspResult, obj: Superquadric, path: str | Path, *, title: str = "") -> Path:
