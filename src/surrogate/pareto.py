@@ -30,7 +30,7 @@ from .queries import design_box, grasp_forces, physics, resolve_objects
 from .select import RESOLUTION, SEARCH_THREADS, capacity_ceiling, design_inputs, load_selector_model, torch_threads
 from .simulate import simulate_grasp
 
-__all__ = ["OBJECTIVES", "pareto_designs", "non_dominated", "hypervolume"]
+__all__ = ["OBJECTIVES", "pareto_designs", "fe_objectives", "non_dominated", "hypervolume"]
 
 # name -> (what it is, +1 to raise, -1 to lower)
 OBJECTIVES = {
