@@ -148,3 +148,16 @@ def test_the_design_tool_does_not_load_the_training_stack():
     probe = "import surrogate.select, sys; print(sorted(m for m in sys.modules if m.split('.')[0] == 'lightning'))"
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_the_package_root_shows_predict_design_itself_and_imports_torch_only_when_asked():
+    import subprocess
+    import sys
+
+    probe = (
+        "import sys, inspect, surrogate; before = 'torch' in sys.modules; "
+        "import surrogate.select as s; print(before, surrogate.predict_design is s.predict_design, "
+        "'min_feasible' in inspect.signature(surrogate.predict_design).parameters)"
+    )
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["False", "True", "True"]

@@ -12,14 +12,14 @@ from .quality import grasp_quality, winding_number
 from .simulate import GraspResult, simulate_forces, simulate_grasp
 
 
-def predict_design(*args, **kwargs):  # see surrogate.select.predict_design
-    """The finger to print for an object and a force (surrogate.select.predict_design).
+def __getattr__(name: str):
+    """`surrogate.predict_design` is surrogate.select.predict_design itself (its signature and
+    docstring), imported on first use: it brings in torch, which the FE core does not need."""
+    if name == "predict_design":
+        from .select import predict_design
 
-    Imported on first use: it brings in torch, which the FE core does not need.
-    """
-    from .select import predict_design as _predict_design
-
-    return _predict_design(*args, **kwargs)
+        return predict_design
+    raise AttributeError(f"module 'surrogate' has no attribute {name!r}")
 
 
 __all__ = [
