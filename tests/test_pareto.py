@@ -66,6 +66,8 @@ def test_constraints_are_held_or_the_answer_says_they_cannot_be(trained):
         predict_design(IN_RANGE, 2.0, model=model, constraints={"max_stress": 0.01})
     loose = predict_design(IN_RANGE, 2.0, model=model, min_feasible=0.0, constraints={"max_stress": 1e3})
     assert (loose.a, loose.h) == (free.a, free.h)  # a constraint nothing comes near changes nothing
+    with pytest.raises(NoFeasibleDesign, match=r"up to 7.5 N, .* at 8 N \(4 N with the margin 2\)"):
+        predict_design(IN_RANGE, 4.0, model=model, constraints={"margin": 2.0})  # 8 N: beyond what was measured
     for bad in ({"max_stress": -1}, {"margin": 0.5}, {"beauty": 1.0}, {"margin": True}):
         with pytest.raises(ValueError, match="constraints"):
             predict_design(IN_RANGE, 2.0, model=model, constraints=bad)

@@ -332,10 +332,12 @@ def predict_design(
     start = time.perf_counter()  # the answer's latency: the search, with the model loaded
     space = design_box(meta, design_space)
     ceiling = capacity_ceiling(meta)
-    if max(forces) > ceiling:
+    needed = max(forces) * limits.get("margin", 1.0)  # the capacity the answer must be sure of, N
+    if needed > ceiling:
+        asked = f"{needed:g} N ({max(forces):g} N with the margin {limits['margin']:g})" if "margin" in limits else ""
         raise NoFeasibleDesign(
             f"its data measured the fingers' capacities only up to {ceiling:g} N, so it can vouch for no design "
-            f"at {max(forces):g} N (`surrogate solve` simulates one)",
+            f"at {asked or f'{needed:g} N'} (`surrogate solve` simulates one)",
             [n for n, _ in objects],
             forces,
         )
