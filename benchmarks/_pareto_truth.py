@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from surrogate._files import atomic_path
 from surrogate.baselines import fe_objective_maps
 from surrogate.objects import Superquadric
 from surrogate.queries import physics
@@ -53,9 +54,8 @@ def truth(q: dict, meta: dict, n_jobs: int = 2) -> dict[str, np.ndarray]:
             n_jobs=n_jobs,
         )  # fmt: skip
         CACHE.mkdir(parents=True, exist_ok=True)
-        tmp = file.with_suffix(".tmp.npz")
-        np.savez(tmp, a_values=a_values, h_values=h_values, band=np.array([lo, hi]), **maps)
-        tmp.replace(file)
+        with atomic_path(file) as tmp:
+            np.savez(tmp, a_values=a_values, h_values=h_values, band=np.array([lo, hi]), **maps)
     z = np.load(file)
     return {k: z[k] for k in z.files}
 

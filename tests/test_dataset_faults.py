@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import pytest
@@ -143,3 +144,19 @@ def test_the_workers_of_a_killed_generate_end_with_it(tmp_path):
         time.sleep(0.1)
     alive = [w for w in workers if Path(f"/proc/{w}").exists() and "Z" not in Path(f"/proc/{w}/stat").read_text()]
     assert not alive, f"workers {alive} outlived their parent"
+
+
+def test_a_write_that_fails_leaves_neither_a_partial_file_nor_its_temporary(tmp_path):
+    from surrogate._files import atomic_path, atomic_write_text
+
+    target = tmp_path / "manifest.json"
+    atomic_write_text(target, "old")
+    with pytest.raises(RuntimeError):
+        with atomic_path(target) as tmp:
+            tmp.write_text("half")
+            raise RuntimeError("killed mid-write")
+    assert target.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["manifest.json"]
+    with atomic_path(tmp_path / "maps.npz") as tmp:
+        assert tmp.suffix == ".npz" and tmp.name.startswith(".")  # numpy keeps the name; globs skip it
+        np.savez(tmp, x=np.arange(3))
+    assert np.load(tmp_path / "maps.npz")["x"].tolist() == [0, 1, 2]

@@ -17,6 +17,7 @@ LAYERS: list[list[str]] = [
     [
         "_version",
         "_checks",
+        "_files",
         "paths",
         "_superellipse",
         "materials",

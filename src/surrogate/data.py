@@ -15,6 +15,8 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from ._files import atomic_path
+
 __all__ = [
     "Column",
     "SCHEMA",
@@ -102,9 +104,8 @@ def write_table(rows: list[dict], path: Path) -> None:
             values = [np.asarray(v, dtype=float).tolist() for v in values]
         columns[col.name] = pa.array(values, type=col.type)
     table = pa.table(columns, schema=schema)
-    tmp = path.with_name(path.name + ".tmp")
-    pq.write_table(table, tmp)
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp)
 
 
 def read_manifest(folder: str | Path) -> dict:

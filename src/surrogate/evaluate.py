@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ._files import atomic_path
 from .baselines import select_fe, select_knn, select_lookup
 from .data import load_dataset
 from .generate import generate, hydra_entry
@@ -118,18 +119,17 @@ def _brute_force(obj: Superquadric, F: float, meta: dict, ev: dict) -> dict:
         }
     truth = select_fe(obj, F, meta=meta, grid=ev["fe_grid"], n_jobs=ev["n_jobs"])
     folder.mkdir(parents=True, exist_ok=True)
-    tmp = file.with_suffix(".tmp.npz")
-    np.savez(
-        tmp,
-        a=truth["a"],
-        h=truth["h"],
-        q=truth["fe_quality"],
-        map=truth["map"],
-        a_values=truth["a_values"],
-        h_values=truth["h_values"],
-        wall_time=truth["wall_time"],
-    )
-    tmp.replace(file)
+    with atomic_path(file) as tmp:
+        np.savez(
+            tmp,
+            a=truth["a"],
+            h=truth["h"],
+            q=truth["fe_quality"],
+            map=truth["map"],
+            a_values=truth["a_values"],
+            h_values=truth["h_values"],
+            wall_time=truth["wall_time"],
+        )
     return truth
 
 

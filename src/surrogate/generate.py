@@ -38,6 +38,7 @@ from scipy.stats import qmc
 from tqdm.auto import tqdm
 
 from ._checks import finite_number
+from ._files import STALE_PATTERN, atomic_write_text
 from ._version import __version__
 from .data import N_STATIONS, DatasetError, chunk_entry, read_chunk, read_manifest, write_table
 from .geometry import FingerGeometry, FinRayDesign
@@ -421,9 +422,7 @@ def _end_with_parent(parent: int) -> None:
 
 
 def _write_manifest(out: Path, manifest: dict) -> None:
-    tmp = out / "manifest.json.tmp"
-    tmp.write_text(json.dumps(manifest, indent=2, default=str))
-    tmp.replace(out / "manifest.json")
+    atomic_write_text(out / "manifest.json", json.dumps(manifest, indent=2, default=str))
 
 
 def _run_local(s: Settings, tasks: list[tuple[int, list[dict]]], args: tuple) -> Iterable[tuple[int, list[dict]]]:
@@ -504,7 +503,7 @@ def _generate(cfg, s, material, geometry, grasp, physics_hash, samples, chunks, 
     """generate's work, holding the folder's writer lock."""
     out, manifest_path, plan_hash = s.out, s.out / "manifest.json", s.plan_hash()
     n, n_cases = len(samples), int(samples["case_id"].max()) + 1 if len(samples) else 0
-    for stale in out.glob("*.tmp"):
+    for stale in [*out.glob(STALE_PATTERN), *out.glob("*.tmp")]:
         stale.unlink()  # a write that a kill interrupted; its chunk is simply redone
     old = read_manifest(out) if manifest_path.exists() else {}
     listed = _checked_chunks(out, chunks, old.get("chunks") or {})

@@ -12,6 +12,7 @@ from pathlib import Path
 import pandas as pd
 import torch
 
+from ._files import atomic_path, atomic_write_text
 from .model import INPUTS, SCALARS, Surrogate
 
 __all__ = ["CHECKPOINT_FORMAT", "TRUSTED_META", "ModelFileError", "save_model", "load_model", "predict_frame"]
@@ -42,10 +43,9 @@ def save_model(net: Surrogate, folder: Path, meta: dict) -> Path:
         "meta": json.dumps({k: meta[k] for k in TRUSTED_META if k in meta}, default=str),
     }
     path = folder / "surrogate.pt"
-    tmp = path.with_suffix(".pt.tmp")
-    torch.save(payload, tmp)
-    tmp.replace(path)
-    (folder / "metadata.json").write_text(json.dumps(meta, indent=2, default=str))
+    with atomic_path(path) as tmp:
+        torch.save(payload, tmp)
+    atomic_write_text(folder / "metadata.json", json.dumps(meta, indent=2, default=str))
     return path
 
 

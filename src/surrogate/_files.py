@@ -1,0 +1,34 @@
+"""Files that appear whole or not at all: each write goes to a hidden temporary file beside its
+target (same folder, so the rename is atomic) and is renamed onto it only once it is complete."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+__all__ = ["atomic_path", "atomic_write_text", "STALE_PATTERN"]
+
+STALE_PATTERN = ".*.tmp.*"  # what a killed write leaves behind (see atomic_path), for a folder's cleanup
+
+
+@contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """A temporary path beside `path` (hidden, with the same suffix, so that writers that add one,
+    as numpy's savez does, keep its name) to write to inside the block; renamed onto `path` when
+    the block ends, removed when it raises."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    try:
+        yield tmp
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    """Write text to path atomically (see atomic_path)."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+    return Path(path)
