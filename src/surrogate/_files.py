@@ -3,12 +3,14 @@ target (same folder, so the rename is atomic) and is renamed onto it only once i
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
-__all__ = ["atomic_path", "atomic_write_text", "STALE_PATTERN"]
+__all__ = ["atomic_path", "atomic_write_text", "read_json", "STALE_PATTERN"]
 
 STALE_PATTERN = ".*.tmp.*"  # what a killed write leaves behind (see atomic_path), for a folder's cleanup
 
@@ -32,3 +34,12 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_text(text)
     return Path(path)
+
+
+def read_json(path: Path, error: type[ValueError], what: str, remedy: str) -> Any:
+    """The JSON in path; `error` naming the file, what it is not, and the remedy when it cannot be
+    read as JSON ("{path}: not {what} ({why}); {remedy}")."""
+    try:
+        return json.loads(Path(path).read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise error(f"{path}: not {what} ({err}); {remedy}") from None

@@ -6,7 +6,6 @@ pandas and pyarrow only: the generator imports this module, so it must not pull 
 from __future__ import annotations
 
 import hashlib
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,7 +14,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from ._files import atomic_path
+from ._files import atomic_path, read_json
 
 __all__ = [
     "Column",
@@ -113,12 +112,7 @@ def read_manifest(folder: str | Path) -> dict:
     path = Path(folder) / "manifest.json"
     if not path.exists():
         raise DatasetError(f"{path}: no manifest; is {folder} a dataset made by `python -m surrogate.generate`?")
-    try:
-        manifest = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as err:
-        raise DatasetError(
-            f"{path}: not a readable manifest ({err}); delete the folder and generate it again"
-        ) from None
+    manifest = read_json(path, DatasetError, "a readable manifest", "delete the folder and generate it again")
     if not isinstance(manifest, dict):
         raise DatasetError(f"{path}: not a manifest (a JSON {type(manifest).__name__}, expected an object)")
     return manifest

@@ -37,7 +37,7 @@ import pandas as pd
 from scipy.stats import qmc
 from tqdm.auto import tqdm
 
-from ._checks import finite_number
+from ._checks import finite_number, whole_number
 from ._files import STALE_PATTERN, atomic_write_text
 from ._version import __version__
 from .data import N_STATIONS, DatasetError, chunk_entry, read_chunk, read_manifest, write_table
@@ -53,6 +53,7 @@ __all__ = [
     "plan_samples",
     "spread_forces",
     "probe_ceiling",
+    "top_force",
     "physics_from_config",
     "run_chunk",
     "generate",
@@ -135,7 +136,7 @@ class Settings:
             )
         for key in ("n_cases", "forces_per_case", "n_jobs", "chunk_size"):
             value = gen.get(key)
-            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            if not whole_number(value) or value < 1:
                 raise ValueError(f"generate.{key} = {value!r}: must be an integer >= 1")
         if not isinstance(gen.get("seed"), int):
             raise ValueError(f"generate.seed = {gen.get('seed')!r}: must be an integer")
@@ -265,13 +266,15 @@ def spread_forces(shift: np.ndarray, k: int, force: tuple[float, float]) -> np.n
     return force[0] + fraction * (force[1] - force[0])
 
 
+def top_force(s: Settings) -> float:
+    """The largest target force of the plan, N."""
+    return max(s.grid["F"]) if s.plan == "grid" else s.force[1]
+
+
 def probe_ceiling(s: Settings) -> float | None:
     """The force every trace closes up to for the capacity, N: the top of the force range times
     the probe factor; None when the probe is off (probe = 1)."""
-    if s.probe <= 1:
-        return None
-    top = max(s.grid["F"]) if s.plan == "grid" else s.force[1]
-    return s.probe * top
+    return s.probe * top_force(s) if s.probe > 1 else None
 
 
 # ---- one chunk of work (runs in a worker) -----------------------------------------------------
@@ -456,6 +459,20 @@ def _run_dask(client: Any, tasks: list[tuple[int, list[dict]]], args: tuple) -> 
         yield futures[fut], fut.result()
 
 
+def _refuse_another_dataset(out: Path, old: dict, plan_hash: str, physics_hash: str, physics: dict) -> None:
+    """ValueError when the folder's manifest is of another plan or physics, naming what differs."""
+    if old.get("plan_hash") == plan_hash and old.get("physics_hash") == physics_hash:
+        return
+    differ = [k for k, v in physics.items() if json.loads(json.dumps(v)) != old.get(k)]
+    if old.get("plan_hash") != plan_hash:
+        differ.insert(0, "the sampling plan (generate.*)")
+    raise ValueError(
+        f"generate.out = {str(out)!r} holds a dataset of another plan or physics (not as in this "
+        f"config: {', '.join(differ) or 'the physics'}; plan {old.get('plan_hash')} vs {plan_hash}, "
+        f"physics {old.get('physics_hash')} vs {physics_hash}); choose another folder or remove it"
+    )
+
+
 def generate(cfg: dict, *, progress: bool = True) -> Summary:
     """Make (or finish) the dataset that `cfg` describes.
 
@@ -482,102 +499,92 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
 
     out = s.out
     out.mkdir(parents=True, exist_ok=True)
-    with _writer_lock(out):
-        manifest_path, plan_hash = out / "manifest.json", s.plan_hash()
-        if manifest_path.exists():
-            previous = read_manifest(out)
-            if previous.get("plan_hash") != plan_hash or previous.get("physics_hash") != physics_hash:
-                now = {"material": asdict(material), "geometry": asdict(geometry), "grasp": grasp}
-                differ = [k for k, v in now.items() if json.loads(json.dumps(v)) != previous.get(k)]
-                if previous.get("plan_hash") != plan_hash:
-                    differ.insert(0, "the sampling plan (generate.*)")
-                raise ValueError(
-                    f"generate.out = {str(out)!r} holds a dataset of another plan or physics (not as in this "
-                    f"config: {', '.join(differ) or 'the physics'}; plan {previous.get('plan_hash')} vs {plan_hash}, "
-                    f"physics {previous.get('physics_hash')} vs {physics_hash}); choose another folder or remove it"
+    physics = {"material": asdict(material), "geometry": asdict(geometry), "grasp": grasp}
+    with _writer_lock(out):  # one writer at a time, from the check of what is on disk to the last chunk
+        plan_hash = s.plan_hash()
+        old = read_manifest(out) if (out / "manifest.json").exists() else {}
+        if old:
+            _refuse_another_dataset(out, old, plan_hash, physics_hash, physics)
+        for stale in [*out.glob(STALE_PATTERN), *out.glob("*.tmp")]:
+            stale.unlink()  # a write that a kill interrupted; its chunk is simply redone
+        listed = _checked_chunks(out, chunks, old.get("chunks") or {})
+        todo = [(k, c) for k, c in enumerate(chunks) if _chunk_path(out, k).name not in listed]
+        manifest = {
+            "physics_hash": physics_hash,
+            "plan_hash": plan_hash,
+            "package_version": __version__,
+            **physics,
+            "config": cfg,
+            "n_rows": n,
+            "n_cases": n_cases,
+            "n_chunks": len(chunks),
+            "created": datetime.now(UTC).isoformat(timespec="seconds"),
+        }
+        manifest["created"] = old.get("created", manifest["created"])
+        if not todo:
+            counts = _counts(out)
+            if not old.get("complete", False) or old.get("chunks") != listed:
+                # killed after its last chunk and before the manifest, or chunks checked and listed anew
+                _write_manifest(
+                    out, manifest | {"counts": counts, "complete": True, "chunks": listed, "updated": _now()}
                 )
-        return _generate(cfg, s, material, geometry, grasp, physics_hash, samples, chunks, progress, start)
+            log.info("%s: all %d rows of %d cases already done (%s); nothing to do", out, n, n_cases, _fmt(counts))
+            return Summary(out, n, n_cases, 0, counts, time.perf_counter() - start)
 
-
-def _generate(cfg, s, material, geometry, grasp, physics_hash, samples, chunks, progress, start) -> Summary:
-    """generate's work, holding the folder's writer lock."""
-    out, manifest_path, plan_hash = s.out, s.out / "manifest.json", s.plan_hash()
-    n, n_cases = len(samples), int(samples["case_id"].max()) + 1 if len(samples) else 0
-    for stale in [*out.glob(STALE_PATTERN), *out.glob("*.tmp")]:
-        stale.unlink()  # a write that a kill interrupted; its chunk is simply redone
-    old = read_manifest(out) if manifest_path.exists() else {}
-    listed = _checked_chunks(out, chunks, old.get("chunks") or {})
-    todo = [(k, c) for k, c in enumerate(chunks) if _chunk_path(out, k).name not in listed]
-    manifest = {
-        "physics_hash": physics_hash,
-        "plan_hash": plan_hash,
-        "package_version": __version__,
-        "material": asdict(material),
-        "geometry": asdict(geometry),
-        "grasp": grasp,
-        "config": cfg,
-        "n_rows": n,
-        "n_cases": n_cases,
-        "n_chunks": len(chunks),
-        "created": datetime.now(UTC).isoformat(timespec="seconds"),
-    }
-    manifest["created"] = old.get("created", manifest["created"])
-    if not todo:
-        counts = _counts(out)
-        if not old.get("complete", False) or old.get("chunks") != listed:
-            # killed after its last chunk and before the manifest, or chunks checked and listed anew
-            _write_manifest(out, manifest | {"counts": counts, "complete": True, "chunks": listed, "updated": _now()})
-        log.info("%s: all %d rows of %d cases already done (%s); nothing to do", out, n, n_cases, _fmt(counts))
-        return Summary(out, n, n_cases, 0, counts, time.perf_counter() - start)
-
-    client = _dask_client(s) if s.scheduler == "dask" else None  # fails fast on a bad address
-    done_before = _counts(out)
-    _write_manifest(out, manifest | {"counts": done_before, "complete": False, "chunks": listed, "updated": _now()})
-    args = (material, geometry, grasp, physics_hash, probe_ceiling(s))
-    tasks = [(k, c.to_dict("records")) for k, c in todo]
-    counts: Counter[str] = Counter()
-    bar = tqdm(
-        total=sum(len(c) for _, c in tasks), unit="row", desc=f"FE rows -> {out}", disable=not progress, smoothing=0.1
-    )
-    try:
-        results = _run_dask(client, tasks, args) if client is not None else _run_local(s, tasks, args)
-        for k, rows in results:
-            path = _chunk_path(out, k)
-            write_table(rows, path)
-            listed[path.name] = chunk_entry(path.read_bytes(), len(rows))
-            counts.update(r["status"] for r in rows)
-            # The listing goes to disk with each chunk: a kill loses at most the chunks in flight.
-            so_far = {key: done_before.get(key, 0) + counts.get(key, 0) for key in done_before}
-            _write_manifest(out, manifest | {"counts": so_far, "complete": False, "chunks": listed, "updated": _now()})
-            bar.update(len(rows))
-            bar.set_postfix({key: counts.get(key, 0) for key in ("ok", "overshot", "failed")}, refresh=False)
-    finally:
-        bar.close()
-        if client is not None:
-            cluster = getattr(client, "cluster", None)
-            client.close()
-            if cluster is not None:
-                cluster.close()
-    total = _counts(out)
-    elapsed = time.perf_counter() - start
-    _write_manifest(
-        out,
-        manifest
-        | {"counts": total, "complete": True, "chunks": listed, "updated": _now(), "last_run_s": round(elapsed, 2)},
-    )
-    computed = sum(counts.values())
-    traces = len({r["case_id"] for _, c in tasks for r in c})
-    log.info(
-        "%s: %d rows of %d cases in %.1f s (%.1f rows/s, %.1f traces/s); dataset: %s",
-        out,
-        computed,
-        traces,
-        elapsed,
-        computed / elapsed,
-        traces / elapsed,
-        _fmt(total),
-    )
-    return Summary(out, n, n_cases, computed, total, elapsed, traces)
+        client = _dask_client(s) if s.scheduler == "dask" else None  # fails fast on a bad address
+        done_before = _counts(out)
+        _write_manifest(out, manifest | {"counts": done_before, "complete": False, "chunks": listed, "updated": _now()})
+        args = (material, geometry, grasp, physics_hash, probe_ceiling(s))
+        tasks = [(k, c.to_dict("records")) for k, c in todo]
+        counts: Counter[str] = Counter()
+        bar = tqdm(
+            total=sum(len(c) for _, c in tasks),
+            unit="row",
+            desc=f"FE rows -> {out}",
+            disable=not progress,
+            smoothing=0.1,
+        )
+        try:
+            results = _run_dask(client, tasks, args) if client is not None else _run_local(s, tasks, args)
+            for k, rows in results:
+                path = _chunk_path(out, k)
+                write_table(rows, path)
+                listed[path.name] = chunk_entry(path.read_bytes(), len(rows))
+                counts.update(r["status"] for r in rows)
+                # The listing goes to disk with each chunk: a kill loses at most the chunks in flight.
+                so_far = {key: done_before.get(key, 0) + counts.get(key, 0) for key in done_before}
+                _write_manifest(
+                    out, manifest | {"counts": so_far, "complete": False, "chunks": listed, "updated": _now()}
+                )
+                bar.update(len(rows))
+                bar.set_postfix({key: counts.get(key, 0) for key in ("ok", "overshot", "failed")}, refresh=False)
+        finally:
+            bar.close()
+            if client is not None:
+                cluster = getattr(client, "cluster", None)
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+        total = _counts(out)
+        elapsed = time.perf_counter() - start
+        _write_manifest(
+            out,
+            manifest
+            | {"counts": total, "complete": True, "chunks": listed, "updated": _now(), "last_run_s": round(elapsed, 2)},
+        )
+        computed = sum(counts.values())
+        traces = len({r["case_id"] for _, c in tasks for r in c})
+        log.info(
+            "%s: %d rows of %d cases in %.1f s (%.1f rows/s, %.1f traces/s); dataset: %s",
+            out,
+            computed,
+            traces,
+            elapsed,
+            computed / elapsed,
+            traces / elapsed,
+            _fmt(total),
+        )
+        return Summary(out, n, n_cases, computed, total, elapsed, traces)
 
 
 def _now() -> str:

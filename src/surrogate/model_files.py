@@ -12,7 +12,7 @@ from pathlib import Path
 import pandas as pd
 import torch
 
-from ._files import atomic_path, atomic_write_text
+from ._files import atomic_path, atomic_write_text, read_json
 from .model import INPUTS, SCALARS, Surrogate
 
 __all__ = ["CHECKPOINT_FORMAT", "TRUSTED_META", "ModelFileError", "save_model", "load_model", "predict_frame"]
@@ -89,12 +89,7 @@ def _metadata(file: Path, trusted: dict) -> dict:
     meta_file = file.parent / "metadata.json"
     if not meta_file.exists():
         return dict(trusted)
-    try:
-        written = json.loads(meta_file.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as err:
-        raise ModelFileError(
-            f"{meta_file}: not readable JSON ({err}); delete it (the model file has its own)"
-        ) from None
+    written = read_json(meta_file, ModelFileError, "readable JSON", "delete it (the model file has its own)")
     # Compared as JSON, as the file stores them (tuples become lists, keys strings).
     differ = [k for k in trusted if json.loads(json.dumps(written.get(k), default=str)) != trusted[k]]
     if differ:

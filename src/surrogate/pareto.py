@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 import torch
 
+from ._checks import whole_number
 from .geometry import FinRayDesign
 from .queries import design_box, grasp_forces, physics, resolve_objects
 from .select import RESOLUTION, SEARCH_THREADS, capacity_ceiling, design_inputs, load_selector_model, torch_threads
@@ -111,7 +112,7 @@ def pareto_designs(
     unknown = [o for o in objectives if o not in OBJECTIVES]
     if not objectives or unknown or len(set(objectives)) != len(objectives):
         raise ValueError(f"objectives = {objectives!r}: a subset of {list(OBJECTIVES)}, each once, at least one")
-    if not (isinstance(grid, int) and not isinstance(grid, bool) and grid >= 2):
+    if not (whole_number(grid) and grid >= 2):
         raise ValueError(f"grid = {grid!r}: must be an integer >= 2")
     objects = resolve_objects(object_params)
     forces = grasp_forces(force, len(objects))

@@ -10,6 +10,7 @@ surrogate.baselines.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 import warnings
@@ -351,9 +352,9 @@ def predict_design(
         if float(found.ranked["feasible"][found.order[0]]) < min_feasible:
             raise found.infeasible(None)
         choice = _choice(net, found, int(found.order[0]), resolution, top_k, reasons, meta)
-    choice.latency_s = time.perf_counter() - start
-    if verify:
-        _verify_choice(choice, net, found, meta, (ta, th), resolution, top_k)
+        choice.latency_s = time.perf_counter() - start
+        if verify:  # on the search's threads too: the cautious re-ranking and the answer's forward pass
+            choice = _verified(choice, net, found, meta, (ta, th), resolution, top_k)
     return choice
 
 
@@ -544,7 +545,7 @@ def _choice(
     )
 
 
-def _verify_choice(
+def _verified(
     choice: DesignChoice,
     net: Surrogate,
     found: _Found,
@@ -552,9 +553,9 @@ def _verify_choice(
     tolerance: tuple[float, float],
     resolution: float,
     top_k: int,
-) -> None:
-    """FE-check the top k and make the best that holds the answer (in place); the surrogate's own
-    pick moves to choice.surrogate_pick. Raises NoFeasibleDesign when none holds."""
+) -> DesignChoice:
+    """The answer after the FE checks the top k: the best that holds, with the surrogate's own
+    pick in surrogate_pick. Raises NoFeasibleDesign when none holds."""
     s = found.settings
     limits = dict(s.constraints)
     fe, fe_choice = _verify(choice.alternatives, s.objects, s.forces, meta, s.aggregate, limits)
@@ -576,10 +577,14 @@ def _verify_choice(
     printed = np.round(found.cand.double().numpy() / resolution).astype(np.int64)
     at = np.round(np.array([fe_choice["a"], fe_choice["h"]]) / resolution).astype(np.int64)
     index = int(np.flatnonzero((printed == at).all(1))[0])
-    latency = choice.latency_s
-    choice.__dict__.update(_choice(net, found, index, resolution, top_k, choice.reasons, meta).__dict__)
-    choice.latency_s = latency
-    choice.fe, choice.fe_choice, choice.verified, choice.surrogate_pick = fe, fe_choice, True, pick
+    return dataclasses.replace(
+        _choice(net, found, index, resolution, top_k, choice.reasons, meta),
+        latency_s=choice.latency_s,
+        fe=fe,
+        fe_choice=fe_choice,
+        verified=True,
+        surrogate_pick=pick,
+    )
 
 
 def _rank(

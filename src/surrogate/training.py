@@ -24,6 +24,7 @@ from torch.utils.data import DataLoader, TensorDataset
 from ._checks import finite_number, whole_number
 from .calibration import cross_validated_scale
 from .data import load_dataset, read_manifest
+from .generate import Settings, generate, probe_ceiling, top_force
 from .model import INPUTS, Surrogate
 from .model_files import predict_frame, save_model
 from .module import SurrogateModule
@@ -259,11 +260,11 @@ def training_epochs(cfg: dict, n_train: int) -> int:
     over n_train rows in batches of data.batch_size (so that the budget follows the data)."""
     fixed = cfg["trainer"].get("max_epochs")
     if fixed is not None:
-        if not isinstance(fixed, int) or isinstance(fixed, bool) or fixed < 1:
+        if not whole_number(fixed) or fixed < 1:
             raise ValueError(f"trainer.max_epochs = {fixed!r}: must be an integer >= 1, or null to follow train.steps")
         return fixed
     steps = cfg["train"].get("steps")
-    if not isinstance(steps, int) or isinstance(steps, bool) or steps < 1:
+    if not whole_number(steps) or steps < 1:
         raise ValueError(f"train.steps = {steps!r}: must be an integer >= 1 (optimiser steps of the fit)")
     batches = max(1, math.ceil(n_train / int(cfg["data"]["batch_size"])))
     return max(1, math.ceil(steps / batches))
@@ -273,14 +274,8 @@ def ensure_dataset(cfg: dict) -> Path:
     """The dataset folder of this experiment, made, resumed or checked first: the generator
     refuses a folder of another plan or physics (so the config trains on the data it describes),
     redoes a chunk that fails its check, and does nothing more to a complete dataset."""
-    from .generate import generate
-
-    out = Path(cfg["generate"]["out"])
-    manifest = out / "manifest.json"
-    if not (manifest.exists() and read_manifest(out).get("complete")):
-        log.info("dataset %s missing or unfinished: generating it first", out)
-    generate(cfg, progress=bool(cfg["train"].get("progress", True)))
-    return out
+    generate(cfg, progress=bool(cfg["train"].get("progress", True)))  # it logs what it finds and does
+    return Path(cfg["generate"]["out"])
 
 
 def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
@@ -500,6 +495,7 @@ def _run(cfg: dict, overrides: list[str], multirun: bool, started: dict[str, str
     (report_dir / "metrics.json").write_text(json.dumps(results, indent=2))
     model_dir = Path(t_cfg["model_dir"])
     box = {"design": cfg["generate"]["design"], "force": cfg["generate"]["force"], "object": cfg["generate"]["object"]}
+    plan = Settings.from_config(cfg["generate"])
     meta = {
         "name": name,
         "data": {
@@ -510,7 +506,7 @@ def _run(cfg: dict, overrides: list[str], multirun: bool, started: dict[str, str
         },
         "input_ranges": box,
         # The traces probed each finger's capacity up to here (N); beyond it P(feasible) is extrapolation.
-        "capacity_ceiling": float(cfg["generate"]["force"][1]) * float(cfg["generate"].get("probe", 1.0)),
+        "capacity_ceiling": probe_ceiling(plan) or top_force(plan),
         "inputs": list(INPUTS),
         "material": cfg["material"],
         "geometry": cfg["geometry"],
