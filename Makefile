@@ -14,8 +14,8 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-# The main job: the FE dataset (built first when missing, about 6 min on 2 cores), then the
-# surrogate (about 3.5 min), tracked in MLflow (mlflow.db) and saved to models/tpu95a, reports/tpu95a.
+# The main job: the FE dataset (built first when missing), then the surrogate, tracked in MLflow
+# (mlflow.db) and saved to models/tpu95a, reports/tpu95a. What each part takes: docs/results.md.
 train: $(STAMP)
 	$(BIN)/python train.py +experiment=tpu95a
 
@@ -36,20 +36,24 @@ demo: $(STAMP)
 data: $(STAMP)
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/dvc repro generate
 
-# Both DVC stages: generate, then train.
+# All DVC stages: generate, train, then evaluate.
 repro: $(STAMP)
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/dvc repro
 
+# The speed and accuracy benchmarks behind docs/results.md (fresh_train.py: a clean clone's make train).
 bench: $(STAMP)
 	$(BIN)/python benchmarks/fe.py
+	$(BIN)/python benchmarks/profile_fe.py
+	$(BIN)/python benchmarks/pareto.py
 	$(BIN)/python benchmarks/generate.py
 	$(BIN)/python benchmarks/design_selection.py
 	$(BIN)/python benchmarks/feasibility.py
 	$(BIN)/python benchmarks/capacity_data.py
+	$(MAKE) docs
 
-# The physics checks behind docs/physics.md (about 35 min on 2 cores, the 3D strip most of it;
-# design_choices.py needs the trained model), then the page itself.
-# `make docs` alone redraws the page from reports/benchmarks/*.json.
+# The physics checks behind docs/physics.md (the 3D strip takes most of the time; design_choices.py
+# needs the trained model), then the pages. `make docs` alone redraws docs/physics.md, docs/results.md
+# and the README's headline table from reports/ and reports/benchmarks/*.json.
 bench-physics: $(STAMP)
 	$(BIN)/python benchmarks/continuum.py
 	$(BIN)/python benchmarks/strip.py --rigid

@@ -56,13 +56,14 @@ def main() -> None:
     cells = object_cells(df, cfg["data"], box)
     train = np.asarray(parts["train"])
     test = unseen_object_rows(parts)
-    x, *_, masks, capacity = (t[test] for t in tensors)
-    exact = ((capacity[:, 1] > 0) & (masks[:, 1] > 0)).numpy()
-    inputs = x.numpy()
-    near = exact & (np.abs(capacity[:, 0].numpy() - np.log(inputs[:, 2])) < np.log(1.2))
-    corner = exact & (inputs[:, 3] < 22.0) & (inputs[:, 5] > 1.2)
+    unseen = tensors.subset(test)
+    x, log_capacity = unseen.x, unseen.log_capacity
+    exact = ((unseen.capacity_exact > 0) & (unseen.not_failed > 0)).numpy()
+    a, h, force, a1, a2, e2 = x.numpy().T
+    near = exact & (np.abs(log_capacity.numpy() - np.log(force)) < np.log(1.2))
+    corner = exact & (a1 < 22.0) & (e2 > 1.2)
 
-    model_cfg = dict(cfg["model"]) | {"n_stations": int(tensors[1].shape[1]), "finger_length": finger_length}
+    model_cfg = dict(cfg["model"]) | {"n_stations": tensors.n_stations, "finger_length": finger_length}
     kw = dict(
         epochs=training_epochs(cfg, len(train)),
         stop_after=stop_after,
@@ -73,14 +74,14 @@ def main() -> None:
     train_cells = np.unique(cells[train])
     np.random.default_rng(0).shuffle(train_cells)
     subsets = [train[np.isin(cells[train], train_cells[: max(1, round(f * len(train_cells)))])] for f in args.fractions]
-    jobs = [(model_cfg, tuple(t[torch.from_numpy(rows)] for t in tensors), x, 0, kw) for rows in subsets]
+    jobs = [(model_cfg, tensors.subset(torch.from_numpy(rows)), x, 0, kw) for rows in subsets]
     print(
         f"experiment {args.experiment}: {len(train)} training rows in {len(train_cells)} object cells; "
         f"test: {exact.sum()} exact capacities ({near.sum()} within 20% of F, {corner.sum()} in the corner)"
     )
     with ProcessPoolExecutor(max_workers=args.jobs, mp_context=get_context("spawn")) as pool:
         for f, rows, (mean, _) in zip(args.fractions, subsets, pool.map(fit_and_predict, jobs)):
-            err = (mean.mean(0) - capacity[:, 0]).numpy()  # of the ensemble mean
+            err = (mean.mean(0) - log_capacity).numpy()  # of the ensemble mean
             rms = {
                 name: float(np.sqrt(np.mean(err[sel] ** 2)))
                 for name, sel in (("all", exact), ("near F", near), ("corner", corner))

@@ -38,11 +38,11 @@ def main() -> None:
     df = load_dataset(meta["data"]["path"])
     tensors = to_tensors(df, float(cfg["geometry"]["L"]))
     parts = split(df, cfg["data"], {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
-    x, _, scalars, masks, _ = (t[parts["test"]] for t in tensors)
-    valid = masks[:, 1] > 0
+    test = tensors.subset(parts["test"])
+    x, valid = test.x, test.not_failed > 0
     with torch.no_grad():
         p = net(x[valid])
-    feasible = (scalars[valid, 1] < 0.5).numpy()
+    feasible = test.feasible[valid].numpy()
     near = np.abs(np.log(p.capacity.numpy() / x[valid, 2].numpy())) < np.log(1.2)
     print(
         f"model {args.model}; test rows {int(valid.sum())} (not failed), of which {int(near.sum())} within 20% of "
@@ -77,11 +77,11 @@ def main() -> None:
                 )
             )
     held = unseen_object_rows(parts)
-    hx, *_, hmasks, hcap = (t[held] for t in tensors)
-    exact = (hcap[:, 1] > 0) & (hmasks[:, 1] > 0)
+    unseen = tensors.subset(held)
+    exact = (unseen.capacity_exact > 0) & (unseen.not_failed > 0)
     with torch.no_grad():
-        h = net(hx[exact])
-    z = (torch.log(h.capacity) - hcap[exact, 0]) / h.capacity_std
+        h = net(unseen.x[exact])
+    z = (torch.log(h.capacity) - unseen.log_capacity[exact]) / h.capacity_std
     print(
         json.dumps(
             {

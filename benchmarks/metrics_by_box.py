@@ -40,8 +40,8 @@ def main() -> None:
     test = parts["test"]
     for name, inside in ((f"h <= {args.h:g} mm", True), (f"h > {args.h:g} mm", False)):
         rows = test[(df.h.to_numpy()[test] <= args.h) == inside]
-        sub = tuple(t[rows] for t in tensors)
-        m = metrics(predict_surrogate(net, sub[0]), sub, length)
+        sub = tensors.subset(rows)
+        m = metrics(predict_surrogate(net, sub.x), sub, length)
         print(f"test rows with {name}: " + ", ".join(f"{k} {m[k]:.4g}" for k in KEYS if k in m))
 
 

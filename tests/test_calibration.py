@@ -41,8 +41,8 @@ def test_fit_capacity_heads_learns_the_capacity_and_touches_nothing_else(small):
     torch.manual_seed(0)
     net = Surrogate(width=32, depth=2, ensemble=2)
     net.fit_scalers(*data)
-    x, *_, masks, capacity = data
-    rows = masks[:, 1] > 0
+    x, capacity = data.x, data.capacity
+    rows = data.not_failed > 0
     with torch.no_grad():
         before = net.capacity_nll(net.capacity_normalised(x[rows]), capacity[rows]).mean()
     flank = [p.detach().clone() for m in net.members for p in m.flank.parameters()]
@@ -74,12 +74,12 @@ def test_out_of_fold_predicts_every_exact_row_once_and_workers_change_nothing(sm
         folds=3, epochs=5, batch_size=32, optim={"lr": 3e-3, "weight_decay": 1e-5}, seed=0, clip=1.0, progress=False
     )
     serial = out_of_fold(model, data, cells, n_jobs=1, **kw)
-    *_, masks, capacity = data
-    n_exact = int(((capacity[:, 1] > 0) & (masks[:, 1] > 0)).sum())
+    exact = (data.capacity_exact > 0) & (data.not_failed > 0)
+    n_exact = int(exact.sum())
     assert serial["mean"].shape == (2, n_exact) and len(serial["truth"]) == n_exact
-    assert sorted(serial["truth"].tolist()) == sorted(capacity[(capacity[:, 1] > 0) & (masks[:, 1] > 0), 0].tolist())
+    assert sorted(serial["truth"].tolist()) == sorted(data.log_capacity[exact].tolist())
     # whole object cells go to one fold
-    row_cell = {tuple(r): c for r, c in zip(data[0].tolist(), cells)}
+    row_cell = {tuple(r): c for r, c in zip(data.x.tolist(), cells)}
     fold_of_cell = {}
     for r, k in zip(serial["x"].tolist(), serial["fold"].tolist()):
         assert fold_of_cell.setdefault(row_cell[tuple(r)], k) == k

@@ -21,6 +21,8 @@ LAYERS: list[list[str]] = [
         "paths",
         "_superellipse",
         "materials",
+        "finger",
+        "frame",
         "geometry",
         "quality",
         "fe.strip",
@@ -29,29 +31,46 @@ LAYERS: list[list[str]] = [
     ],
     ["objects", "fe.beam"],
     ["fe.contact", "fe.solver"],
-    ["fe.closing", "fe"],
-    ["simulate"],  # the physics ends here: numpy, scipy and numba only
+    ["fe.touch", "fe._bordered", "fe.press_result", "fe._reconverge", "fe._path", "fe.closing", "fe"],
+    ["contact_points", "grasp_types", "grasp_score", "simulate"],  # the physics ends here: numpy, scipy and numba only
     [
         "fitting",
         "export",
+        "targets",
         "plotting",
         "continuum",
         "continuum.mesh",
         "continuum.linear",
         "continuum.nonlinear",
         "continuum.compare",
+        "continuum._strip_mesh",
+        "continuum._strip_solid",
+        "continuum._strip_kinematics",
+        "continuum._strip_constraints",
         "continuum.strip",
     ],
     ["data", "queries"],
+    ["generate_settings", "sampling", "chunk_worker", "chunk_store", "chunk_runners"],  # the parts of generate
     ["generate"],
-    ["model", "model_files"],
+    ["networks", "spread", "model", "model_files", "training_data", "scores", "baseline_fits"],
     ["module"],
     ["calibration"],
     ["progress", "tracking"],
-    ["training"],
-    ["mlflow_model", "selector_model", "baselines", "select"],
+    ["training_config", "training_record", "training"],
+    ["mlflow_model", "selector_model", "baselines", "answers", "objective", "search", "verify", "select"],
     ["pareto"],
-    ["evaluate", "report"],
+    [
+        "_evaluate_truth",
+        "_evaluate_plot",
+        "evaluate",
+        "report._tables",
+        "report._continuum",
+        "report.physics",
+        "report.results",
+    ],
+    ["report.headline"],
+    ["report", "report.__main__"],
+    ["_cli_base", "_cli_solve", "_cli_design", "_cli_files"],  # the subcommands of cli
     ["cli", ""],  # "" is the package root, the public API
 ]
 
@@ -162,3 +181,28 @@ def test_the_package_root_shows_predict_design_itself_and_imports_torch_only_whe
     )
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
     assert out.split() == ["False", "True", "True"]
+
+
+PHYSICS_LAYERS = 5  # LAYERS[:5]: up to `simulate`, where the physics ends
+PHYSICS_IMPORTS = {"numpy", "scipy", "numba"}
+
+
+def test_the_physics_imports_numpy_scipy_and_numba_only():
+    import sys
+
+    physics = {m for layer in LAYERS[:PHYSICS_LAYERS] for m in layer if m}
+    assert "simulate" in physics and "model" not in physics
+    found = []
+    for name in sorted(physics):
+        path = PACKAGE / (name.replace(".", "/") + ".py")
+        path = path if path.exists() else PACKAGE / name.replace(".", "/") / "__init__.py"
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                tops = [alias.name.split(".")[0] for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and not node.level:
+                tops = [(node.module or "").split(".")[0]]
+            else:
+                continue
+            extra = [t for t in tops if t not in PHYSICS_IMPORTS | set(sys.stdlib_module_names) | {"surrogate"}]
+            found += [f"{name} imports {t}" for t in extra]
+    assert found == []

@@ -1,32 +1,100 @@
-"""docs/physics.md is drawn from the benchmarks' JSON figures, and says which benchmark has not run."""
+"""The generated pages are drawn from the JSON figures on disk, and name the command for any that is missing."""
 
 import json
 
-from surrogate.report import main, physics_page
+import pytest
+
+from surrogate.report import BEGIN, END, Sources, headline_table, main, physics_page, results_page, with_headline
+
+FE = {
+    "n": 8,
+    "seed": 0,
+    "median_ratio": 0.93,
+    "cantilever_median_ms": 2.5,
+    "models": {
+        "refined": {
+            "median_ms": 27.25,
+            "mean_ms": 60.0,
+            "min_ms": 12.0,
+            "max_ms": 300.0,
+            "evaluations_median": 41,
+            "ok": 0.75,
+            "overshot": 0.25,
+            "failed": 0.0,
+        }
+    },
+}
 
 
-def test_the_page_carries_the_benchmark_figures_and_names_the_missing_ones(tmp_path):
-    fe = {
-        "n": 8,
-        "seed": 0,
-        "median_ratio": 0.93,
-        "cantilever_median_ms": 2.5,
-        "models": {
-            "refined": {
-                "median_ms": 27.25,
-                "mean_ms": 60.0,
-                "evaluations_median": 41,
-                "ok": 0.75,
-                "overshot": 0.25,
-                "failed": 0.0,
-            }
+def _selection() -> dict:
+    summary = {
+        "surrogate": {"median_regret": 0.006, "p95_regret": 0.014, "mean_regret": 0.0062, "median_latency_ms": 20.2},
+        "surrogate_verified": {
+            "median_regret": 0.0045,
+            "p95_regret": 0.012,
+            "mean_regret": 0.0054,
+            "median_time_s": 0.3,
         },
+        "lookup": {"median_regret": 0.03, "p95_regret": 1.0, "mean_regret": 0.39},
+        "knn": {"median_regret": 0.025, "p95_regret": 1.0, "mean_regret": 0.19},
+        "fe": {"median_brute_force_s": 54.7},
+        "lookup_over_surrogate_mean_regret": 62.0,
+        "lookup_over_surrogate_verified_mean_regret": 71.3,
+        "n_queries": 2,
     }
-    (tmp_path / "fe.json").write_text(json.dumps(fe))
+    ok = {"status": "ok", "regret": 0.01}
+    queries = [
+        {"selectors": {"surrogate": ok, "surrogate_verified": ok, "lookup": {"status": "overshot"}, "knn": ok}},
+        {"selectors": {"surrogate": ok, "surrogate_verified": ok, "lookup": {"status": "overshot"}, "knn": ok}},
+    ]
+    return {"summary": summary, "queries": queries}
+
+
+def test_the_physics_page_carries_the_benchmark_figures_and_names_the_missing_ones(tmp_path):
+    (tmp_path / "fe.json").write_text(json.dumps(FE))
     page = physics_page(tmp_path)
     assert "| refined | 27.2 | 60.0 | 41 | 75.00% | 25.00% | 0.00% |" in page
     assert "refined / classic: 0.93" in page
     assert "Not run yet: `python benchmarks/continuum.py`" in page
-    out = tmp_path / "docs" / "physics.md"
-    assert main(["--reports", str(tmp_path), "--out", str(out)]) == 0
-    assert out.read_text() == page
+
+
+def test_the_results_page_and_headline_come_from_the_reports(tmp_path):
+    bench, experiment = tmp_path / "bench", tmp_path / "tpu95a"
+    bench.mkdir()
+    experiment.mkdir()
+    (bench / "fe.json").write_text(json.dumps(FE))
+    (experiment / "selection.json").write_text(json.dumps(_selection()))
+    src = Sources(bench, experiment, tmp_path / "no-dataset")
+    page = results_page(src)
+    assert "| the paper's lookup (Eq. 4 + Algorithm 1) | 3.00% | 100.00% | 39.00% | 2 |  |" in page
+    assert "| `predict_design` (the surrogate alone) | 0.60% | 1.40% | 0.62% | 0 | 20.2 ms |" in page
+    assert "| refined | 27.2 ms | 12.0-300 | 60.0 ms | 41 | 0.00% |" in page
+    # every figure without its file says which command writes it
+    assert "Not run yet: `python train.py +experiment=tpu95a` writes" in page
+    assert "Not run yet: `python benchmarks/generate.py` writes" in page
+    headline = headline_table(src)
+    assert "| design regret, median / 95th pct (the paper's lookup) | 0.60% / 1.40% (3.00% / 100.00%) |" in headline
+    assert "| one FE case (one force), median | 27.2 ms | `python benchmarks/fe.py` |" in headline
+    assert "(not run yet: `python benchmarks/design_selection.py`)" in headline
+
+
+def test_main_redraws_the_pages_and_only_the_readme_block(tmp_path):
+    bench = tmp_path / "bench"
+    bench.mkdir()
+    (bench / "fe.json").write_text(json.dumps(FE))
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# title\n\nbefore\n\n{BEGIN}\nstale table\n{END}\n\nafter\n")
+    args = ["--reports", str(bench), "--experiment", str(tmp_path / "x"), "--dataset", str(tmp_path / "y")]
+    args += ["--docs", str(tmp_path / "docs"), "--readme", str(readme)]
+    assert main(args) == 0
+    text = readme.read_text()
+    assert "stale table" not in text and text.startswith("# title\n\nbefore\n\n") and text.endswith("\n\nafter\n")
+    assert "| one FE case (one force), median | 27.2 ms |" in text
+    assert (tmp_path / "docs" / "physics.md").read_text() == physics_page(bench)
+    first = text
+    assert main(args) == 0 and readme.read_text() == first  # redrawing changes nothing
+
+
+def test_a_readme_without_the_markers_is_refused():
+    with pytest.raises(ValueError, match="no headline markers"):
+        with_headline("# a README\n", "| table |")

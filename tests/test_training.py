@@ -100,8 +100,8 @@ def test_reloading_reproduces_the_reported_test_metrics_exactly(trained, small_d
     df = load_dataset(small_dataset)
     tensors = to_tensors(df, cfg["geometry"]["L"])
     parts = split(df, cfg["data"], {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
-    test = tuple(t[parts["test"]] for t in tensors)
-    again = metrics(predict_surrogate(net, test[0]), test, cfg["geometry"]["L"])
+    test = tensors.subset(parts["test"])
+    again = metrics(predict_surrogate(net, test.x), test, cfg["geometry"]["L"])
     assert again["flank_rmse_mm"] == results["test/flank_rmse_mm"]
     assert again["quality_mae"] == results["test/quality_mae"]
 
@@ -214,7 +214,7 @@ def test_both_heads_learn_on_small_data(small_dataset, kind):
         end = module.losses(tensors)
         after = float(end["total"])
     assert after < 0.3 * before and float(end["capacity"]) < 0.3 * float(start["capacity"])
-    pred = module.net(tensors[0][:4])
+    pred = module.net(tensors.x[:4])
     assert pred.flank.shape == (4, 64, 2) and pred.quality_std.shape == (4,) and torch.all(pred.feasible <= 1)
     # The capacity does not depend on the target force, so feasibility can only fall as F rises.
     forces = torch.tensor([0.5, 1.0, 2.0, 4.0, 8.0])
@@ -226,19 +226,19 @@ def test_both_heads_learn_on_small_data(small_dataset, kind):
     assert torch.all(p.feasible[1:] <= p.feasible[:-1])
     # The design search's fused pass over both heads gives what the heads give one by one.
     with torch.no_grad():
-        scalars, (mean, spread) = module.net.search_heads(tensors[0][:16])
-        one_mean, one_spread = module.net.log_capacity(tensors[0][:16])
-        assert torch.allclose(scalars, module.net.quality_head(tensors[0][:16]), atol=1e-5)
+        scalars, (mean, spread) = module.net.search_heads(tensors.x[:16])
+        one_mean, one_spread = module.net.log_capacity(tensors.x[:16])
+        assert torch.allclose(scalars, module.net.quality_head(tensors.x[:16]), atol=1e-5)
         assert torch.allclose(mean, one_mean, atol=1e-5) and torch.allclose(spread, one_spread, atol=1e-5)
         # The evaluation pass (all members stacked, for the MLP) is the members' own, one by one.
         net = module.net.eval()
-        z = (tensors[0][:16] - net.x_mean) / net.x_std
+        z = (tensors.x[:16] - net.x_mean) / net.x_std
         for stacked, own in zip(
-            net.normalised(tensors[0][:16]), (torch.stack([m(z)[i] for m in net.members]) for i in range(3))
+            net.normalised(tensors.x[:16]), (torch.stack([m(z)[i] for m in net.members]) for i in range(3))
         ):
             assert torch.allclose(stacked, own, atol=1e-5)
         # ... and in bfloat16, for screening, the same to bfloat16's 3 digits, in float32
-        fast, (fast_mean, _) = module.net.search_heads(tensors[0][:16], torch.bfloat16)
+        fast, (fast_mean, _) = module.net.search_heads(tensors.x[:16], torch.bfloat16)
         assert fast.dtype == torch.float32 and fast_mean.dtype == torch.float32
         assert torch.allclose(fast[..., 0], scalars[..., 0], atol=0.03) and torch.allclose(fast_mean, mean, atol=0.03)
 

@@ -17,13 +17,14 @@ from torch import nn
 
 from .model import CAPACITY_COLUMNS, Surrogate, linear_layers, run_stacked, spread_scale, stack_layers
 from .module import one_cycle
+from .targets import TrainingData
 
 __all__ = ["fit_capacity_heads", "fit_and_predict", "out_of_fold", "cross_validated_scale"]
 
 
 def fit_capacity_heads(
     net: Surrogate,
-    data: tuple[torch.Tensor, ...],
+    data: TrainingData,
     *,
     epochs: int,
     batch_size: int,
@@ -34,15 +35,15 @@ def fit_capacity_heads(
 ) -> Surrogate:
     """Train only the capacity heads of `net` by their censored likelihood, as training does.
 
-    data: the tensors of `training.to_tensors` (x (N, 6), disp, scalars, masks (N, 4), capacity
-    (N, 2)); the scalers are set from them. AdamW with a one-cycle schedule over `epochs` at
-    optim["lr"], optim["weight_decay"]; gradients clipped to norm `clip`; stopped after
-    `stop_after` epochs when given (where training kept the real heads: their best on validation).
+    data: the training rows (`training.to_tensors`); the scalers are set from them. AdamW with a
+    one-cycle schedule over `epochs` at optim["lr"], optim["weight_decay"]; gradients clipped to
+    norm `clip`; stopped after `stop_after` epochs when given (where training kept the real heads:
+    their best on validation).
     Returns net, in eval mode.
     """
     net.fit_scalers(*data)
-    x, *_, masks, capacity = data
-    rows = torch.nonzero(masks[:, 1] > 0).flatten()  # not failed
+    x, capacity = data.x, data.capacity
+    rows = torch.nonzero(data.not_failed > 0).flatten()
     linears = linear_layers([m.capacity for m in net.members])
     # The K members' heads trained as one stack (a batched matmul per layer): the same updates
     # as K separate heads (AdamW is elementwise, the clip is over all of them alike), fewer calls.
@@ -89,7 +90,7 @@ def fit_and_predict(args: tuple) -> tuple[torch.Tensor, torch.Tensor]:
 
 def out_of_fold(
     model_cfg: dict,
-    data: tuple[torch.Tensor, ...],
+    data: TrainingData,
     groups: np.ndarray,
     *,
     folds: int,
@@ -120,12 +121,12 @@ def out_of_fold(
     if not (isinstance(folds, int) and 2 <= folds <= len(cells)):
         raise ValueError(f"capacity_cv.folds = {folds!r}: must be an integer from 2 to the {len(cells)} object cells")
     np.random.default_rng(seed).shuffle(cells)
-    x, *_, masks, capacity = data
-    exact = (capacity[:, 1] > 0) & (masks[:, 1] > 0)
+    x = data.x
+    exact = (data.capacity_exact > 0) & (data.not_failed > 0)
     kw = dict(epochs=epochs, batch_size=batch_size, optim=optim, clip=clip, stop_after=stop_after)
     held = [torch.from_numpy(np.isin(groups, cells[k::folds])) for k in range(folds)]
     rows = [h & exact for h in held]
-    jobs = [(model_cfg, tuple(t[~h] for t in data), x[r], seed + k, kw) for k, (h, r) in enumerate(zip(held, rows))]
+    jobs = [(model_cfg, data.subset(~h), x[r], seed + k, kw) for k, (h, r) in enumerate(zip(held, rows))]
     bar = tqdm(total=folds, unit="fold", desc="capacity spread, cross-validated", disable=not progress, leave=False)
     threads = torch.get_num_threads()  # a fold in this process runs on one thread too
     # spawn, not fork: a forked copy of a process that already ran torch's thread pools can hang
@@ -141,14 +142,12 @@ def out_of_fold(
         "x": torch.cat([x[r] for r in rows]),
         "mean": torch.cat([m for m, _ in results], 1),
         "spread": torch.cat([s for _, s in results], 1),
-        "truth": torch.cat([capacity[r, 0] for r in rows]),
+        "truth": torch.cat([data.log_capacity[r] for r in rows]),
         "fold": torch.cat([torch.full((int(r.sum()),), k) for k, r in enumerate(rows)]),
     }
 
 
-def cross_validated_scale(
-    model_cfg: dict, data: tuple[torch.Tensor, ...], groups: np.ndarray, **kw
-) -> tuple[float, list[float]]:
+def cross_validated_scale(model_cfg: dict, data: TrainingData, groups: np.ndarray, **kw) -> tuple[float, list[float]]:
     """The capacity spread scale from out-of-fold predictions (see `out_of_fold` for the
     arguments): (over all out-of-fold rows, of each fold; NaN where too few rows are exact);
     see `spread_scale`."""

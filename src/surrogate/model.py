@@ -1,4 +1,4 @@
-"""The surrogate networks and their LightningModule.
+"""The surrogate: a deep ensemble of the plain networks (surrogate.networks) with its scalers, in physical units.
 
 Inputs (B, 6): a (mm), h (mm), F (N), a1 (mm), a2 (mm), e2, normalised inside the model. Outputs:
 the deformed front flank (B, 64, 2) mm as a displacement from the straight flank, the quality
@@ -20,6 +20,23 @@ from dataclasses import dataclass
 import torch
 from torch import nn
 
+from .networks import (
+    CAPACITY_COLUMNS,
+    CAPACITY_INPUTS,
+    INPUTS,
+    SCALARS,
+    HeadStacks,
+    Member,
+    linear_layers,
+    run_stacked,
+    stack_layers,
+)
+from .networks import FlankField as FlankField
+from .networks import FlankMLP as FlankMLP
+from .spread import MIN_CALIBRATION_ROWS as MIN_CALIBRATION_ROWS
+from .spread import spread_scale
+from .targets import TrainingData
+
 __all__ = [
     "INPUTS",
     "SCALARS",
@@ -32,98 +49,6 @@ __all__ = [
     "run_stacked",
     "spread_scale",
 ]
-
-INPUTS = ("a", "h", "F", "a1", "a2", "e2")
-SCALARS = ("quality", "overshot_logit", "max_stress", "contact_force")  # the quality head, in order
-CAPACITY_INPUTS = ("a", "h", "a1", "a2", "e2")  # the design and the object: not the target force
-CAPACITY_COLUMNS = [INPUTS.index(k) for k in CAPACITY_INPUTS]
-
-
-def _mlp(n_in: int, width: int, depth: int, n_out: int) -> nn.Sequential:
-    layers: list[nn.Module] = []
-    for i in range(depth):
-        layers += [nn.Linear(n_in if i == 0 else width, width), nn.SiLU()]
-    layers.append(nn.Linear(width, n_out))
-    return nn.Sequential(*layers)
-
-
-def linear_layers(heads: list[nn.Module]) -> list[list[nn.Linear]]:
-    """The Linear layers of each of K like MLP heads (a FlankMLP's inner MLP for it), in order."""
-    heads = [h.net if isinstance(h, FlankMLP) else h for h in heads]
-    return [[mod for mod in h if isinstance(mod, nn.Linear)] for h in heads]
-
-
-def stack_layers(linears: list[list[nn.Linear]]) -> list[tuple[torch.Tensor, torch.Tensor]]:
-    """K heads' layers (`linear_layers`) as one stack for `run_stacked`: per layer the weights
-    (K, n_in, n_out) and biases (K, 1, n_out), detached copies."""
-    return [
-        (
-            torch.stack([ls[i].weight.detach().T for ls in linears]),
-            torch.stack([ls[i].bias.detach()[None, :] for ls in linears]),
-        )
-        for i in range(len(linears[0]))
-    ]
-
-
-def run_stacked(layers: list[tuple[torch.Tensor, torch.Tensor]], h: torch.Tensor) -> torch.Tensor:
-    """A stack of MLPs with their weights stacked, (M, n_in, n_out) and biases (M, 1, n_out) per
-    layer, on inputs h (M, B, n_in): one batched matmul per layer, SiLU between."""
-    for i, (w, b) in enumerate(layers):
-        h = torch.baddbmm(b, h, w)
-        if i < len(layers) - 1:
-            h = nn.functional.silu(h)
-    return h
-
-
-class FlankMLP(nn.Module):
-    """All flank stations at once: (B, 6) normalised inputs -> (B, n_stations, 2)."""
-
-    def __init__(self, width: int, depth: int, n_stations: int) -> None:
-        super().__init__()
-        self.n_stations = n_stations
-        self.net = _mlp(len(INPUTS), width, depth, 2 * n_stations)
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.net(x).view(-1, self.n_stations, 2)
-
-
-class FlankField(nn.Module):
-    """A coordinate network g(inputs, s) -> flank displacement at arc length s in [0, 1].
-
-    s enters through Fourier features sin/cos(2^k pi s), k < n_frequencies, so the field resolves
-    the flank's bends; it is evaluated at the n_stations stations of the dataset.
-    """
-
-    def __init__(self, width: int, depth: int, n_stations: int, n_frequencies: int) -> None:
-        super().__init__()
-        s = torch.linspace(0.0, 1.0, n_stations)
-        k = 2.0 ** torch.arange(n_frequencies) * math.pi
-        features = torch.cat([s[:, None], torch.sin(s[:, None] * k), torch.cos(s[:, None] * k)], dim=1)
-        self.register_buffer("features", features)  # (n_stations, 1 + 2 n_frequencies)
-        self.net = _mlp(len(INPUTS) + features.shape[1], width, depth, 2)
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        B, S = x.shape[0], self.features.shape[0]
-        z = torch.cat([x[:, None, :].expand(B, S, x.shape[1]), self.features[None].expand(B, S, -1)], dim=2)
-        return self.net(z)
-
-
-class Member(nn.Module):
-    """One ensemble member: a deformation head, a quality head and a capacity head."""
-
-    def __init__(self, kind: str, width: int, depth: int, n_stations: int, n_frequencies: int) -> None:
-        super().__init__()
-        if kind == "mlp":
-            self.flank = FlankMLP(width, depth, n_stations)
-        elif kind == "neural_field":
-            self.flank = FlankField(width, depth, n_stations, n_frequencies)
-        else:
-            raise ValueError(f"model.kind = {kind!r}: must be mlp or neural_field")
-        self.scalars = _mlp(len(INPUTS), width, depth, len(SCALARS))
-        self.capacity = _mlp(len(CAPACITY_INPUTS), width, depth, 2)  # mean and raw spread of the log
-
-    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        return self.flank(x), self.scalars(x), self.capacity(x[:, CAPACITY_COLUMNS])
 
 
 @dataclass
@@ -188,15 +113,9 @@ class Surrogate(nn.Module):
         self.members = nn.ModuleList(Member(kind, width, depth, n_stations, n_frequencies) for _ in range(ensemble))
         s = torch.linspace(0.0, 1.0, n_stations)
         self.register_buffer("straight", torch.stack([torch.zeros_like(s), s * finger_length], dim=1))
-        for name, size in (
-            ("x_mean", len(INPUTS)),
-            ("x_std", len(INPUTS)),
-            ("d_mean", 2),
-            ("d_std", 2),
-            ("s_mean", len(SCALARS)),
-            ("s_std", len(SCALARS)),
-        ):
-            self.register_buffer(name, torch.zeros(size) if "mean" in name else torch.ones(size))
+        for name, size in (("x", len(INPUTS)), ("d", 2), ("s", len(SCALARS))):  # inputs, flank, quality head
+            self.register_buffer(f"{name}_mean", torch.zeros(size))
+            self.register_buffer(f"{name}_std", torch.ones(size))
         self.register_buffer("c_mean", torch.zeros(1))  # scaler of the log capacity
         self.register_buffer("c_std", torch.ones(1))
         # A factor on the predicted spread of the log capacity, calibrated on objects the heads
@@ -212,20 +131,21 @@ class Surrogate(nn.Module):
         capacity: torch.Tensor | None = None,
     ) -> None:
         """Set the scalers from training data: x (N, 6), disp (N, S, 2), scalars (N, 4) with masks
-        (N, 4), capacity (N, 2) (log N bound, exact flag)."""
+        (N, 4), capacity (N, 2) (log N bound, exact flag): the fields of a `TrainingData`."""
+        data = TrainingData(x, disp, scalars, masks, capacity)
         self.x_mean.copy_(x.mean(0))
         self.x_std.copy_(x.std(0).clamp_min(1e-8))
-        ok = masks[:, 2] > 0  # rows whose flank is valid (the force was reached)
+        ok = data.force_reached > 0  # rows whose flank is valid
         self.d_mean.copy_(disp[ok].mean(dim=(0, 1)))
         self.d_std.copy_(disp[ok].std(dim=(0, 1)).clamp_min(1e-8))
         for j in range(len(SCALARS)):
             if SCALARS[j] == "overshot_logit":
                 continue  # a logit: left unscaled
-            v = scalars[masks[:, j] > 0, j]
+            v = scalars[masks[:, j] > 0, j]  # scalar target j where the row has it
             if len(v) > 1:
                 self.s_mean[j], self.s_std[j] = v.mean(), v.std().clamp_min(1e-8)
         if capacity is not None:
-            c = capacity[masks[:, 1] > 0, 0]
+            c = data.log_capacity[data.not_failed > 0]
             if len(c) > 1:
                 self.c_mean[0], self.c_std[0] = c.mean(), c.std().clamp_min(1e-8)
 
@@ -284,7 +204,7 @@ class Surrogate(nn.Module):
             return self.quality_head(x), self.log_capacity(x)
         K = len(self.members)
         z = ((x - self.x_mean) / self.x_std).expand(2 * K, *x.shape)
-        h = run_stacked(self._stacked_search(dtype), z.to(dtype)).float()
+        h = run_stacked(self._stacks().search(dtype), z.to(dtype)).float()
         return h[:K] * self.s_std + self.s_mean, self._capacity_physical(h[K:, :, :2])
 
     def feasibility(self, log_capacity: tuple[torch.Tensor, torch.Tensor], force: torch.Tensor) -> torch.Tensor:
@@ -303,35 +223,12 @@ class Surrogate(nn.Module):
         """
         if self.training:
             return torch.stack([getattr(m, name)(z) for m in self.members])
-        return run_stacked(self._stacked(name), z.expand(len(self.members), *z.shape))
+        return run_stacked(self._stacks().head(name), z.expand(len(self.members), *z.shape))
 
-    def _stacked(self, name: str) -> list[tuple[torch.Tensor, torch.Tensor]]:
-        cache = getattr(self, "_stack_cache", None)
-        if cache is None:
-            cache = self._stack_cache = {}
-        if name not in cache:
-            cache[name] = stack_layers(linear_layers([getattr(m, name) for m in self.members]))
-        return cache[name]
-
-    def _stacked_search(self, dtype: torch.dtype = torch.float32) -> list[tuple[torch.Tensor, torch.Tensor]]:
-        cache = getattr(self, "_stack_cache", None)
-        if cache is None or "search" not in cache:
-            quality, capacity = self._stacked("scalars"), self._stacked("capacity")
-            (w0, b0), (wn, bn) = capacity[0], capacity[-1]
-            full = w0.new_zeros(w0.shape[0], len(INPUTS), w0.shape[2])  # all inputs; F with weight 0
-            full[:, CAPACITY_COLUMNS] = w0
-            w0 = full
-            pad = len(SCALARS) - wn.shape[2]
-            wn = torch.cat([wn, wn.new_zeros(wn.shape[0], wn.shape[1], pad)], dim=2)
-            bn = torch.cat([bn, bn.new_zeros(bn.shape[0], 1, pad)], dim=2)
-            capacity = [(w0, b0), *capacity[1:-1], (wn, bn)]
-            self._stack_cache["search"] = [
-                (torch.cat([wq, wc]), torch.cat([bq, bc])) for (wq, bq), (wc, bc) in zip(quality, capacity)
-            ]
-        key = f"search/{dtype}"
-        if key not in self._stack_cache:
-            self._stack_cache[key] = [(w.to(dtype), b.to(dtype)) for w, b in self._stack_cache["search"]]
-        return self._stack_cache[key]
+    def _stacks(self) -> HeadStacks:
+        if getattr(self, "_stack_cache", None) is None:
+            self._stack_cache = HeadStacks(self.members)
+        return self._stack_cache
 
     def train(self, mode: bool = True) -> Surrogate:
         self._stack_cache = None  # the weights may change: restack on the next eval call
@@ -365,9 +262,10 @@ class Surrogate(nn.Module):
         c: (K, B, 2) the head's normalised output (see `normalised`); capacity: (B, 2) the log
         capacity (log N) and 1 where the FE met a limit point or the stroke limit (the density
         there), 0 where it only reached the target or probe force (P(capacity > bound))."""
+        log_bound, exact = capacity.unbind(1)
         spread = self.capacity_spread(c[..., 1])
-        z = (c[..., 0] - (capacity[:, 0] - self.c_mean) / self.c_std) / spread
-        return torch.where(capacity[:, 1] > 0, 0.5 * z**2 + torch.log(spread), -torch.special.log_ndtr(z))
+        z = (c[..., 0] - (log_bound - self.c_mean) / self.c_std) / spread
+        return torch.where(exact > 0, 0.5 * z**2 + torch.log(spread), -torch.special.log_ndtr(z))
 
     @torch.no_grad()
     def calibrate_capacity(self, x: torch.Tensor, capacity: torch.Tensor, valid: torch.Tensor) -> float:
@@ -376,32 +274,13 @@ class Surrogate(nn.Module):
         x (N, 6); capacity (N, 2) (log N, exact flag); valid (N,) not failed. See `spread_scale`.
         Returns the scale (unchanged when too few rows are exact).
         """
-        exact = (capacity[:, 1] > 0) & (valid > 0)
+        log_capacity, exact_flag = capacity.unbind(1)
+        exact = (exact_flag > 0) & (valid > 0)
         was = self.training
         self.eval()
         mean, spread = self.log_capacity(x[exact])
         self.train(was)
-        scale = spread_scale(mean, spread, capacity[exact, 0])
+        scale = spread_scale(mean, spread, log_capacity[exact])
         if math.isfinite(scale):
             self.capacity_scale.fill_(scale)
         return float(self.capacity_scale)
-
-
-MIN_CALIBRATION_ROWS = 5  # measured capacities below which a spread scale means nothing
-
-
-def spread_scale(mean: torch.Tensor, spread: torch.Tensor, truth: torch.Tensor) -> float:
-    """The factor s on the members' own spreads that makes the errors of the ensemble mean, over
-    their predicted spread (the members' disagreement and their own spreads times s), have unit
-    mean square. mean, spread: (K, N) per-member log capacity and spread; truth: (N,) log N.
-    NaN for fewer than MIN_CALIBRATION_ROWS rows: too few to say."""
-    if len(truth) < MIN_CALIBRATION_ROWS:
-        return math.nan
-    r2 = (mean.mean(0) - truth) ** 2
-    between = mean.var(0, unbiased=False) if mean.shape[0] > 1 else torch.zeros_like(r2)
-    own = (spread**2).mean(0)
-    lo, hi = 0.05, 20.0  # mean(r2 / (between + s^2 own)) falls as s grows: bisect for 1
-    for _ in range(60):
-        mid = math.sqrt(lo * hi)
-        lo, hi = (mid, hi) if float((r2 / (between + mid**2 * own)).mean()) > 1.0 else (lo, mid)
-    return math.sqrt(lo * hi)

@@ -11,6 +11,7 @@ import torch
 from torch import nn
 
 from .model import SCALARS, Surrogate
+from .targets import TrainingData
 
 __all__ = ["SurrogateModule", "one_cycle"]
 
@@ -29,10 +30,11 @@ def one_cycle(opt: torch.optim.Optimizer, lr: float, total_steps: int) -> torch.
 class SurrogateModule(L.LightningModule):
     """Training of a Surrogate: masked losses on both heads, summed over the ensemble members.
 
-    Batches: (x (B, 6), disp (B, S, 2) mm, scalars (B, 4), masks (B, 4), capacity (B, 2)); the
-    masks say which targets a row has (w_G only for feasible grasps, the flank and stress only
-    where the force was reached, nothing for failed cases); capacity holds the log capacity (log N)
-    and whether it is exact (1) or a lower bound (0).
+    Batches: the five fields of a `TrainingData` (x (B, 6), disp (B, S, 2) mm, scalars (B, 4),
+    masks (B, 4), capacity (B, 2)), as a TensorDataset of one yields them; the masks say which
+    targets a row has (w_G only for feasible grasps, the flank and stress only where the force was
+    reached, nothing for failed cases); capacity holds the log capacity (log N) and whether it is
+    exact (1) or a lower bound (0).
     """
 
     def __init__(self, model: dict, optim: dict, loss_weights: dict) -> None:
@@ -41,25 +43,26 @@ class SurrogateModule(L.LightningModule):
         self.save_hyperparameters(logger=False)
         self.net = Surrogate(**model)
 
-    def losses(self, batch: tuple[torch.Tensor, ...]) -> dict[str, torch.Tensor]:
-        """Each head's masked loss, averaged over the members, and their weighted `total`."""
-        x, disp, scalars, masks, capacity = batch
-        d_pred, s_pred, c_pred = self.net.normalised(x)  # (K, B, S, 2), (K, B, 4), (K, B)
-        d_true = (disp - self.net.d_mean) / self.net.d_std
-        s_true = (scalars - self.net.s_mean) / self.net.s_std
-        m_flank = masks[:, 2]
+    def losses(self, batch: TrainingData | tuple[torch.Tensor, ...]) -> dict[str, torch.Tensor]:
+        """Each head's masked loss, averaged over the members, and their weighted `total`; batch:
+        a TrainingData, or its five fields in order (what the loaders yield)."""
+        data = TrainingData(*batch)
+        d_pred, s_pred, c_pred = self.net.normalised(data.x)  # (K, B, S, 2), (K, B, 4), (K, B)
+        d_true = (data.disp - self.net.d_mean) / self.net.d_std
+        s_true = (data.scalars - self.net.s_mean) / self.net.s_std
+        m_flank = data.force_reached
         flank = (((d_pred - d_true) ** 2).mean(dim=(2, 3)) * m_flank).sum(1) / m_flank.sum().clamp_min(1)
         losses = {"flank": flank.mean()}
         for j, name in enumerate(SCALARS):
-            m = masks[:, j]
+            m = data.masks[:, j]  # where the row has scalar target j
             if name == "overshot_logit":
-                target = scalars[:, j].expand_as(s_pred[..., j])
+                target = data.scalars[:, j].expand_as(s_pred[..., j])
                 per = nn.functional.binary_cross_entropy_with_logits(s_pred[..., j], target, reduction="none")
             else:
                 per = (s_pred[..., j] - s_true[:, j]) ** 2
             losses[name] = ((per * m).sum(1) / m.sum().clamp_min(1)).mean()
-        per = self.net.capacity_nll(c_pred, capacity)  # censored: a bound where only F was reached
-        m = masks[:, 1]
+        per = self.net.capacity_nll(c_pred, data.capacity)  # censored: a bound where only F was reached
+        m = data.not_failed
         losses["capacity"] = ((per * m).sum(1) / m.sum().clamp_min(1)).mean()
         w = self.hparams.loss_weights
         losses["total"] = sum(w.get(k, 1.0) * v for k, v in losses.items())

@@ -11,6 +11,7 @@ import numpy as np
 
 from .objects import Superquadric
 from .simulate import GraspResult
+from .targets import TrainingData
 
 __all__ = ["plot_grasp", "parity_plots", "flank_examples", "plot_front"]
 
@@ -79,40 +80,41 @@ def plot_grasp(result: GraspResult, obj: Superquadric, path: str | Path, *, titl
     return _save(fig, path, dpi=130, bbox_inches="tight")
 
 
-def parity_plots(pred: dict, true: tuple, path: str | Path, *, split: str = "test") -> Path:
+def parity_plots(pred: dict, true: TrainingData, path: str | Path, *, split: str = "test") -> Path:
     """Predicted against FE values on the rows of `split` (named on the figure): w_G, max stress,
     closing force, capacity (where the FE measured it), flank; each panel with its RMSE and rows."""
-    x, disp, scalars, masks, capacity = (t.numpy() for t in true)
-    mf, mq, mv = masks[:, 2] > 0, masks[:, 0] > 0, masks[:, 1] > 0
-    exact = mv & (capacity[:, 1] > 0)
+    t = true.numpy()
+    mf, mq, mv = t.force_reached > 0, t.quality_valid > 0, t.not_failed > 0
+    exact = mv & (t.capacity_exact > 0)
     panels = [
-        ("w_G (feasible grasps)", "", scalars[mq, 0], pred["quality"][mq]),
-        ("max stress", "MPa", scalars[mf, 2], pred["max_stress"][mf]),
-        ("closing force reached", "N", scalars[mv, 3], pred["contact_force"][mv]),
-        ("force capacity (measured)", "N", np.exp(capacity[exact, 0]), pred["capacity"][exact]),
-        ("flank displacement", "mm", disp[mf].ravel(), pred["disp"][mf].ravel()),
+        ("w_G (feasible grasps)", "", t.quality[mq], pred["quality"][mq]),
+        ("max stress", "MPa", t.max_stress[mf], pred["max_stress"][mf]),
+        ("closing force reached", "N", t.contact_force[mv], pred["contact_force"][mv]),
+        ("force capacity (measured)", "N", np.exp(t.log_capacity[exact]), pred["capacity"][exact]),
+        ("flank displacement", "mm", t.disp[mf].ravel(), pred["disp"][mf].ravel()),
     ]
     fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 4.3))
-    for ax, (label, unit, t, p) in zip(axes, panels):
-        ax.plot(t, p, ".", ms=2, alpha=0.5)
-        lo, hi = (float(np.min(t)), float(np.max(t))) if len(t) else (0.0, 1.0)
+    for ax, (label, unit, fe, p) in zip(axes, panels):
+        ax.plot(fe, p, ".", ms=2, alpha=0.5)
+        lo, hi = (float(np.min(fe)), float(np.max(fe))) if len(fe) else (0.0, 1.0)
         ax.plot([lo, hi], [lo, hi], "k--", lw=0.8)
         units = f" ({unit})" if unit else ""
         ax.set_xlabel(f"FE{units}")
         ax.set_ylabel(f"surrogate{units}")
-        rmse = float(np.sqrt(np.mean((p - t) ** 2))) if len(t) else float("nan")
-        ax.set_title(f"{label}\nRMSE {rmse:.3g}{' ' + unit if unit else ''}, {len(t)} values", fontsize=9)
+        rmse = float(np.sqrt(np.mean((p - fe) ** 2))) if len(fe) else float("nan")
+        ax.set_title(f"{label}\nRMSE {rmse:.3g}{' ' + unit if unit else ''}, {len(fe)} values", fontsize=9)
     fig.suptitle(f"surrogate against FE on the {split} rows", fontsize=11)
     fig.tight_layout()
     return _save(fig, path, dpi=110)
 
 
 def flank_examples(
-    pred: dict, true: tuple, straight: np.ndarray, path: str | Path, n: int = 6, *, split: str = "test"
+    pred: dict, true: TrainingData, straight: np.ndarray, path: str | Path, n: int = 6, *, split: str = "test"
 ) -> Path:
     """Predicted and FE deformed flanks of n rows of `split` (finger frame, mm), each with its RMSE."""
-    x, disp, _, masks, _ = (t.numpy() for t in true)
-    rows = np.flatnonzero(masks[:, 2] > 0)
+    t = true.numpy()
+    x, disp = t.x, t.disp
+    rows = np.flatnonzero(t.force_reached > 0)
     rows = rows[np.linspace(0, len(rows) - 1, min(n, len(rows))).astype(int)] if len(rows) else rows
     fig, axes = plt.subplots(1, max(len(rows), 1), figsize=(2.6 * max(len(rows), 1), 4.8), squeeze=False)
     for ax, r in zip(axes[0], rows):

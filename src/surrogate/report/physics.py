@@ -1,18 +1,20 @@
-"""docs/physics.md from the benchmarks' figures: `python -m surrogate.report` (or `make docs`).
+"""docs/physics.md: the frame model and its validation, drawn from the physics benchmarks' JSON.
 
-Every table of the page is drawn from a JSON that a benchmark wrote to reports/benchmarks/ (each
-names the command that makes it); a benchmark not run yet leaves a line saying which command to run.
+Every table of the page comes from a JSON that a benchmark wrote to reports/benchmarks/ (each names
+the command that makes it); a benchmark not run yet leaves a line saying which command to run.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
-__all__ = ["physics_page", "main"]
+from ._continuum import continuum as _continuum
+from ._tables import pct as _pct
+from ._tables import section
+from ._tables import table as _table
+
+__all__ = ["physics_page", "SOURCES"]
 
 SOURCES = {
     "continuum": "python benchmarks/continuum.py",
@@ -22,95 +24,6 @@ SOURCES = {
     "design_choices": "python benchmarks/design_choices.py",
     "fe": "python benchmarks/fe.py",
 }
-
-
-def _table(header: list[str], rows: list[list[Any]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    return "\n".join(lines)
-
-
-def _pct(x: float, signed: bool = False) -> str:
-    return f"{100 * x:+.2f}%" if signed else f"{100 * x:.2f}%"
-
-
-def _continuum(data: dict) -> str:
-    by = {}
-    for r in data["linear"]:
-        by.setdefault(r["frame"], []).append(r)
-    held_out = {tuple(d) for d in data.get("held_out", [])}
-    rows = []
-    for frame in ("classic", "default"):
-        for r in by.get(frame, []):
-            rows.append(
-                [
-                    f"a = {r['a']:g}, h = {r['h']:g}" + (" (held out)" if (r["a"], r["h"]) in held_out else ""),
-                    frame,
-                    f"{r['frame_max']:.5f}",
-                    f"{r['continuum_max']:.5f}",
-                    _pct(r["max_error"], True),
-                    _pct(r["rms"]),
-                ]
-            )
-    rows.sort(key=lambda row: (row[1] != "classic", row[0]))
-    zones = [
-        [f"a = {r['a']:g}, h = {r['h']:g}", r["frame"].split()[-1], _pct(r["max_error"], True), _pct(r["rms"])]
-        for frame, rs in by.items()
-        if frame.startswith("joint_zone")
-        for r in rs
-    ]
-    refine = [
-        [
-            f"a = {r['a']:g}, h = {r['h']:g}",
-            f"{r['across']:g}",
-            r["dofs"],
-            f"{r['max']:.6f}",
-            "" if r["change"] is None else _pct(r["change"]),
-        ]
-        for r in data["refinement"]
-    ]
-    nonlinear = [
-        [
-            f"a = {r['a']:g}, h = {r['h']:g}",
-            f"{r['force']:g}",
-            r["frame"],
-            f"{r['frame_max']:.3f}",
-            f"{r['continuum_max']:.3f}",
-            _pct(r["max_error"], True),
-            _pct(r["rms"]),
-        ]
-        for r in data.get("nonlinear", [])
-    ]
-    out = [
-        f"Linear, {data['force']} N at the front flank (0.55 L), front-flank deflection of the frame against the "
-        "plane-stress continuum (max |u| and the RMS difference over the front-flank nodes / the continuum's max; "
-        "joint_zone = 0.5 was not chosen on the designs marked held out):",
-        "",
-        _table(["design", "frame", "frame max mm", "continuum max mm", "max deflection", "RMS / max"], rows),
-        "",
-        "Mesh refinement of the continuum (elements across every member):",
-        "",
-        _table(["design", "across", "dofs", "max mm", "change"], refine),
-    ]
-    if zones:
-        out += [
-            "",
-            "The default frame against the joint zone's fraction of the adjoining half-width:",
-            "",
-            _table(["design", "joint_zone", "max deflection", "RMS / max"], zones),
-        ]
-    if nonlinear:
-        out += [
-            "",
-            "Large deflection, a dead load at the same point, against the St Venant-Kirchhoff continuum (plane "
-            "stress, so "
-            "without the wide-strip effect; the default frame is shown without its strip law too):",
-            "",
-            _table(
-                ["design", "F N", "frame", "frame max mm", "continuum max mm", "max deflection", "RMS / max"], nonlinear
-            ),
-        ]
-    return "\n".join(out)
 
 
 def _strip(data: dict) -> str:
@@ -299,26 +212,5 @@ def physics_page(reports: Path) -> str:
     """The page's Markdown from the JSON figures in `reports` (reports/benchmarks)."""
     parts = [INTRO]
     for key, title, render in SECTIONS:
-        path = reports / f"{key}.json"
-        parts.append(f"## {title}\n\n`{SOURCES[key]}`\n")
-        if path.exists():
-            parts.append(render(json.loads(path.read_text())) + "\n")
-        else:
-            parts.append(f"Not run yet: `{SOURCES[key]}` writes {path}.\n")
+        parts.append(section(title, SOURCES[key], reports / f"{key}.json", render))
     return "\n".join(parts)
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m surrogate.report", description=__doc__.splitlines()[0])
-    parser.add_argument("--reports", default="reports/benchmarks", help="folder of the benchmarks' JSON figures")
-    parser.add_argument("--out", default="docs/physics.md", help="the page to write")
-    args = parser.parse_args(argv)
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(physics_page(Path(args.reports)))
-    print(f"wrote {out}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

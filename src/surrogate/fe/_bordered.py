@@ -1,0 +1,133 @@
+"""Newton on the bordered system of a force-controlled closing: equilibrium in u plus the closing force in delta."""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .assembly import DOF
+from .beam import ElementState
+from .contact import ContactState, RigidContact
+from .solver import NewtonOptions, Structure
+from .touch import penetration_step
+
+log = logging.getLogger(__name__)
+
+__all__ = ["Point", "PressNewton", "newton", "with_contact"]
+
+
+def with_contact(
+    st: Structure, es: ElementState, contact: RigidContact, cs: ContactState
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Residual force (3 n,), band matrix and delta-coupling (n_eq,) of elements plus contact."""
+    ids = contact.element_ids
+    residual = st.internal_force(es) - st.asm.vector(cs.element_force, ids)
+    ke = es.stiffness.copy()
+    ke[ids] += cs.element_stiffness
+    coupling = st.asm.to_equations(st.asm.vector(cs.element_coupling, ids))
+    return residual, st.asm.matrix(ke), coupling
+
+
+@dataclass
+class Point:
+    """One Newton iterate of the bordered system and everything evaluated at it."""
+
+    u: np.ndarray  # (3 n,)
+    delta: float
+    es: ElementState
+    cs: ContactState
+    residual: np.ndarray  # (n_eq,) out-of-balance force
+    c_res: float  # closing force minus its target, N
+    band: np.ndarray
+    coupling: np.ndarray  # (n_eq,) d(residual)/d(delta)
+    stiffness: float = math.nan  # dF/d(delta) once asked for (at equilibria), N/mm
+
+    def converged(self, tol: float) -> bool:
+        return float(np.linalg.norm(self.residual)) <= tol and abs(self.c_res) <= tol
+
+
+class PressNewton:
+    """Newton on [residual(u, delta) = 0, closing_force(u, delta) = target] for one structure."""
+
+    def __init__(self, st: Structure, contact: RigidContact, opts: NewtonOptions) -> None:
+        self.st, self.contact, self.opts = st, contact, opts
+        self.evaluations = 0
+
+    def at(self, u: np.ndarray, delta: float, target: float, near: Point | None = None) -> Point:
+        st, n = self.st, self.st.n_nodes
+        self.evaluations += 1
+        es = st.elements_at(u.reshape(n, DOF))
+        cs = self.contact.state(st.frame.nodes, u.reshape(n, DOF), delta, None if near is None else near.cs)
+        f, band, b = with_contact(st, es, self.contact, cs)
+        return Point(u, delta, es, cs, st.asm.to_equations(f), cs.total - target, band, b)
+
+    def direction(self, p: Point) -> tuple[np.ndarray, float, float] | None:
+        """Newton step (du (3 n,), d_delta) and dF/d(delta) at p, or None when singular."""
+        asm = self.st.asm
+        y = asm.solve(p.band.copy(), np.column_stack([-p.residual, p.coupling]))
+        slope = p.cs.total_slope - float(p.coupling @ y[:, 1])  # dF/d(delta) with equilibrium kept
+        if not np.all(np.isfinite(y)) or not slope > 1e-12 * max(p.cs.total_slope, 1e-300):
+            return None
+        d_delta = (-p.c_res - float(p.coupling @ y[:, 0])) / slope
+        return asm.to_global(y[:, 0] - y[:, 1] * d_delta), d_delta, slope
+
+    def step(self, p: Point, target: float, penetration_cap: float) -> Point | None:
+        """One damped Newton iteration from p.
+
+        The system is the Hessian of the potential U_int + U_contact - target * delta, so the
+        directional derivative of that potential along the step, d . [residual, c_res], must
+        fall towards zero: when the full step overshoots, a few secant steps on it pull back.
+        """
+        found = self.direction(p)
+        if found is None:
+            return None
+        du, dd, _ = found
+        scale = min(self.st.limit_step(du, self.opts), penetration_step(p.cs, self.contact, du, dd, penetration_cap))
+        free = self.st.asm.free_dofs
+        g0 = float(du[free] @ p.residual + dd * p.c_res)
+        s = scale
+        q = self.at(p.u + s * du, p.delta + s * dd, target, near=p)
+        if not g0 < 0:
+            return q
+        r0 = float(np.linalg.norm(p.residual)) + abs(p.c_res)
+        for _ in range(self.opts.line_search):
+            g1 = float(du[free] @ q.residual + dd * q.c_res)
+            if abs(g1) <= 0.8 * abs(g0) or float(np.linalg.norm(q.residual)) + abs(q.c_res) < 0.5 * r0:
+                break
+            s_new = s * g0 / (g0 - g1) if g1 != g0 else s
+            s_new = min(max(s_new, 0.1 * s), s) if g1 > 0 else min(max(s_new, s), 4 * s, scale)
+            if abs(s_new - s) < 1e-3 * s:
+                break
+            s = s_new
+            q = self.at(p.u + s * du, p.delta + s * dd, target, near=p)
+        log.debug("  step: cap %.3g, taken %.3g", scale, s)
+        return q
+
+    def closing_stiffness(self, p: Point) -> float:
+        """dF/d(delta) at an equilibrium p, N/mm (computed once per point)."""
+        if math.isnan(p.stiffness):
+            found = self.direction(p)
+            p.stiffness = found[2] if found is not None else 0.0
+        return p.stiffness
+
+
+def newton(solver: PressNewton, p: Point, target: float, tol: float, cap: float) -> tuple[Point, bool, int]:
+    """Newton iterations from p until converged, stalled or out of iterations: (point, ok, its)."""
+    opts = solver.opts
+    best = math.inf
+    for it in range(opts.max_iter):
+        log.debug("F=%.4g it=%d |R|=%.3e C=%.3e delta=%.5g", target, it, np.linalg.norm(p.residual), p.c_res, p.delta)
+        if p.converged(tol):
+            return p, True, it
+        norm = float(np.linalg.norm(p.residual)) + abs(p.c_res)
+        if it >= opts.stall_iter and norm >= best:
+            break  # not converging from here: a smaller increment is cheaper than more iterations
+        best = min(best, norm)
+        q = solver.step(p, target, cap)
+        if q is None:
+            break
+        p = q
+    return p, False, opts.max_iter

@@ -1,0 +1,46 @@
+"""Where the undeformed finger first touches the object, and how far one step may drive the flank into it."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._hermite import penetration_fraction
+from .assembly import DOF
+from .contact import ContactState, RigidContact
+from .solver import Structure
+
+__all__ = ["first_touch", "penetration_step"]
+
+
+def penetration_step(cs: ContactState, contact: RigidContact, du: np.ndarray, d_delta: float, cap: float) -> float:
+    """Step fraction that keeps every node's linearised gap above -cap (mm).
+
+    A full Newton step from a state with few contacts can drive far more surface into the object
+    than any final state could hold (one node carrying the whole force penetrates F/k); the huge
+    penalty forces that follow throw Newton off. Nodes already deeper than the cap are left alone.
+    """
+    return penetration_fraction(contact.elements, contact.owner, cs.jacobian, cs.normal, cs.gap, du, d_delta, cap)
+
+
+def first_touch(st: Structure, contact: RigidContact, max_iter: int = 60) -> float:
+    """Closing delta (mm) at which the undeformed finger first touches the object.
+
+    Moving the object by the smallest gap cannot make any point penetrate, so the iteration
+    delta += min(gap) approaches the first touch from below.
+    """
+    u = np.zeros((st.n_nodes, DOF))
+    X = st.frame.nodes
+    radius = contact.radius[contact.owner]
+    delta = 0.0
+    found = contact.gaps(X, u, delta)
+    gap = found.distance - radius
+    if np.min(gap) < 0:
+        raise ValueError(f"the object overlaps the undeformed finger by {-np.min(gap):.3g} mm: increase the gap")
+    for _ in range(max_iter):
+        step = float(np.min(gap))
+        if step < 1e-10:
+            break
+        delta += step
+        found = contact.gaps(X, u, delta, near=found)
+        gap = found.distance - radius
+    return delta

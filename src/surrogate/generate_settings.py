@@ -1,0 +1,171 @@
+"""The `generate` config group, checked key by key, and the physics it runs with, each with its hash."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from ._checks import finite_number, whole_number
+from .geometry import FingerGeometry
+from .materials import Material
+from .objects import Superquadric
+
+__all__ = ["PLANS", "SCHEDULERS", "Settings", "physics_from_config"]
+
+PLANS = ("sobol", "lhs", "grid")
+SCHEDULERS = ("local", "dask")
+
+
+def _range(cfg: dict, key: str, lower: float = 0.0, inclusive_upper: float | None = None) -> tuple[float, float]:
+    value = cfg
+    for part in key.split("."):
+        value = value[part]
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{key} = {value!r}: expected [low, high]") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lower < lo <= hi):
+        raise ValueError(f"{key} = [{lo}, {hi}]: need {lower} < low <= high, both finite")
+    if inclusive_upper is not None and hi > inclusive_upper:
+        raise ValueError(f"{key} = [{lo}, {hi}]: high must be <= {inclusive_upper}")
+    return lo, hi
+
+
+def _check_run_keys(gen: dict) -> tuple[str, str]:
+    """Check the plan, scheduler, counts, seed and output folder; the plan and scheduler."""
+    plan = str(gen.get("plan"))
+    if plan not in PLANS:
+        raise ValueError(f"generate.plan = {plan!r}: must be one of {', '.join(PLANS)}")
+    scheduler = str(gen.get("scheduler"))
+    if scheduler not in SCHEDULERS:
+        raise ValueError(f"generate.scheduler = {scheduler!r}: must be one of {', '.join(SCHEDULERS)}")
+    if "n_samples" in gen:
+        raise ValueError(
+            "generate.n_samples: renamed; a case is now one (design, object) at generate.forces_per_case "
+            "forces: set generate.n_cases instead"
+        )
+    for key in ("n_cases", "forces_per_case", "n_jobs", "chunk_size"):
+        value = gen.get(key)
+        if not whole_number(value) or value < 1:
+            raise ValueError(f"generate.{key} = {value!r}: must be an integer >= 1")
+    if not isinstance(gen.get("seed"), int):
+        raise ValueError(f"generate.seed = {gen.get('seed')!r}: must be an integer")
+    if not str(gen.get("out", "")):
+        raise ValueError("generate.out = '': must name an output folder")
+    return plan, scheduler
+
+
+def _check_design_box(g: dict) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The ranges of rib thickness a and rib spacing h, mm; every a below every h."""
+    a, h = _range(g, "generate.design.a"), _range(g, "generate.design.h")
+    if a[1] >= h[0]:
+        raise ValueError(f"generate.design.a = {list(a)}: rib thickness must stay below the rib spacing h >= {h[0]}")
+    return a, h
+
+
+def _check_objects(gen: dict) -> tuple[dict[str, Any], ...]:
+    """The named objects, each a valid superquadric (name, a1, a2, e2)."""
+    objects = tuple(dict(o) for o in (gen.get("objects") or []))
+    for i, o in enumerate(objects):
+        missing = {"name", "a1", "a2", "e2"} - set(o)
+        if missing:
+            raise ValueError(f"generate.objects[{i}] = {o}: missing {sorted(missing)}")
+        try:
+            Superquadric(o["a1"], o["a2"], o["e2"])
+        except ValueError as err:
+            raise ValueError(f"generate.objects[{i}] ({o['name']}): {err}") from None
+    return objects
+
+
+def _check_grid(gen: dict, plan: str, objects: tuple[dict[str, Any], ...]) -> dict[str, tuple[float, ...]]:
+    """The grid's a, h and F axes; checked only for plan grid, which also needs named objects."""
+    grid = {k: tuple(float(v) for v in gen.get("grid", {}).get(k, ())) for k in ("a", "h", "F")}
+    if plan == "grid":
+        if not objects:
+            raise ValueError("generate.objects = []: plan grid needs named objects to grasp")
+        for k, values in grid.items():
+            if not values or any(not (math.isfinite(v) and v > 0) for v in values):
+                raise ValueError(f"generate.grid.{k} = {list(values)}: need a list of positive values")
+    return grid
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The validated `generate` config group (see conf/generate/default.yaml)."""
+
+    plan: str
+    n_cases: int
+    forces_per_case: int
+    seed: int
+    out: Path
+    n_jobs: int
+    scheduler: str
+    address: str
+    chunk_size: int
+    a: tuple[float, float]
+    h: tuple[float, float]
+    force: tuple[float, float]
+    a1: tuple[float, float]
+    a2: tuple[float, float]
+    e2: tuple[float, float]
+    grid: dict[str, tuple[float, ...]]
+    objects: tuple[dict[str, Any], ...]
+    probe: float
+
+    @classmethod
+    def from_config(cls, gen: dict) -> Settings:
+        """Check every key, naming the first bad one; nothing runs before this passes."""
+        g = {"generate": gen}
+        plan, scheduler = _check_run_keys(gen)
+        a, h = _check_design_box(g)
+        objects = _check_objects(gen)
+        probe = gen.get("probe", 1.0)
+        if not (finite_number(probe) and probe >= 1):
+            raise ValueError(f"generate.probe = {probe!r}: must be a number >= 1 (1 = do not probe the capacity)")
+        grid = _check_grid(gen, plan, objects)
+        return cls(
+            plan=plan,
+            n_cases=int(gen["n_cases"]),
+            forces_per_case=int(gen["forces_per_case"]),
+            seed=int(gen["seed"]),
+            out=Path(str(gen["out"])),
+            n_jobs=int(gen["n_jobs"]),
+            scheduler=scheduler,
+            address=str(gen.get("address") or ""),
+            chunk_size=int(gen["chunk_size"]),
+            a=a,
+            h=h,
+            force=_range(g, "generate.force"),
+            a1=_range(g, "generate.object.a1"),
+            a2=_range(g, "generate.object.a2"),
+            e2=_range(g, "generate.object.e2", inclusive_upper=2.0),
+            grid=grid,
+            objects=objects,
+            probe=float(probe),
+        )
+
+    def plan_hash(self) -> str:
+        """Hash of everything that decides the rows (not where or how fast they are made)."""
+        keep = {k: v for k, v in asdict(self).items() if k not in ("out", "n_jobs", "scheduler", "address")}
+        return _hash(keep)
+
+
+def physics_from_config(cfg: dict) -> tuple[Material, FingerGeometry, dict[str, Any], str]:
+    """Material, geometry, grasp options and their hash from the root config."""
+    material = Material(**cfg["material"])
+    geometry = FingerGeometry(**cfg["geometry"])
+    grasp = dict(cfg.get("grasp") or {})
+    return (
+        material,
+        geometry,
+        grasp,
+        _hash({"material": asdict(material), "geometry": asdict(geometry), "grasp": grasp}),
+    )
+
+
+def _hash(obj: Any) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]

@@ -1,0 +1,5 @@
+"""`python -m surrogate.report`: redraw the generated pages."""
+
+from . import main
+
+raise SystemExit(main())

@@ -1,0 +1,82 @@
+"""The README's table of headline figures, each with the command that measured it."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from ._tables import pct, read, table
+from .results import COMMANDS, EVALUATE, TRAIN, Sources
+
+__all__ = ["headline_table"]
+
+
+def _ms(v: float) -> str:
+    return f"{v:.1f} ms"
+
+
+def _headline_rows(src: Sources) -> list[list[str]]:
+    rows: list[list[str]] = []
+
+    def add(path: Path, command: str, figures: Callable[[dict], list[tuple[str, str]]]) -> None:
+        data = read(path)
+        if data is None:
+            rows.append([f"(not run yet: `{command}`)", "", ""])
+            return
+        rows.extend([name, value, f"`{command}`"] for name, value in figures(data))
+
+    add(
+        src.bench("fresh_train"),
+        COMMANDS["fresh_train"],
+        lambda d: [("`make train` on a fresh clone, 2 cores", f"{d['total_s'] / 60:.1f} min")],
+    )
+    add(
+        src.experiment / "selection.json",
+        EVALUATE,
+        lambda d: [
+            (
+                "design regret, median / 95th pct (the paper's lookup)",
+                f"{pct(d['summary']['surrogate']['median_regret'])} / {pct(d['summary']['surrogate']['p95_regret'])} "
+                f"({pct(d['summary']['lookup']['median_regret'])} / {pct(d['summary']['lookup']['p95_regret'])})",
+            ),
+        ],
+    )
+    add(
+        src.bench("design_selection"),
+        COMMANDS["design_selection"],
+        lambda d: [("`predict_design` latency, idle", _ms(d["idle/one_thread"]["median_ms"]))],
+    )
+    add(
+        src.experiment / "metrics.json",
+        TRAIN,
+        lambda m: [
+            ("flank RMSE / max deflection, unseen objects", pct(m["test/flank_rmse_rel"])),
+            ("feasibility accuracy, unseen objects", pct(m["test/feasible_acc"])),
+        ],
+    )
+    add(
+        src.bench("continuum"),
+        COMMANDS["continuum"],
+        lambda d: [
+            (
+                "frame vs plane-stress continuum, worst RMS flank error",
+                pct(max(r["rms"] for r in d["linear"] if r["frame"] == "default")),
+            ),
+        ],
+    )
+    add(
+        src.bench("fe"),
+        COMMANDS["fe"],
+        lambda d: [("one FE case (one force), median", _ms(next(iter(d["models"].values()))["median_ms"]))],
+    )
+    add(
+        src.bench("generate"),
+        COMMANDS["generate"],
+        lambda d: [(f"dataset rows per second, {d['jobs']} workers", f"{d['rows_per_s_n']:.0f}")],
+    )
+    return rows
+
+
+def headline_table(src: Sources) -> str:
+    """The README's table of headline figures, each with the command that measured it."""
+    return table(["figure", "value", "measured by"], _headline_rows(src))

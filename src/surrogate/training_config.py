@@ -1,0 +1,78 @@
+"""The checks and derived values of a training config: refused settings, the epochs, a sweep job's folders."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+from ._checks import finite_number, whole_number
+
+__all__ = ["NAME", "check_config", "training_epochs", "sweep_folders", "flatten_config"]
+
+NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")  # an experiment name: one folder under models/, reports/
+
+
+def training_epochs(cfg: dict, n_train: int) -> int:
+    """Epochs of the fit: trainer.max_epochs when set, else enough for train.steps optimiser steps
+    over n_train rows in batches of data.batch_size (so that the budget follows the data)."""
+    fixed = cfg["trainer"].get("max_epochs")
+    if fixed is not None:
+        if not whole_number(fixed) or fixed < 1:
+            raise ValueError(f"trainer.max_epochs = {fixed!r}: must be an integer >= 1, or null to follow train.steps")
+        return fixed
+    steps = cfg["train"].get("steps")
+    if not whole_number(steps) or steps < 1:
+        raise ValueError(f"train.steps = {steps!r}: must be an integer >= 1 (optimiser steps of the fit)")
+    batches = max(1, math.ceil(n_train / int(cfg["data"]["batch_size"])))
+    return max(1, math.ceil(steps / batches))
+
+
+def check_config(cfg: dict) -> None:
+    """Refuse, before any work, a name that is no plain folder name and settings that train
+    nothing (the generate, material, geometry and grasp groups are checked against the dataset by
+    the generator). ValueError naming the key, the value and what is allowed."""
+    name = cfg.get("name")
+    if not (isinstance(name, str) and NAME.fullmatch(name) and ".." not in name):
+        raise ValueError(f"name = {name!r}: must be a plain folder name (letters, digits, _ . -), e.g. tpu95a")
+    model, optim = cfg["model"], cfg["train"]["optim"]
+    checks = [
+        ("model.width", model.get("width"), 1),
+        ("model.depth", model.get("depth"), 1),
+        ("model.ensemble", model.get("ensemble"), 1),
+        ("data.batch_size", cfg["data"].get("batch_size"), 1),
+    ]
+    for key, value, least in checks:
+        if not (whole_number(value) and value >= least):
+            raise ValueError(f"{key} = {value!r}: must be an integer >= {least}")
+    for key, value, ok, allowed in (
+        ("train.optim.lr", optim.get("lr"), lambda v: v > 0, "> 0"),
+        ("train.optim.weight_decay", optim.get("weight_decay"), lambda v: v >= 0, ">= 0"),
+        *((f"train.loss_weights.{k}", v, lambda v: v >= 0, ">= 0") for k, v in cfg["train"]["loss_weights"].items()),
+    ):
+        if not (finite_number(value) and ok(value)):
+            raise ValueError(f"{key} = {value!r}: must be a finite number {allowed}")
+    training_epochs(cfg, 1)  # trainer.max_epochs or train.steps
+
+
+def sweep_folders(cfg: dict, job: str) -> dict:
+    """cfg with the model, report and checkpoint folders of one job of a sweep under
+    NAME/sweep/JOB (job: its number and overrides), so that its jobs do not overwrite each other."""
+    t = dict(cfg["train"])
+    for key in ("model_dir", "report_dir", "checkpoint_dir"):
+        t[key] = str(Path(t[key]) / "sweep" / job)
+    return cfg | {"train": t}
+
+
+def flatten_config(d: dict, prefix: str = "") -> dict[str, Any]:
+    """A nested config as MLflow parameters: dotted keys, plain values, anything else as JSON."""
+    flat: dict[str, Any] = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            flat.update(flatten_config(v, key + "."))
+        else:
+            flat[key] = v if isinstance(v, (int, float, str, bool)) or v is None else json.dumps(v)
+    return flat
