@@ -2,8 +2,7 @@ stages:
   generate:
     cmd: python -m surrogate.generate +experiment=${experiment}
     deps:
-      - src/surrogate
-      - conf
+      - src/surrogate  # the configs (src/surrogate/conf) and the object library with it
     params:
       - experiment
     outs:
@@ -12,8 +11,7 @@ stages:
     cmd: python train.py +experiment=${experiment} train.progress=false
     deps:
       - data/fe/${experiment}
-      - src/surrogate
-      - conf
+      - src/surrogate  # the configs (src/surrogate/conf) and the object library with it
       - train.py
     params:
       - experiment
@@ -32,9 +30,7 @@ stages:
     deps:
       - models/${experiment}
       - data/fe/${experiment}
-      - data/objects/ycb.csv
-      - src/surrogate
-      - conf
+      - src/surrogate  # the configs (src/surrogate/conf) and the object library with it
     params:
       - experiment
     outs:

@@ -1,14 +1,14 @@
-"""The dataset's box (conf/generate/default.yaml) and Sobol cases over it, for the benchmarks."""
+"""The dataset's box (surrogate/conf/generate/default.yaml) and Sobol cases over it, for the benchmarks."""
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 from omegaconf import OmegaConf
 from scipy.stats import qmc
 
-_GENERATE = OmegaConf.load(Path(__file__).resolve().parents[1] / "conf" / "generate" / "default.yaml")
+from surrogate.jobs import config_dir
+
+_GENERATE = OmegaConf.load(config_dir() / "generate" / "default.yaml")
 BOX = {**_GENERATE.design, "F": _GENERATE.force, **_GENERATE.object}  # a, h, F, a1, a2, e2: [low, high]
 PROBE = float(_GENERATE.probe)  # the dataset's capacity probe: every trace closes to PROBE x the top of F
 

@@ -3,7 +3,7 @@
     python benchmarks/design_box.py [--grid-a 13] [--grid-h 14] [--a LOW HIGH] [--h LOW HIGH] [--jobs 2]
 
 FE brute force (the real physics, no surrogate) on a grid over the design box of
-conf/generate/default.yaml, or over the box given. Prints, per object and force, the best design,
+surrogate/conf/generate/default.yaml, or over the box given. Prints, per object and force, the best design,
 its quality, the best quality with h <= 16 mm (the box before the physics-fidelity change) and
 which bounds of the scanned box the optimum sits on; then how many sit on each bound.
 """
@@ -40,12 +40,9 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--json", default="reports/benchmarks/design_box.json", help="where to write the figures")
     args = parser.parse_args()
-    from hydra import compose, initialize_config_dir
-    from omegaconf import OmegaConf
+    from surrogate.jobs import compose_config
 
-    conf = os.path.join(os.path.dirname(__file__), "..", "conf")
-    with initialize_config_dir(config_dir=os.path.abspath(conf), version_base="1.3"):
-        cfg = OmegaConf.to_container(compose("config"), resolve=True)
+    cfg = compose_config()
     material, geometry, grasp, physics_hash = physics_from_config(cfg)  # type: ignore[arg-type]
     box = {"a": tuple(args.a or cfg["generate"]["design"]["a"]), "h": tuple(args.h or cfg["generate"]["design"]["h"])}
     a_values, h_values = np.linspace(*box["a"], args.grid_a), np.linspace(*box["h"], args.grid_h)

@@ -3,7 +3,7 @@
     python benchmarks/fe.py [--n 64] [--seed 0]
 
 Prints the median, min and max wall time of one simulate_grasp call over designs (a, h) across the
-design box, forces and objects of conf/generate/default.yaml (the dataset's box), with
+design box, forces and objects of surrogate/conf/generate/default.yaml (the dataset's box), with
 the fraction of cases by status, for the finger's frame model and for the classic centre-line frame
 (the same cases, alternating, so that the ratio of medians is fair on a shared machine); then
 solve_frame on a 50-element cantilever.

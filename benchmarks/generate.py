@@ -21,28 +21,19 @@ import tempfile
 import time
 from pathlib import Path
 
-from hydra import compose, initialize_config_dir
-from omegaconf import OmegaConf
-
 from surrogate.data import load_dataset
 from surrogate.generate import Settings, generate, probe_ceiling
-
-CONF = Path(__file__).resolve().parents[1] / "conf"
+from surrogate.jobs import compose_config
 
 
 def config(experiment: str, cases: int, jobs: int, out: Path) -> dict:
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose(
-            "config",
-            overrides=[
-                f"+experiment={experiment}",
-                f"generate.out={out}",
-                f"generate.n_cases={cases}",
-                f"generate.n_jobs={jobs}",
-                "generate.chunk_size=4",
-            ],
-        )
-    return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
+    return compose_config(
+        f"+experiment={experiment}",
+        f"generate.out={out}",
+        f"generate.n_cases={cases}",
+        f"generate.n_jobs={jobs}",
+        "generate.chunk_size=4",
+    )
 
 
 def run(cfg: dict) -> float:

@@ -24,8 +24,9 @@ from omegaconf import OmegaConf
 
 from surrogate import FinRayDesign, Superquadric, simulate_forces, simulate_grasp
 from surrogate.generate import spread_forces
+from surrogate.jobs import config_dir
 
-_EXPERIMENT = OmegaConf.load(Path(__file__).resolve().parents[1] / "conf" / "experiment" / "tpu95a.yaml")
+_EXPERIMENT = OmegaConf.load(config_dir() / "experiment" / "tpu95a.yaml")
 FORCES_PER_CASE = int(_EXPERIMENT.generate.forces_per_case)
 
 

@@ -7,11 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_dir
 from hypothesis import settings
-from omegaconf import OmegaConf
 
 from surrogate import FinRayDesign, Superquadric
+from surrogate.jobs import compose_config, config_dir
 
 # CI runs the property tests on a fixed set of examples, so that a red CI is reproducible.
 settings.register_profile("ci", derandomize=True, deadline=None)
@@ -19,14 +18,7 @@ if os.environ.get("CI"):
     settings.load_profile("ci")
 
 ROOT = Path(__file__).resolve().parents[1]
-CONF = ROOT / "conf"
-
-
-def compose_config(*overrides: str) -> dict:
-    """The real config, composed as the command line would, as a plain dict."""
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose("config", overrides=list(overrides))
-    return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
+CONF = config_dir()
 
 
 @pytest.fixture(scope="session")

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -100,8 +101,8 @@ def test_project_paths_resolve_from_any_working_directory(tmp_path, monkeypatch)
     from surrogate.paths import project_path, project_root
 
     monkeypatch.chdir(tmp_path)  # a notebook's kernel starts in notebooks/, a shell anywhere
-    assert project_path("conf/config.yaml") == project_root() / "conf" / "config.yaml"
-    (tmp_path / "conf").mkdir()
-    (tmp_path / "conf" / "config.yaml").write_text("")
-    assert project_path("conf/config.yaml") == tmp_path.joinpath("conf/config.yaml").relative_to(tmp_path)
+    assert project_path("dvc.yaml") == project_root() / "dvc.yaml"
+    (tmp_path / "models").mkdir()
+    (tmp_path / "models" / "dvc.yaml").write_text("")
+    assert project_path("models/dvc.yaml") == Path("models/dvc.yaml")  # the working directory's own first
     assert str(project_path("no/such/model")) == "no/such/model"  # an error names what was given

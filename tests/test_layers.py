@@ -49,7 +49,7 @@ LAYERS: list[list[str]] = [
         "continuum._strip_constraints",
         "continuum.strip",
     ],
-    ["data", "queries"],
+    ["data", "queries", "jobs"],
     ["generate_settings", "sampling", "chunk_worker", "chunk_store", "chunk_runners"],  # the parts of generate
     ["generate"],
     ["networks", "spread", "model", "model_files", "training_data", "scores", "baseline_fits"],

@@ -65,7 +65,7 @@ def _parse_query(args: argparse.Namespace) -> DesignQuery:
     elif None not in (args.a1, args.a2):
         obj = {"name": "object", "a1": args.a1, "a2": args.a2, "e2": args.e2}
     else:
-        raise ValueError("give --object NAME (see data/objects/ycb.csv) or --a1 and --a2 (mm) [--e2]")
+        raise ValueError("give --object NAME (see surrogate/library/ycb.csv) or --a1 and --a2 (mm) [--e2]")
     if (args.force is None) == (args.force_band is None):
         raise ValueError("give --force N or --force-band LO HI (N), one of them")
     force = args.force if args.force is not None else tuple(args.force_band)
@@ -242,7 +242,7 @@ def add_design_parser(sub) -> None:
     design = _subparser(sub, "design", "choose the finger to print for an object and a force (surrogate)")
     design.add_argument(
         "--object",
-        help="a library object or alias (data/objects/ycb.csv), e.g. chips_can or pringles, or a point/mesh file",
+        help="a library object or alias (surrogate/library/ycb.csv), e.g. chips_can or pringles, or a point/mesh file",
     )
     design.add_argument("--a1", type=float, help="or the object's half-size along the closing direction, mm")
     design.add_argument("--a2", type=float, help="... and along the finger, mm")

@@ -29,8 +29,8 @@ from ._evaluate_plot import _plot_maps
 from ._evaluate_truth import _brute_force, _lookup_store
 from .baselines import select_knn, select_lookup
 from .data import load_dataset
-from .generate import hydra_entry
 from .geometry import FingerGeometry, FinRayDesign
+from .jobs import hydra_entry
 from .materials import Material
 from .objects import Superquadric
 from .queries import physics

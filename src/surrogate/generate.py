@@ -14,8 +14,6 @@ chunks on disk, so a killed job resumes where it stopped and a finished one does
 from __future__ import annotations
 
 import logging
-import os
-import sys
 import time
 from collections import Counter
 from dataclasses import asdict, dataclass
@@ -30,6 +28,7 @@ from .chunk_store import Ledger, chunk_path, split_chunks, status_counts, take_s
 from .chunk_store import writer_lock as _writer_lock
 from .chunk_worker import run_chunk
 from .generate_settings import Settings, physics_from_config
+from .jobs import hydra_entry
 from .sampling import plan_samples, probe_ceiling, spread_forces, top_force
 from .simulate import GraspOptions
 
@@ -183,36 +182,9 @@ def _fmt(counts: dict[str, int]) -> str:
     return ", ".join(f"{counts.get(k, 0)} {k}" for k in ("ok", "overshot", "failed"))
 
 
-def hydra_entry(job, prog: str) -> None:  # job: Callable[[dict], Any]
-    """Run job(resolved config dict) as a Hydra app on conf/config.yaml; a ValueError (bad config
-    or input) ends it with one line on stderr and exit code 2 instead of a traceback."""
-    import hydra
-    from omegaconf import DictConfig, OmegaConf
-
-    @hydra.main(version_base="1.3", config_path=str(_conf_dir()), config_name="config")
-    def _app(cfg: DictConfig) -> None:
-        try:
-            job(OmegaConf.to_container(cfg, resolve=True))
-        except ValueError as err:
-            sys.stderr.write(f"{prog}: error: {err}\n")
-            raise SystemExit(2) from None
-
-    _app()
-
-
 def main() -> None:
     """Hydra entry point: `python -m surrogate.generate +experiment=NAME [overrides]`."""
     hydra_entry(generate, "surrogate.generate")
-
-
-def _conf_dir() -> Path:
-    """The Hydra config folder: $SURROGATE_CONF, else ./conf, else the repository's conf/."""
-    if os.environ.get("SURROGATE_CONF"):
-        return Path(os.environ["SURROGATE_CONF"]).resolve()
-    here = Path.cwd() / "conf"
-    if (here / "config.yaml").exists():
-        return here.resolve()
-    return Path(__file__).resolve().parents[2] / "conf"
 
 
 if __name__ == "__main__":

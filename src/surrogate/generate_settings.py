@@ -95,7 +95,7 @@ def _check_grid(gen: dict, plan: str, objects: tuple[dict[str, Any], ...]) -> di
 
 @dataclass(frozen=True)
 class Settings:
-    """The validated `generate` config group (see conf/generate/default.yaml)."""
+    """The validated `generate` config group (see surrogate/conf/generate/default.yaml)."""
 
     plan: str
     n_cases: int

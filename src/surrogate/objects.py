@@ -17,7 +17,6 @@ from scipy.spatial import cKDTree
 
 from ._checks import finite_number
 from ._superellipse import closest_points, polar_points
-from .paths import project_root
 
 __all__ = ["Superquadric", "ContourDistance", "load_library", "load_aliases", "find_object"]
 
@@ -223,8 +222,8 @@ def _as_points(points: np.ndarray, allowed: tuple[int, ...]) -> np.ndarray:
 
 
 def library_path() -> Path:
-    """The object library shipped with the repository: data/objects/ycb.csv."""
-    return project_root() / "data" / "objects" / "ycb.csv"
+    """The object library shipped with the package (package data): surrogate/library/ycb.csv."""
+    return Path(__file__).resolve().parent / "library" / "ycb.csv"
 
 
 def load_library(path: str | None = None) -> dict[str, Superquadric]:

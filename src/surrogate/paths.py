@@ -9,8 +9,11 @@ __all__ = ["project_root", "project_path"]
 
 
 def project_root() -> Path:
-    """The checkout that holds this package (src/surrogate): where models/, data/ and reports/ live."""
-    return Path(__file__).resolve().parents[2]
+    """Where models/, data/ and reports/ live: the checkout that holds this package (src/surrogate,
+    recognised by its pyproject.toml), or the working directory for a package installed elsewhere
+    (a wheel in site-packages has no checkout around it)."""
+    checkout = Path(__file__).resolve().parents[2]
+    return checkout if (checkout / "pyproject.toml").exists() else Path.cwd()
 
 
 def project_path(path: str | Path) -> Path:

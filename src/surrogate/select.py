@@ -71,7 +71,7 @@ def predict_design(
     """The fin-ray design (a, h) to print for an object (or a set of objects) and a grasp force.
 
     Args:
-        object_params: a library name or alias (data/objects/ycb.csv: "chips_can", "Pringles"),
+        object_params: a library name or alias (surrogate/library/ycb.csv: "chips_can", "Pringles"),
             a dict (a1, a2, e2; e1, a3 optional), a Superquadric, a point-cloud file (.npy,
             .xyz, .ply) or a mesh (.stl, .obj; z = its height) to fit, or a list of them; a
             list picks the one finger that maximises the worst-case (aggregate="min") or mean

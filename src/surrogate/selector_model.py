@@ -17,7 +17,7 @@ __all__ = ["DEFAULT_MODEL", "CHAMPION_URI", "load_selector_model", "default_mode
 
 DEFAULT_MODEL = Path("models") / "tpu95a"
 CHAMPION_URI = "models:/finray-surrogate@champion"  # the alias `make train` sets on what it registers
-PROJECT_TRACKING_DB = "mlflow.db"  # conf/config.yaml's mlflow.tracking_uri, from the project root
+PROJECT_TRACKING_DB = "mlflow.db"  # surrogate/conf/config.yaml's mlflow.tracking_uri, from the project root
 
 
 def default_model() -> str:

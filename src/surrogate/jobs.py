@@ -1,0 +1,47 @@
+"""The Hydra side of every job (generate, train, evaluate): where the configs are, the config composed
+as a command line would, and the one entry that turns a bad value into one line and exit code 2."""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+__all__ = ["config_dir", "compose_config", "hydra_entry"]
+
+
+def config_dir() -> Path:
+    """The Hydra config folder: $SURROGATE_CONF when set (a copy of the package's to edit), else the
+    package's own `surrogate/conf` (package data: it is there in a wheel install too)."""
+    if os.environ.get("SURROGATE_CONF"):
+        return Path(os.environ["SURROGATE_CONF"]).resolve()
+    return Path(__file__).resolve().parent / "conf"
+
+
+def compose_config(*overrides: str) -> dict:
+    """The config `python train.py OVERRIDES` would run with, resolved to a plain dict."""
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
+        cfg = compose("config", overrides=list(overrides))
+    return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
+
+
+def hydra_entry(job: Callable[[dict], Any], prog: str) -> None:
+    """Run job(resolved config dict) as a Hydra app on the config folder's config.yaml; a ValueError
+    (bad config or input) ends it with one line on stderr and exit code 2 instead of a traceback."""
+    import hydra
+    from omegaconf import DictConfig, OmegaConf
+
+    @hydra.main(version_base="1.3", config_path=str(config_dir()), config_name="config")
+    def _app(cfg: DictConfig) -> None:
+        try:
+            job(OmegaConf.to_container(cfg, resolve=True))
+        except ValueError as err:
+            sys.stderr.write(f"{prog}: error: {err}\n")
+            raise SystemExit(2) from None
+
+    _app()
