@@ -48,7 +48,7 @@ def main() -> None:
     metrics = Path("reports") / args.experiment / "metrics.json"
     # the capacity heads stop where training kept the real ones (their best validation epoch)
     stop_after = json.loads(metrics.read_text()).get("fit/capacity_epoch") if metrics.exists() else None
-    df = load_dataset(cfg["generate"]["out"])
+    df = load_dataset(cfg["paths"]["dataset"])
     finger_length = float(cfg["geometry"]["L"])
     tensors = to_tensors(df, finger_length)
     box = {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]}

@@ -29,7 +29,7 @@ from surrogate.jobs import compose_config
 def config(experiment: str, cases: int, jobs: int, out: Path) -> dict:
     return compose_config(
         f"+experiment={experiment}",
-        f"generate.out={out}",
+        f"paths.dataset={out}",
         f"generate.n_cases={cases}",
         f"generate.n_jobs={jobs}",
         "generate.chunk_size=4",

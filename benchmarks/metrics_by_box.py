@@ -33,8 +33,8 @@ def main() -> None:
     torch.set_num_threads(1)
     cfg = yaml.safe_load(config.read_text())
     length = float(cfg["geometry"]["L"])
-    df = load_dataset(cfg["generate"]["out"])
-    net, _ = load_model(cfg["train"]["model_dir"])
+    df = load_dataset(cfg["paths"]["dataset"])
+    net, _ = load_model(cfg["paths"]["models"])
     parts = split(df, cfg["data"], {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
     tensors = to_tensors(df, length)
     test = parts["test"]

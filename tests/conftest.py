@@ -44,7 +44,7 @@ def small_dataset(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("data") / "small"
     cfg = compose_config(
         "+experiment=small",
-        f"generate.out={out}",
+        f"paths.dataset={out}",
         "generate.n_cases=16",
         "generate.n_jobs=1",
         "generate.chunk_size=4",
@@ -62,15 +62,15 @@ def trained(small_dataset, tmp_path_factory):
     uri = f"sqlite:///{tmp / 'mlflow.db'}"
     cfg = compose_config(
         "+experiment=small",
-        f"generate.out={small_dataset}",
+        f"paths.dataset={small_dataset}",
         "generate.n_cases=16",
         "generate.chunk_size=4",
         "trainer.max_epochs=1",
         "+trainer.limit_train_batches=2",
         f"mlflow.tracking_uri={uri}",
-        f"train.model_dir={tmp / 'models'}",
-        f"train.report_dir={tmp / 'reports'}",
-        f"train.checkpoint_dir={tmp / 'ckpt'}",
+        f"paths.models={tmp / 'models'}",
+        f"paths.reports={tmp / 'reports'}",
+        f"paths.checkpoints={tmp / 'ckpt'}",
         "train.progress=false",
     )
     results = run(cfg)

@@ -204,6 +204,8 @@ OVERRIDES = [
     ("trainer.max_epochs=-2", "trainer.max_epochs"),
     ("name=.hidden", "name"),
     ("name=''", "name"),
+    ("paths.dataset=''", "paths.dataset = ''"),
+    ("paths.models=' '", "paths.models"),
     ("material.E=0", "E = 0"),
     ("material.nu=0.5", "nu = 0.5"),
     ("geometry.element_size=0.01", "element_size"),

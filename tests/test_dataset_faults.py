@@ -23,7 +23,7 @@ from surrogate.generate import _writer_lock, generate
 
 def _config(out: Path) -> dict:
     return compose_config(
-        "+experiment=small", f"generate.out={out}", "generate.n_cases=16", "generate.n_jobs=1", "generate.chunk_size=4"
+        "+experiment=small", f"paths.dataset={out}", "generate.n_cases=16", "generate.n_jobs=1", "generate.chunk_size=4"
     )
 
 
@@ -129,7 +129,7 @@ def _children(pid: int) -> list[int]:
 @pytest.mark.slow
 def test_the_workers_of_a_killed_generate_end_with_it(tmp_path):
     out = tmp_path / "killed"
-    args = [sys.executable, "-m", "surrogate.generate", "+experiment=small", f"generate.out={out}"]
+    args = [sys.executable, "-m", "surrogate.generate", "+experiment=small", f"paths.dataset={out}"]
     args += ["generate.n_cases=16", "generate.n_jobs=2", "generate.chunk_size=2"]
     proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120

@@ -83,7 +83,7 @@ def test_small_dataset_schema_and_manifest(small_dataset):
 def test_rerun_of_a_finished_dataset_does_nothing(small_dataset):
     cfg = compose_config(
         "+experiment=small",
-        f"generate.out={small_dataset}",
+        f"paths.dataset={small_dataset}",
         "generate.n_cases=16",
         "generate.n_jobs=1",
         "generate.chunk_size=4",
@@ -103,7 +103,7 @@ def test_sigkill_then_rerun_gives_exactly_the_uninterrupted_rows(small_dataset, 
         "-m",
         "surrogate.generate",
         "+experiment=small",
-        f"generate.out={out}",
+        f"paths.dataset={out}",
         "generate.n_cases=16",
         "generate.n_jobs=2",
         "generate.chunk_size=2",
@@ -130,7 +130,7 @@ def test_dask_local_cluster_gives_the_same_rows(small_dataset, tmp_path):
     out = tmp_path / "dask"
     cfg = compose_config(
         "+experiment=small",
-        f"generate.out={out}",
+        f"paths.dataset={out}",
         "generate.n_cases=16",
         "generate.chunk_size=4",
         "generate.scheduler=dask",
@@ -157,7 +157,7 @@ def test_dask_local_cluster_gives_the_same_rows(small_dataset, tmp_path):
 )
 def test_bad_config_fails_before_any_work(tmp_path, override, word):
     out = tmp_path / "bad"
-    cfg = compose_config("+experiment=small", f"generate.out={out}", *override.split())
+    cfg = compose_config("+experiment=small", f"paths.dataset={out}", *override.split())
     with pytest.raises(ValueError, match=word):
         generate(cfg, progress=False)
     assert not list(out.glob("chunk_*"))
@@ -170,7 +170,7 @@ def test_cli_reports_bad_config_in_one_line(tmp_path):
             "-m",
             "surrogate.generate",
             "+experiment=small",
-            f"generate.out={tmp_path}",
+            f"paths.dataset={tmp_path}",
             "generate.n_jobs=0",
         ],
         cwd=ROOT,
@@ -185,7 +185,7 @@ def test_cli_reports_bad_config_in_one_line(tmp_path):
 def test_output_folder_of_another_plan_is_refused(small_dataset):
     cfg = compose_config(
         "+experiment=small",
-        f"generate.out={small_dataset}",
+        f"paths.dataset={small_dataset}",
         "generate.n_cases=16",
         "generate.chunk_size=4",
         "generate.seed=7",

@@ -380,8 +380,8 @@ def test_a_sweeps_jobs_get_folders_of_their_own():
 
     cfg = compose_config("+experiment=small")
     a, b = sweep_folders(cfg, "0_model.width=32"), sweep_folders(cfg, "1_model.width=48")
-    assert a["train"]["model_dir"] == "models/small/sweep/0_model.width=32"
-    assert a["train"]["report_dir"] != b["train"]["report_dir"] and cfg["train"]["model_dir"] == "models/small"
+    assert a["paths"]["models"] == "models/small/sweep/0_model.width=32"
+    assert a["paths"]["reports"] != b["paths"]["reports"] and cfg["paths"]["models"] == "models/small"
 
 
 def test_a_run_whose_process_died_is_marked_killed(tmp_path):
@@ -419,12 +419,12 @@ def test_a_config_whose_physics_differs_from_the_datasets_is_refused_not_relabel
 
     cfg = compose_config(
         "+experiment=small",
-        f"generate.out={small_dataset}",
+        f"paths.dataset={small_dataset}",
         "generate.n_cases=16",
         "generate.chunk_size=4",
         "material.E=50",
         f"mlflow.tracking_uri=sqlite:///{tmp_path / 'm.db'}",
-        f"train.model_dir={tmp_path / 'models'}",
+        f"paths.models={tmp_path / 'models'}",
     )
     with pytest.raises(ValueError, match="not as in this config: material"):
         run(cfg)
@@ -435,10 +435,10 @@ def test_a_config_whose_physics_differs_from_the_datasets_is_refused_not_relabel
 @pytest.mark.parametrize("when", ["ckpt/best.ckpt", "reports/metrics.json"])  # in its fit, or past its tests
 def test_a_training_killed_outright_is_marked_killed_and_registers_nothing(small_dataset, tmp_path, when):
     db = tmp_path / "m.db"
-    args = [sys.executable, "train.py", "+experiment=small", f"generate.out={small_dataset}", "generate.n_cases=16"]
+    args = [sys.executable, "train.py", "+experiment=small", f"paths.dataset={small_dataset}", "generate.n_cases=16"]
     args += ["generate.chunk_size=4", "trainer.max_epochs=100", "train.capacity_cv.folds=0", "train.progress=false"]
-    args += [f"mlflow.tracking_uri=sqlite:///{db}", f"train.model_dir={tmp_path / 'models'}"]
-    args += [f"train.report_dir={tmp_path / 'reports'}", f"train.checkpoint_dir={tmp_path / 'ckpt'}"]
+    args += [f"mlflow.tracking_uri=sqlite:///{db}", f"paths.models={tmp_path / 'models'}"]
+    args += [f"paths.reports={tmp_path / 'reports'}", f"paths.checkpoints={tmp_path / 'ckpt'}"]
     proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     client = mlflow.MlflowClient(tracking_uri=f"sqlite:///{db}")
     deadline = time.time() + 120

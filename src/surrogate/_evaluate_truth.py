@@ -13,6 +13,7 @@ from ._files import atomic_path
 from .baselines import select_fe
 from .data import load_dataset
 from .generate import generate
+from .jobs import path_of
 from .objects import Superquadric, load_library
 
 
@@ -26,19 +27,17 @@ def _lookup_store(cfg: dict) -> pd.DataFrame:
         and box["a2"][0] <= o.a2 <= box["a2"][1]
         and box["e2"][0] <= o.e2 <= box["e2"][1]
     ]
+    store = path_of(cfg, "lookup")
     store_cfg = dict(cfg)
-    store_cfg["generate"] = dict(cfg["generate"]) | {
-        "plan": "grid",
-        "objects": objects,
-        "out": cfg["evaluate"]["lookup"]["out"],
-    }
+    store_cfg["generate"] = dict(cfg["generate"]) | {"plan": "grid", "objects": objects}
+    store_cfg["paths"] = dict(cfg["paths"]) | {"dataset": str(store)}
     generate(store_cfg)
-    return load_dataset(cfg["evaluate"]["lookup"]["out"])
+    return load_dataset(store)
 
 
-def _brute_force(obj: Superquadric, F: float, meta: dict, ev: dict) -> dict:
-    """select_fe on the fine grid, cached on disk: the FE optimum of a query never changes."""
-    file = _cache_file(obj, F, meta, ev)
+def _brute_force(obj: Superquadric, F: float, meta: dict, ev: dict, cache: Path) -> dict:
+    """select_fe on the fine grid, cached on disk in `cache`: the FE optimum of a query never changes."""
+    file = _cache_file(obj, F, meta, ev, cache)
     if file.exists():
         return _read_cached(file)
     truth = select_fe(obj, F, meta=meta, grid=ev["fe_grid"], n_jobs=ev["n_jobs"])
@@ -57,7 +56,7 @@ def _brute_force(obj: Superquadric, F: float, meta: dict, ev: dict) -> dict:
     return truth
 
 
-def _cache_file(obj: Superquadric, F: float, meta: dict, ev: dict) -> Path:
+def _cache_file(obj: Superquadric, F: float, meta: dict, ev: dict, cache: Path) -> Path:
     """The cache file of a query: named by a hash of the object, force, grid and physics."""
     import hashlib
 
@@ -72,7 +71,7 @@ def _cache_file(obj: Superquadric, F: float, meta: dict, ev: dict) -> Path:
         },
         sort_keys=True,
     )
-    return Path(ev["cache"]) / f"{hashlib.sha256(key.encode()).hexdigest()[:16]}.npz"
+    return cache / f"{hashlib.sha256(key.encode()).hexdigest()[:16]}.npz"
 
 
 def _read_cached(file: Path) -> dict:

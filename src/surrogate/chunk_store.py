@@ -95,7 +95,7 @@ def _refuse_another_dataset(out: Path, old: dict, plan_hash: str, physics_hash: 
     if old.get("plan_hash") != plan_hash:
         differ.insert(0, "the sampling plan (generate.*)")
     raise ValueError(
-        f"generate.out = {str(out)!r} holds a dataset of another plan or physics (not as in this "
+        f"paths.dataset = {str(out)!r} holds a dataset of another plan or physics (not as in this "
         f"config: {', '.join(differ) or 'the physics'}; plan {old.get('plan_hash')} vs {plan_hash}, "
         f"physics {old.get('physics_hash')} vs {physics_hash}); choose another folder or remove it"
     )
@@ -127,7 +127,7 @@ def writer_lock(out: Path) -> Iterator[None]:
         holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
         os.close(fd)
         raise ValueError(
-            f"generate.out = {str(out)!r}: another generate (pid {holder}) is writing this dataset; "
+            f"paths.dataset = {str(out)!r}: another generate (pid {holder}) is writing this dataset; "
             f"wait for it to finish or stop it (lock: {lock})"
         ) from None
     try:

@@ -30,7 +30,7 @@ from ._evaluate_truth import _brute_force, _lookup_store
 from .baselines import select_knn, select_lookup
 from .data import load_dataset
 from .geometry import FingerGeometry, FinRayDesign
-from .jobs import hydra_entry
+from .jobs import hydra_entry, path_of
 from .materials import Material
 from .objects import Superquadric
 from .queries import physics
@@ -78,6 +78,7 @@ class _Setup:
     """What every query of a run shares: the settings, the model and its physics, the baselines' data."""
 
     ev: dict  # the evaluate config group
+    optimum: Path  # the folder of the cached FE brute-force maps (paths.optimum)
     model_dir: str
     meta: dict  # the model's metadata (input ranges, physics)
     material: Material
@@ -89,13 +90,16 @@ class _Setup:
 
 def evaluate(cfg: dict) -> dict:
     """Run the comparison; returns the summary written to reports/NAME/selection.json."""
-    model_dir = cfg["train"]["model_dir"]
+    model_dir = str(path_of(cfg, "models"))
     net, meta = load_selector_model(model_dir)
     material, geometry, grasp = physics(meta)
-    df = load_dataset(cfg["generate"]["out"])
+    df = load_dataset(path_of(cfg, "dataset"))
     parts = split(df, cfg["data"], {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
     train_rows = df.iloc[parts["train"]]
-    setup = _Setup(cfg["evaluate"], model_dir, meta, material, geometry, grasp, _lookup_store(cfg), train_rows)
+    store = _lookup_store(cfg)
+    setup = _Setup(
+        cfg["evaluate"], path_of(cfg, "optimum"), model_dir, meta, material, geometry, grasp, store, train_rows
+    )
     results = [_run_query(q, setup) for q in _queries(cfg, df, parts)]
     summary = _summarise(results)
     _write_report(cfg, results, net, summary)
@@ -107,7 +111,7 @@ def _run_query(q: dict, setup: _Setup) -> dict:
     """One query's FE optimum, each selector's choice simulated and scored, and the maps to draw."""
     obj = Superquadric(q["a1"], q["a2"], q["e2"])
     F = q["F"]
-    truth = _brute_force(obj, F, setup.meta, setup.ev)
+    truth = _brute_force(obj, F, setup.meta, setup.ev, setup.optimum)
     picks, latency, verified_time = _picks(obj, F, setup)
     entry = {
         "query": q,
@@ -171,7 +175,7 @@ def _score(pick: tuple[float, float] | None, obj: Superquadric, F: float, truth:
 
 def _write_report(cfg: dict, results: list[dict], net, summary: dict) -> None:
     """selection[_val].json and its maps picture into the report folder, both logged to MLflow."""
-    report = Path(cfg["train"]["report_dir"])
+    report = path_of(cfg, "reports")
     report.mkdir(parents=True, exist_ok=True)
     public = [{k: v for k, v in e.items() if k != "maps"} for e in results]
     name = "selection" + _suffix(cfg, "_")

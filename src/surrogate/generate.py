@@ -28,7 +28,7 @@ from .chunk_store import Ledger, chunk_path, split_chunks, status_counts, take_s
 from .chunk_store import writer_lock as _writer_lock
 from .chunk_worker import run_chunk
 from .generate_settings import Settings, physics_from_config
-from .jobs import hydra_entry
+from .jobs import hydra_entry, path_of
 from .sampling import plan_samples, probe_ceiling, spread_forces, top_force
 from .simulate import GraspOptions
 
@@ -81,7 +81,7 @@ def generate(cfg: dict, *, progress: bool = True) -> Summary:
     samples = plan_samples(s)
     n_cases, chunks = split_chunks(samples, s.chunk_size)
 
-    out = s.out
+    out = path_of(cfg, "dataset")
     out.mkdir(parents=True, exist_ok=True)
     physics = {"material": asdict(material), "geometry": asdict(geometry), "grasp": grasp}
     with _writer_lock(out):  # one writer at a time, from the check of what is on disk to the last chunk

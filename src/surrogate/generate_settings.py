@@ -6,7 +6,6 @@ import hashlib
 import json
 import math
 from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any
 
 from ._checks import finite_number, whole_number
@@ -36,7 +35,7 @@ def _range(cfg: dict, key: str, lower: float = 0.0, inclusive_upper: float | Non
 
 
 def _check_run_keys(gen: dict) -> tuple[str, str]:
-    """Check the plan, scheduler, counts, seed and output folder; the plan and scheduler."""
+    """Check the plan, scheduler, counts and seed; the plan and scheduler."""
     plan = str(gen.get("plan"))
     if plan not in PLANS:
         raise ValueError(f"generate.plan = {plan!r}: must be one of {', '.join(PLANS)}")
@@ -54,8 +53,6 @@ def _check_run_keys(gen: dict) -> tuple[str, str]:
             raise ValueError(f"generate.{key} = {value!r}: must be an integer >= 1")
     if not isinstance(gen.get("seed"), int):
         raise ValueError(f"generate.seed = {gen.get('seed')!r}: must be an integer")
-    if not str(gen.get("out", "")):
-        raise ValueError("generate.out = '': must name an output folder")
     return plan, scheduler
 
 
@@ -101,7 +98,6 @@ class Settings:
     n_cases: int
     forces_per_case: int
     seed: int
-    out: Path
     n_jobs: int
     scheduler: str
     address: str
@@ -132,7 +128,6 @@ class Settings:
             n_cases=int(gen["n_cases"]),
             forces_per_case=int(gen["forces_per_case"]),
             seed=int(gen["seed"]),
-            out=Path(str(gen["out"])),
             n_jobs=int(gen["n_jobs"]),
             scheduler=scheduler,
             address=str(gen.get("address") or ""),
@@ -150,7 +145,7 @@ class Settings:
 
     def plan_hash(self) -> str:
         """Hash of everything that decides the rows (not where or how fast they are made)."""
-        keep = {k: v for k, v in asdict(self).items() if k not in ("out", "n_jobs", "scheduler", "address")}
+        keep = {k: v for k, v in asdict(self).items() if k not in ("n_jobs", "scheduler", "address")}
         return _hash(keep)
 
 

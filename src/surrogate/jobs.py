@@ -9,7 +9,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["config_dir", "compose_config", "hydra_entry"]
+__all__ = ["config_dir", "compose_config", "hydra_entry", "path_of", "PATHS"]
+
+# The keys of the `paths` group (surrogate/conf/paths/default.yaml), the one place for folders.
+PATHS = ("dataset", "models", "reports", "checkpoints", "optimum", "lookup")
 
 
 def config_dir() -> Path:
@@ -18,6 +21,18 @@ def config_dir() -> Path:
     if os.environ.get("SURROGATE_CONF"):
         return Path(os.environ["SURROGATE_CONF"]).resolve()
     return Path(__file__).resolve().parent / "conf"
+
+
+def path_of(cfg: dict, key: str) -> Path:
+    """The folder `paths.KEY` of a resolved config (one of PATHS).
+
+    Raises:
+        ValueError: the key is empty or not a string (a folder must be named).
+    """
+    value = cfg["paths"][key]
+    if not isinstance(value, str) or not value.strip():
+        raise ValueError(f"paths.{key} = {value!r}: must name a folder")
+    return Path(value)
 
 
 def compose_config(*overrides: str) -> dict:

@@ -24,6 +24,7 @@ from .baseline_fits import fit_baselines, predict_baseline
 from .calibration import cross_validated_scale
 from .data import load_dataset
 from .generate import generate
+from .jobs import path_of
 from .model import Surrogate
 from .module import SurrogateModule
 from .progress import BestCapacityEpoch, FitProgress
@@ -55,7 +56,7 @@ def ensure_dataset(cfg: dict) -> Path:
     refuses a folder of another plan or physics (so the config trains on the data it describes),
     redoes a chunk that fails its check, and does nothing more to a complete dataset."""
     generate(cfg, progress=bool(cfg["train"].get("progress", True)))  # it logs what it finds and does
-    return Path(cfg["generate"]["out"])
+    return path_of(cfg, "dataset")
 
 
 def _calibrate(
@@ -138,7 +139,7 @@ def _run(cfg: dict, overrides: list[str], multirun: bool, started: dict[str, str
     results["time/test_and_baselines_s"] = round(time.perf_counter() - test_start, 1)
     results.update(fit.results())
     meta, files = save_run(cfg, results, fit.net, (data.folder, data.df, data.parts), track)
-    files += save_figures(pred, data.subset["test"], fit.net, Path(cfg["train"]["report_dir"]))
+    files += save_figures(pred, data.subset["test"], fit.net, path_of(cfg, "reports"))
     log_run(cfg, track, results, files)
     alias = champion_alias(cfg["mlflow"].get("alias"), overrides, multirun)
     register_model(cfg, track, fit.net, data.subset["test"], meta, results, alias)
@@ -231,7 +232,7 @@ def _fit(cfg: dict, module: SurrogateModule, loaders: dict[str, DataLoader], log
     t_cfg = cfg["train"]
     # The checkpoint follows the flank and quality heads; the capacity heads keep their own best epoch.
     checkpoint = ModelCheckpoint(
-        dirpath=Path(t_cfg["checkpoint_dir"]), filename="best", monitor="val/loss_heads", mode="min", save_top_k=1
+        dirpath=path_of(cfg, "checkpoints"), filename="best", monitor="val/loss_heads", mode="min", save_top_k=1
     )
     best_capacity = BestCapacityEpoch()
     epochs = training_epochs(cfg, n_train)

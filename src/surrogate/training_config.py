@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from ._checks import finite_number, whole_number
+from .jobs import PATHS, path_of
 
 __all__ = ["NAME", "check_config", "training_epochs", "sweep_folders", "flatten_config"]
 
@@ -37,6 +38,8 @@ def check_config(cfg: dict) -> None:
     name = cfg.get("name")
     if not (isinstance(name, str) and NAME.fullmatch(name) and ".." not in name):
         raise ValueError(f"name = {name!r}: must be a plain folder name (letters, digits, _ . -), e.g. tpu95a")
+    for key in PATHS:
+        path_of(cfg, key)  # every folder of the paths group named
     model, optim = cfg["model"], cfg["train"]["optim"]
     checks = [
         ("model.width", model.get("width"), 1),
@@ -60,10 +63,10 @@ def check_config(cfg: dict) -> None:
 def sweep_folders(cfg: dict, job: str) -> dict:
     """cfg with the model, report and checkpoint folders of one job of a sweep under
     NAME/sweep/JOB (job: its number and overrides), so that its jobs do not overwrite each other."""
-    t = dict(cfg["train"])
-    for key in ("model_dir", "report_dir", "checkpoint_dir"):
-        t[key] = str(Path(t[key]) / "sweep" / job)
-    return cfg | {"train": t}
+    paths = dict(cfg["paths"])
+    for key in ("models", "reports", "checkpoints"):
+        paths[key] = str(Path(paths[key]) / "sweep" / job)
+    return cfg | {"paths": paths}
 
 
 def flatten_config(d: dict, prefix: str = "") -> dict[str, Any]:

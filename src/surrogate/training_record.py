@@ -14,6 +14,7 @@ import pandas as pd
 
 from .data import read_manifest
 from .generate import Settings, probe_ceiling, top_force
+from .jobs import path_of
 from .model import INPUTS, Surrogate
 from .model_files import predict_frame, save_model
 from .targets import TrainingData
@@ -88,10 +89,10 @@ def save_run(
     data: the dataset's folder, its rows and the split's row indices. Returns the metadata and
     the files written: metrics.json, the model file, metadata.json."""
     folder, df, parts = data
-    report_dir = Path(cfg["train"]["report_dir"])
+    report_dir = path_of(cfg, "reports")
     report_dir.mkdir(parents=True, exist_ok=True)
     (report_dir / "metrics.json").write_text(json.dumps(results, indent=2))
-    model_dir = Path(cfg["train"]["model_dir"])
+    model_dir = path_of(cfg, "models")
     box = {"design": cfg["generate"]["design"], "force": cfg["generate"]["force"], "object": cfg["generate"]["object"]}
     plan = Settings.from_config(cfg["generate"])
     meta = {
@@ -140,7 +141,7 @@ def log_run(cfg: dict, track: Tracking, results: dict[str, float], files: list[P
     for kind in ("knn", "gp"):
         own = {f"test/{k.removeprefix(kind + '/')}": v for k, v in results.items() if k.startswith(f"{kind}/")}
         log_baseline_run(logger.experiment_id, track.title, kind, own, track.dataset, logger.run_id)
-    cfg_file = Path(cfg["train"]["report_dir"]) / "config.yaml"
+    cfg_file = path_of(cfg, "reports") / "config.yaml"
     cfg_file.write_text(yaml.safe_dump(cfg, sort_keys=False))
     for f in [cfg_file, *files]:
         client.log_artifact(logger.run_id, str(f))
@@ -155,7 +156,7 @@ def register_model(
     example = pd.DataFrame(test.x[:5].numpy().astype(float), columns=list(INPUTS))
     version = register(
         track.logger.run_id,
-        str(Path(cfg["train"]["model_dir"])),
+        str(path_of(cfg, "models")),
         ml["registered_model"],
         example,
         predict_frame(net, example),

@@ -8,9 +8,10 @@ defaults:
   - model: mlp
   - trainer: cpu
   - evaluate: default
+  - paths: default
   - _self_
 
-name: default  # names the fixed output folders models/NAME and reports/NAME
+name: default  # names the fixed folders of the paths group: data/fe/NAME, models/NAME, reports/NAME, ...
 
 # Options of simulate_grasp shared by every case (they are part of the dataset's physics hash).
 grasp:
@@ -20,9 +21,6 @@ grasp:
 
 train:
   seed: 0
-  model_dir: models/${name}
-  report_dir: reports/${name}
-  checkpoint_dir: checkpoints/${name}
   progress: true       # a bar over the whole fit on a terminal, log lines with the losses elsewhere
   steps: 2000          # optimiser steps of the fit, when trainer.max_epochs is null (epochs follow the data)
   optim:

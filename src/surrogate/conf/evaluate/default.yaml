@@ -3,7 +3,6 @@ n_queries: 24        # held-out (object, force) queries, drawn from the test spl
 split: test          # test: the figures (selection.json); val: queries to tune settings on (selection_val.json)
 seed: 0
 fe_grid: 41          # brute force on fe_grid x fe_grid designs: the ground truth
-cache: data/fe/${name}_optimum  # the brute-force maps, kept: a query's FE optimum never changes
 n_jobs: 2
 risk: 1.0
 min_feasible: 0.9
@@ -14,4 +13,3 @@ lookup:              # the paper's Eq. 4 weights and threshold, over a stored re
   alpha: 1.0         # per N of force difference
   beta: 1.0          # per mm (and per unit of e2) of object difference
   sigma: 10.0
-  out: data/fe/${name}_lookup   # the stored grid (plan=grid over the library objects in range)

@@ -5,6 +5,5 @@ name: tpu95a
 generate:
   n_cases: 4096
   forces_per_case: 8
-  out: data/fe/tpu95a
 mlflow:
   alias: champion  # what `make train` registers is models:/finray-surrogate@champion (see surrogate.tracking)

@@ -3,7 +3,6 @@ plan: sobol          # sobol | lhs (over the whole box below) | grid (the paper'
 n_cases: 256         # sobol / lhs: (design, object) cases, one FE trace each
 forces_per_case: 4   # sobol / lhs: rows per case, at forces spread over the range and shifted per case
 seed: 0
-out: data/fe/default # a folder: parquet chunks + manifest.json
 n_jobs: 2            # worker processes (local) or Dask workers (LocalCluster)
 scheduler: local     # local (process pool) | dask
 address: ""          # Dask scheduler, e.g. tcp://10.0.0.5:8786; empty = a LocalCluster

@@ -4,5 +4,4 @@ defaults:
   - _self_
 n_cases: 40
 forces_per_case: 4
-out: data/fe/small
 chunk_size: 8
