@@ -49,7 +49,7 @@ LAYERS: list[list[str]] = [
         "continuum._strip_constraints",
         "continuum.strip",
     ],
-    ["data", "queries", "jobs"],
+    ["data", "queries", "jobs", "_pool"],
     ["generate_settings", "sampling", "chunk_worker", "chunk_store", "chunk_runners"],  # the parts of generate
     ["generate"],
     ["networks", "spread", "model", "model_files", "training_data", "scores", "baseline_fits"],

@@ -6,12 +6,12 @@ from __future__ import annotations
 
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from ._pool import process_map
 from .geometry import FingerGeometry, FinRayDesign
 from .materials import Material
 from .model import INPUTS
@@ -109,22 +109,9 @@ def fe_quality_map(
     progress: bool = True,
 ) -> np.ndarray:
     """FE quality w_G (0 when over-shot or failed) on the grid a_values x h_values, in parallel."""
-    from tqdm.auto import tqdm
-
     jobs = [(float(a), float(h), obj, force, material, geometry, grasp) for a in a_values for h in h_values]
-    bar = tqdm(total=len(jobs), unit="case", desc="FE brute force", disable=not progress, leave=False)
-    if n_jobs == 1:
-        out = []
-        for j in jobs:
-            out.append(_fe_case(j))
-            bar.update()
-    else:
-        with ProcessPoolExecutor(n_jobs) as pool:
-            out = []
-            for r in pool.map(_fe_case, jobs, chunksize=16):
-                out.append(r)
-                bar.update()
-    bar.close()
+    bar = {"desc": "FE brute force", "unit": "case", "progress": progress}
+    out = process_map(_fe_case, jobs, n_jobs=n_jobs, chunksize=16, **bar)
     return np.array([q for q, _ in out]).reshape(len(a_values), len(h_values))
 
 
@@ -175,17 +162,10 @@ def fe_objective_maps(
     """The FE on the grid a_values x h_values, one trace per design through `forces` (N, ascending)
     and on to `probe` N for the capacity: {"status" (na, nh, k) str, "quality" (na, nh, k) w_G,
     "max_stress" (na, nh, k) MPa, "capacity" (na, nh) N, "capacity_exact" (na, nh) bool}."""
-    from tqdm.auto import tqdm
-
     forces = sorted(float(f) for f in forces)
     jobs = [(float(a), float(h), obj, forces, probe, material, geometry, grasp) for a in a_values for h in h_values]
-    bar = tqdm(total=len(jobs), unit="trace", desc="FE objectives", disable=not progress, leave=False)
-    out = []
-    with ProcessPoolExecutor(n_jobs) as pool:
-        for r in pool.map(_fe_trace, jobs, chunksize=8):
-            out.append(r)
-            bar.update()
-    bar.close()
+    bar = {"desc": "FE objectives", "unit": "trace", "progress": progress}
+    out = process_map(_fe_trace, jobs, n_jobs=n_jobs, chunksize=8, **bar)
     shape = (len(a_values), len(h_values))
     return {
         "status": np.array([[s for s, _, _ in rows] for rows, _, _ in out]).reshape(*shape, len(forces)),

@@ -15,6 +15,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from ._pool import process_map
 from .model import CAPACITY_COLUMNS, Surrogate, linear_layers, run_stacked, spread_scale, stack_layers
 from .module import one_cycle
 from .targets import TrainingData
@@ -111,12 +112,6 @@ def out_of_fold(
     folds at a time, in worker processes when above 1 (the same numbers either way).
     Returns x (M, 6), mean and spread (K, M) log N, truth (M,) log N and fold (M,) of those rows.
     """
-    from concurrent.futures import ProcessPoolExecutor
-    from contextlib import nullcontext
-    from multiprocessing import get_context
-
-    from tqdm.auto import tqdm
-
     cells = np.unique(groups)
     if not (isinstance(folds, int) and 2 <= folds <= len(cells)):
         raise ValueError(f"capacity_cv.folds = {folds!r}: must be an integer from 2 to the {len(cells)} object cells")
@@ -127,17 +122,11 @@ def out_of_fold(
     held = [torch.from_numpy(np.isin(groups, cells[k::folds])) for k in range(folds)]
     rows = [h & exact for h in held]
     jobs = [(model_cfg, data.subset(~h), x[r], seed + k, kw) for k, (h, r) in enumerate(zip(held, rows))]
-    bar = tqdm(total=folds, unit="fold", desc="capacity spread, cross-validated", disable=not progress, leave=False)
     threads = torch.get_num_threads()  # a fold in this process runs on one thread too
-    # spawn, not fork: a forked copy of a process that already ran torch's thread pools can hang
-    pool = ProcessPoolExecutor(max_workers=min(n_jobs, folds), mp_context=get_context("spawn")) if n_jobs > 1 else None
-    with pool or nullcontext():
-        results = []
-        for out in pool.map(fit_and_predict, jobs) if pool else map(fit_and_predict, jobs):
-            results.append(out)
-            bar.update(1)
+    desc = "capacity spread, cross-validated"
+    # spawned workers: this process already ran torch's thread pools, and a forked copy can hang
+    results = process_map(fit_and_predict, jobs, n_jobs=n_jobs, desc=desc, unit="fold", progress=progress, spawn=True)
     torch.set_num_threads(threads)
-    bar.close()
     return {
         "x": torch.cat([x[r] for r in rows]),
         "mean": torch.cat([m for m, _ in results], 1),

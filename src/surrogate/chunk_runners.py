@@ -2,13 +2,10 @@
 
 from __future__ import annotations
 
-import os
-import threading
-import time
 from collections.abc import Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
+from ._pool import process_unordered
 from .chunk_worker import run_chunk
 from .generate_settings import Settings
 
@@ -17,27 +14,8 @@ __all__ = ["run_chunks", "dask_client", "close_client"]
 Tasks = list[tuple[int, list[dict]]]  # (chunk index, the chunk's plan rows as records)
 
 
-def _end_with_parent(parent: int) -> None:
-    """A worker's initializer: exit when the process that started it is gone (killed with
-    SIGKILL it cannot stop its pool, and an orphaned worker would run on)."""
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(0.5)
-        os._exit(1)
-
-    threading.Thread(target=watch, daemon=True, name="end-with-parent").start()
-
-
 def _run_local(s: Settings, tasks: Tasks, args: tuple) -> Iterable[tuple[int, list[dict]]]:
-    if s.n_jobs == 1:
-        for k, cases in tasks:
-            yield k, run_chunk(cases, *args)
-        return
-    with ProcessPoolExecutor(max_workers=s.n_jobs, initializer=_end_with_parent, initargs=(os.getpid(),)) as pool:
-        futures = {pool.submit(run_chunk, cases, *args): k for k, cases in tasks}
-        for fut in as_completed(futures):
-            yield futures[fut], fut.result()
+    yield from process_unordered(run_chunk, {k: (cases, *args) for k, cases in tasks}, n_jobs=s.n_jobs)
 
 
 def dask_client(s: Settings) -> Any:
