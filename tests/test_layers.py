@@ -206,3 +206,29 @@ def test_the_physics_imports_numpy_scipy_and_numba_only():
             extra = [t for t in tops if t not in PHYSICS_IMPORTS | set(sys.stdlib_module_names) | {"surrogate"}]
             found += [f"{name} imports {t}" for t in extra]
     assert found == []
+
+
+MAX_MODULE_LINES, MAX_BODY_LINES = 300, 60
+
+
+def _numba_kernel(node: ast.FunctionDef) -> bool:
+    return any("jit" in ast.unparse(d) or "numba" in ast.unparse(d) for d in node.decorator_list)
+
+
+def test_modules_and_functions_stay_small_outside_numba_kernels():
+    """One job per module: at most 300 lines a module and 60 a function body (after its docstring)."""
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        source = path.read_text()
+        tree = ast.parse(source)
+        kernels = [n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef) and _numba_kernel(n)]
+        kernel_lines = sum(n.end_lineno - n.lineno + 1 for n in kernels)
+        if len(source.splitlines()) - kernel_lines > MAX_MODULE_LINES:
+            found.append(f"{path.relative_to(PACKAGE)}: {len(source.splitlines())} lines")
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and not _numba_kernel(node):
+                body = node.body[1:] if ast.get_docstring(node) and len(node.body) > 1 else node.body
+                length = node.end_lineno - body[0].lineno + 1
+                if length > MAX_BODY_LINES:
+                    found.append(f"{path.relative_to(PACKAGE)}: {node.name} has a {length}-line body")
+    assert found == []
