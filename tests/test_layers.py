@@ -58,8 +58,9 @@ LAYERS: list[list[str]] = [
     ["progress", "tracking"],
     ["training_config", "training_record", "training"],
     ["mlflow_model", "selector_model", "baselines", "answers", "objective", "search", "verify", "select"],
-    ["pareto"],
+    ["pareto", "acquisition"],
     [
+        "active",
         "_evaluate_truth",
         "_evaluate_plot",
         "evaluate",

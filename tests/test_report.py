@@ -78,6 +78,17 @@ def test_the_results_page_and_headline_come_from_the_reports(tmp_path):
     assert "(not run yet: `python benchmarks/design_selection.py`)" in headline
 
 
+def test_the_active_curve_is_tabled_per_plan_and_budget(tmp_path):
+    point = {"n_cases": 512, "median_regret": 0.01, "p95_regret": 0.03, "collapses": 1, "no_answer": 0}
+    point |= {"capacity_rmse_rel": 0.09, "flank_rmse_rel": 0.02}
+    curve = {"queries": 24, "recipe": {"steps": 1000}, "sobol": [point], "active": [point | {"n_cases": 2000}]}
+    curve["final"] = {"tpu95a": point | {"n_cases": 4096}}
+    (tmp_path / "active_curve.json").write_text(json.dumps(curve))
+    page = results_page(Sources(tmp_path, tmp_path / "x", tmp_path / "y"))
+    assert "| Sobol | 512 | 1.00% | 3.00% | 1 | 0 | 0.090 | 2.00% |" in page
+    assert "| active | 2000 | 1.00% |" in page and "| `models/tpu95a` | 4096 |" in page
+
+
 def test_main_redraws_the_pages_and_only_the_readme_block(tmp_path):
     bench = tmp_path / "bench"
     bench.mkdir()

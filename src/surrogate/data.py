@@ -23,6 +23,7 @@ __all__ = [
     "arrow_schema",
     "write_table",
     "load_dataset",
+    "is_rounds_dataset",
     "flank_array",
     "read_manifest",
     "read_chunk",
@@ -168,6 +169,8 @@ def load_dataset(folder: str | Path, *, physics_hash: str | None = None, require
             f"{manifest.get('material', {}).get('name')}), "
             f"expected {physics_hash}: another material, geometry or grasp options"
         )
+    if isinstance(manifest.get("rounds"), list):
+        return _load_rounds(folder, manifest)
     if require_complete and not manifest.get("complete", False):
         raise DatasetError(
             f"{folder}: generation not finished ({manifest.get('counts', {})}); rerun the generator to resume it"
@@ -212,6 +215,32 @@ def load_dataset(folder: str | Path, *, physics_hash: str | None = None, require
         raise DatasetError(f"{folder}: sample ids {twice} appear in more than one row; delete it and generate again")
     df["flank"] = [np.column_stack([x, y]) for x, y in zip(df.pop("flank_x"), df.pop("flank_y"))]
     return df.sort_values("sample_id", kind="stable").reset_index(drop=True)
+
+
+def is_rounds_dataset(folder: str | Path) -> bool:
+    """Whether `folder` holds an active-learning dataset (a manifest listing its rounds' folders)."""
+    path = Path(folder) / "manifest.json"
+    return path.exists() and isinstance(read_manifest(folder).get("rounds"), list)
+
+
+def _load_rounds(folder: Path, manifest: dict) -> pd.DataFrame:
+    """An active-learning dataset: the rows of each round's folder (an ordinary dataset, checked as
+    one), with a `round` column and case and sample ids counted on across the rounds."""
+    if not manifest["rounds"]:
+        raise DatasetError(f"{folder}: an active-learning dataset with no finished round yet; run its job")
+    frames, cases, samples = [], 0, 0
+    for r in manifest["rounds"]:
+        df = load_dataset(folder / r["folder"], physics_hash=manifest.get("physics_hash"))
+        if int(df["case_id"].nunique()) != r["n_cases"]:
+            raise DatasetError(
+                f"{folder / r['folder']}: {df['case_id'].nunique()} cases, the manifest says {r['n_cases']}"
+            )
+        df["case_id"] += cases
+        df["sample_id"] += samples
+        df["round"] = np.int64(r["round"])
+        cases, samples = cases + r["n_cases"], samples + len(df)
+        frames.append(df)
+    return pd.concat(frames, ignore_index=True)
 
 
 def flank_array(df: pd.DataFrame) -> np.ndarray:

@@ -15,7 +15,8 @@ from .objects import Superquadric
 
 __all__ = ["PLANS", "SCHEDULERS", "Settings", "physics_from_config"]
 
-PLANS = ("sobol", "lhs", "grid")
+PLANS = ("sobol", "lhs", "grid", "cases")
+CASE_KEYS = ("a", "h", "a1", "a2", "e2", "shift")  # a case of plan cases: mm, mm, mm, mm, -, [0, 1)
 SCHEDULERS = ("local", "dask")
 
 
@@ -90,6 +91,30 @@ def _check_grid(gen: dict, plan: str, objects: tuple[dict[str, Any], ...]) -> di
     return grid
 
 
+def _check_cases(gen: dict, plan: str, box: dict[str, tuple[float, float]]) -> tuple[tuple[float, ...], ...]:
+    """The given cases of plan cases (an active-learning round's): each a, h, a1, a2, e2 inside the
+    box (a below h) and a force shift in [0, 1)."""
+    cases = gen.get("cases") or []
+    if plan != "cases":
+        return ()
+    if not cases:
+        raise ValueError("generate.cases = []: plan cases needs the cases, each {a, h, a1, a2, e2, shift}")
+    out = []
+    for i, c in enumerate(cases):
+        if not isinstance(c, dict) or set(CASE_KEYS) - set(c):
+            raise ValueError(f"generate.cases[{i}] = {c!r}: needs the keys {', '.join(CASE_KEYS)}")
+        values = tuple(c[k] for k in CASE_KEYS)
+        if not all(finite_number(v) for v in values):
+            raise ValueError(f"generate.cases[{i}] = {c!r}: every value must be a finite number")
+        bad = [k for k in CASE_KEYS[:5] if not box[k][0] <= c[k] <= box[k][1]]
+        if bad or not 0 <= c["shift"] < 1 or c["a"] >= c["h"]:
+            raise ValueError(
+                f"generate.cases[{i}] = {c!r}: must lie in the box ({', '.join(bad) or 'a < h, shift in [0, 1)'})"
+            )
+        out.append(tuple(float(v) for v in values))
+    return tuple(out)
+
+
 @dataclass(frozen=True)
 class Settings:
     """The validated `generate` config group (see surrogate/conf/generate/default.yaml)."""
@@ -111,6 +136,7 @@ class Settings:
     grid: dict[str, tuple[float, ...]]
     objects: tuple[dict[str, Any], ...]
     probe: float
+    cases: tuple[tuple[float, ...], ...] = ()  # plan cases: (a, h, a1, a2, e2, shift) each
 
     @classmethod
     def from_config(cls, gen: dict) -> Settings:
@@ -123,9 +149,11 @@ class Settings:
         if not (finite_number(probe) and probe >= 1):
             raise ValueError(f"generate.probe = {probe!r}: must be a number >= 1 (1 = do not probe the capacity)")
         grid = _check_grid(gen, plan, objects)
+        box = {"a": a, "h": h, **{k: _range(g, f"generate.object.{k}") for k in ("a1", "a2", "e2")}}
+        cases = _check_cases(gen, plan, box)
         return cls(
             plan=plan,
-            n_cases=int(gen["n_cases"]),
+            n_cases=len(cases) if cases else int(gen["n_cases"]),
             forces_per_case=int(gen["forces_per_case"]),
             seed=int(gen["seed"]),
             n_jobs=int(gen["n_jobs"]),
@@ -141,11 +169,13 @@ class Settings:
             grid=grid,
             objects=objects,
             probe=float(probe),
+            cases=cases,
         )
 
     def plan_hash(self) -> str:
         """Hash of everything that decides the rows (not where or how fast they are made)."""
-        keep = {k: v for k, v in asdict(self).items() if k not in ("n_jobs", "scheduler", "address")}
+        skip = ("n_jobs", "scheduler", "address") + (() if self.cases else ("cases",))  # older plans' hashes hold
+        keep = {k: v for k, v in asdict(self).items() if k not in skip}
         return _hash(keep)
 
 

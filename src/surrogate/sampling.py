@@ -1,4 +1,4 @@
-"""The sampling plans of a dataset: which designs, objects and forces its rows are (sobol, lhs, grid)."""
+"""The sampling plans of a dataset: which designs, objects and forces its rows are (sobol, lhs, grid, cases)."""
 
 from __future__ import annotations
 
@@ -20,7 +20,8 @@ def plan_samples(s: Settings) -> pd.DataFrame:
     box (a, h and, unless objects are named, a1, a2, e2) and one more coordinate u of the same
     plan scrambles each case's forces: F_j = low + (high - low) frac(u + j / K), j = 0..K-1, an
     evenly spread set shifted per case, so that no two cases share a force grid. For grid, the
-    cases are every (object, a, h) of the axes and their forces the grid's F axis.
+    cases are every (object, a, h) of the axes and their forces the grid's F axis. For cases, the
+    cases are the given ones (an active-learning round's), each with its own force shift u.
     """
     if s.plan == "grid":
         forces = np.array(s.grid["F"])
@@ -33,6 +34,11 @@ def plan_samples(s: Settings) -> pd.DataFrame:
         ]
         table = pd.DataFrame(cases, columns=["a", "h", "a1", "a2", "e2", "object"])
         F = np.tile(forces, len(table))
+    elif s.plan == "cases":
+        x = np.array(s.cases, dtype=float)  # (n, 6): a, h, a1, a2, e2, shift
+        table = pd.DataFrame(x[:, :5], columns=["a", "h", "a1", "a2", "e2"])
+        table["object"] = ""
+        F = spread_forces(x[:, 5], s.forces_per_case, s.force).reshape(-1)
     else:
         ranges = [s.a, s.h] + ([] if s.objects else [s.a1, s.a2, s.e2]) + [(0.0, 1.0)]
         lo, hi = np.array([r[0] for r in ranges]), np.array([r[1] for r in ranges])

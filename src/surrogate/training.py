@@ -22,7 +22,7 @@ from torch.utils.data import DataLoader, TensorDataset
 
 from .baseline_fits import fit_baselines, predict_baseline
 from .calibration import cross_validated_scale
-from .data import load_dataset
+from .data import is_rounds_dataset, load_dataset
 from .generate import generate
 from .jobs import path_of
 from .model import Surrogate
@@ -54,9 +54,12 @@ __all__ = [
 def ensure_dataset(cfg: dict) -> Path:
     """The dataset folder of this experiment, made, resumed or checked first: the generator
     refuses a folder of another plan or physics (so the config trains on the data it describes),
-    redoes a chunk that fails its check, and does nothing more to a complete dataset."""
-    generate(cfg, progress=bool(cfg["train"].get("progress", True)))  # it logs what it finds and does
-    return path_of(cfg, "dataset")
+    redoes a chunk that fails its check, and does nothing more to a complete dataset. An
+    active-learning dataset (its rounds listed in its manifest) is its own job's to make: only read."""
+    folder = path_of(cfg, "dataset")
+    if not is_rounds_dataset(folder):
+        generate(cfg, progress=bool(cfg["train"].get("progress", True)))  # it logs what it finds and does
+    return folder
 
 
 def _calibrate(
@@ -173,6 +176,8 @@ def _load_data(cfg: dict, start: float) -> _Data:
     data_dir = ensure_dataset(cfg)
     gen_time = time.perf_counter() - start
     df = load_dataset(data_dir)
+    if cfg["data"].get("max_cases") is not None:  # the plan's first cases: a Sobol plan of that size
+        df = df[df["case_id"] < cfg["data"]["max_cases"]].reset_index(drop=True)
     finger_length = float(cfg["geometry"]["L"])
     tensors = to_tensors(df, finger_length)
     box = {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]}

@@ -67,7 +67,8 @@ def start_tracking(cfg: dict, overrides: list[str], df: pd.DataFrame, folder: Pa
         tracking_uri=ml["tracking_uri"],
         run_name=title,
         log_model=False,
-        tags={"role": "surrogate", "overrides": " ".join(overrides)} | process_tags(),
+        # ml["tags"]: an active-learning round's (its parent run, the round, the FE cases so far)
+        tags={"role": "surrogate", "overrides": " ".join(overrides)} | process_tags() | dict(ml.get("tags") or {}),
     )
     logger.log_hyperparams(flatten_config(cfg))
     started.update(run_id=logger.run_id, tracking_uri=ml["tracking_uri"])
@@ -101,6 +102,7 @@ def save_run(
             "path": str(folder),
             "manifest_hash": manifest_hash(folder),
             "rows": len(df),
+            "n_cases": int(df["case_id"].nunique()),  # FE traces: a case's rows are one trace's forces
             "split": {k: int(len(v)) for k, v in parts.items()},
         },
         "input_ranges": box,
@@ -153,6 +155,9 @@ def register_model(
     """Register the run's model (five test rows as its input example) under `alias`, then mark
     the run FINISHED: complete, registered and all logged."""
     ml = cfg["mlflow"]
+    if not ml.get("registered_model"):  # an active-learning round's model: kept, not registered
+        track.logger.experiment.set_terminated(track.logger.run_id, status="FINISHED")
+        return
     example = pd.DataFrame(test.x[:5].numpy().astype(float), columns=list(INPUTS))
     version = register(
         track.logger.run_id,

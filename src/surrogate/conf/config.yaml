@@ -9,6 +9,7 @@ defaults:
   - trainer: cpu
   - evaluate: default
   - paths: default
+  - active: default
   - _self_
 
 name: default  # names the fixed folders of the paths group: data/fe/NAME, models/NAME, reports/NAME, ...

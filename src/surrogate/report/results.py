@@ -24,6 +24,7 @@ COMMANDS = {
     "design_selection": "python benchmarks/design_selection.py",
     "pareto": "python benchmarks/pareto.py",
     "continuum": "python benchmarks/continuum.py",
+    "active_curve": "python benchmarks/active_curve.py",
 }
 SELECTORS = {
     "surrogate": "`predict_design` (the surrogate alone)",
@@ -220,6 +221,42 @@ def _fresh_train(d: dict) -> str:
     )
 
 
+def _curve_rows(points: list[dict], plan: str) -> list[list[str]]:
+    return [
+        [
+            plan,
+            p["n_cases"],
+            pct(p["median_regret"]),
+            pct(p["p95_regret"]),
+            p["collapses"],
+            p["no_answer"],
+            f"{p['capacity_rmse_rel']:.3f}",
+            pct(p["flank_rmse_rel"]),
+        ]
+        for p in points
+    ]
+
+
+def _active_curve(d: dict) -> str:
+    header = ["plan", "FE cases", "median regret", "95th pct", "collapses", "no answer", "capacity RMSE", "flank RMSE"]
+    final = [[f"`models/{k}`"] + row[1:] for k, p in d["final"].items() for row in _curve_rows([p], k)]
+    return "\n".join(
+        [
+            f"Regret on the {d['queries']} held-out queries of `surrogate.evaluate` (each model's choice simulated "
+            "by the FE) and the models' own test errors, against the FE cases (traces of 8 forces) their data cost; "
+            f"every curve model trained alike (`active.round_train`: {d['recipe']}):",
+            "",
+            table(header, _curve_rows(d["sobol"], "Sobol") + _curve_rows(d["active"], "active")),
+            "",
+            "The two final models, each trained as `train` says (calibration cross-validated, the full steps):",
+            "",
+            table(header, final),
+            "",
+            "The curves: `reports/benchmarks/active_curve.png`.",
+        ]
+    )
+
+
 def _dataset(m: dict) -> str:
     counts = ", ".join(f"{k} {v}" for k, v in m["counts"].items())
     return f"{m['n_cases']} cases, {m['n_rows']} rows in {m['n_chunks']} chunks; rows by status: {counts}."
@@ -231,6 +268,11 @@ SECTIONS: list[tuple[str, Callable[[Sources], tuple[str, Path]], Callable[[dict]
     ("Choosing a design: regret against the FE", lambda s: (EVALUATE, s.experiment / "selection.json"), _selection),
     ("Design latency", lambda s: (COMMANDS["design_selection"], s.bench("design_selection")), _latency),
     ("Trade-offs: fronts, constraints, bands", lambda s: (COMMANDS["pareto"], s.bench("pareto")), _pareto),
+    (
+        "Active learning: regret against FE cases",
+        lambda s: (COMMANDS["active_curve"], s.bench("active_curve")),
+        _active_curve,
+    ),
     ("The dataset factory", lambda s: (COMMANDS["generate"], s.bench("generate")), _generate),
     (
         "The tpu95a dataset",

@@ -1,0 +1,153 @@
+"""Regret and errors against FE cases spent: the active plan against Sobol plans of the same sizes.
+
+    python benchmarks/active_curve.py [--sizes 120 512 1008 1504 2000 4096]
+
+Run `python -m surrogate.active +experiment=tpu95a_active` and `python -m surrogate.evaluate
++experiment=tpu95a` first. Then:
+
+- Sobol: for each size N, a model trained on the first N cases of the tpu95a plan (a scrambled
+  Sobol plan of N: `data.max_cases=N`), with the active job's round recipe (`active.round_train`),
+  into models/tpu95a_sobol/N (kept when it is there).
+- Active: the job's models of each round (models/tpu95a_active/rounds/round_RR: the same recipe,
+  trained on rounds 0..R), at the FE cases spent by then.
+- Final: models/tpu95a (4096 Sobol cases) and models/tpu95a_active (the active plan), both trained
+  as `train` says (the cross-validated calibration, the full steps).
+
+Every model answers the held-out queries of `surrogate.evaluate` (reports/tpu95a/selection.json:
+objects drawn from the test split's object cells, which no model trains on, and forces; drawn once,
+independently of any dataset's size); its choice is simulated by the FE, and its regret taken
+against the FE optimum on the 41 x 41 grid recorded there. The capacity and flank errors are the
+models' own test metrics. Writes reports/benchmarks/active_curve.json and active_curve.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from surrogate import FinRayDesign, Superquadric, simulate_grasp
+from surrogate.evaluate import regret
+from surrogate.jobs import compose_config
+from surrogate.model_files import load_model
+from surrogate.queries import physics
+from surrogate.select import NoFeasibleDesign, predict_design
+from surrogate.training import run as train
+
+QUERIES = Path("reports/tpu95a/selection.json")
+
+
+def sobol_model(n: int, recipe: dict) -> Path:
+    """The model of the tpu95a plan's first n cases, trained with `recipe` (train.* overrides) once."""
+    folder = Path(f"models/tpu95a_sobol/{n}")
+    if (folder / "metadata.json").exists():
+        return folder
+    overrides = [f"data.max_cases={n}", "mlflow.registered_model=null", "train.progress=false"]
+    overrides += [f"paths.{k}={k}/tpu95a_sobol/{n}" for k in ("models", "reports", "checkpoints")]
+    overrides += [f"train.{k}={json.dumps(v).replace(' ', '')}" for k, v in _flat(recipe).items()]
+    train(compose_config("+experiment=tpu95a", *overrides))
+    return folder
+
+
+def _flat(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        out.update(_flat(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}": v})
+    return out
+
+
+def score(model: Path, queries: list[dict]) -> dict:
+    """The model's regrets on the queries (its choice simulated by the FE), and its test metrics."""
+    _, meta = load_model(model)
+    material, geometry, grasp = physics(meta)
+    regrets, collapses, refused = [], 0, 0
+    for q in queries:
+        obj, F = Superquadric(q["query"]["a1"], q["query"]["a2"], q["query"]["e2"]), q["query"]["F"]
+        optimum = q["fe_optimum"]["quality"]
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)  # out-of-range notes: the queries are fixed
+                c = predict_design(obj, F, model=str(model))
+        except NoFeasibleDesign:
+            regrets.append(regret(optimum, 0.0))
+            refused += 1
+            continue
+        r = simulate_grasp(FinRayDesign(c.a, c.h), obj, F, material=material, geometry=geometry, **grasp)
+        regrets.append(regret(optimum, r.quality))
+        collapses += r.status != "ok"
+    m = meta["metrics"]
+    return {
+        "model": str(model),
+        "n_cases": meta["data"]["n_cases"],
+        "rows": meta["data"]["rows"],
+        "median_regret": float(np.median(regrets)),
+        "p95_regret": float(np.percentile(regrets, 95)),
+        "mean_regret": float(np.mean(regrets)),
+        "collapses": int(collapses),
+        "no_answer": int(refused),
+        "capacity_rmse_rel": m.get("test/capacity_rmse_rel"),
+        "flank_rmse_rel": m.get("test/flank_rmse_rel"),
+        "feasible_acc": m.get("test/feasible_acc"),
+    }
+
+
+def plot(curves: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    for name, style in (("sobol", "o-"), ("active", "s-")):
+        pts = curves[name]
+        n = [p["n_cases"] for p in pts]
+        axes[0].plot(n, [100 * p["median_regret"] for p in pts], style, label=f"{name}, median")
+        axes[0].plot(n, [100 * p["p95_regret"] for p in pts], style, alpha=0.4, label=f"{name}, 95th pct")
+        axes[1].plot(n, [p["capacity_rmse_rel"] for p in pts], style, label=name)
+        axes[2].plot(n, [100 * p["flank_rmse_rel"] for p in pts], style, label=name)
+    titles = ("regret on the held-out queries, %", "capacity RMSE (log), test", "flank RMSE / max deflection, %")
+    for ax, title in zip(axes, titles):
+        ax.set(xscale="log", xlabel="FE cases (traces of 8 forces)", title=title)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[120, 512, 1008, 1504, 2000, 4096])
+    parser.add_argument("--json", default="reports/benchmarks/active_curve.json", help="where to write the figures")
+    args = parser.parse_args()
+    queries = json.loads(QUERIES.read_text())["queries"]
+    recipe = compose_config("+experiment=tpu95a_active")["active"]["round_train"]
+    rounds = sorted(Path("models/tpu95a_active/rounds").glob("round_*"))
+    curves = {
+        "sobol": [score(sobol_model(n, recipe), queries) for n in args.sizes],
+        "active": [score(r, queries) for r in rounds],
+    }
+    final = {name: score(Path(f"models/{name}"), queries) for name in ("tpu95a", "tpu95a_active")}
+    for name, pts in curves.items():
+        for p in pts:
+            print(
+                f"{name:7s} {p['n_cases']:5d} cases: regret median {100 * p['median_regret']:.2f}% p95 "
+                f"{100 * p['p95_regret']:.2f}%, collapses {p['collapses']}, capacity {p['capacity_rmse_rel']:.3f}"
+            )
+    for name, p in final.items():
+        print(
+            f"final {name}: {p['n_cases']} cases, median {100 * p['median_regret']:.2f}%, p95 "
+            f"{100 * p['p95_regret']:.2f}%, collapses {p['collapses']}"
+        )
+    out = Path(args.json)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"queries": len(queries), "recipe": recipe, **curves, "final": final}, indent=2))
+    plot(curves, out.with_suffix(".png"))
+    print(f"wrote {out} and {out.with_suffix('.png')}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,19 @@
+# Active learning, `python -m surrogate.active +experiment=tpu95a_active` (surrogate.active).
+# Round 0 runs a Sobol plan of seed_cases cases; each later round trains the ensemble on every case
+# so far, asks for `batch` more (surrogate.acquisition) and runs their FE, until `budget` cases.
+seed_cases: 512
+batch: 496
+budget: 2000        # FE cases (traces) in all; the last round is cut to fit
+seed: 0             # of the acquisition (round r draws with seed * 1000 + r)
+round_train:        # train.* overrides for the models between rounds (the final model trains as train says)
+  steps: 1000
+  capacity_cv: {folds: 0}
+acquisition:
+  decision: 0.5     # share of a batch near the tasks' predicted optima
+  edge: 0.3         # share on their predicted feasibility edges, where the members disagree most
+  tasks: 3          # (object, force) tasks drawn per case those two ask for (those in training cells kept)
+  grid: 15          # designs per axis the optimum and the edge are screened on
+  jitter: 0.03      # std of the step from a predicted optimum, in box units
+  min_distance: 0.03  # least distance between cases (box units, five coordinates): no near-duplicates
+  risk: 1.0
+  min_feasible: 0.9
