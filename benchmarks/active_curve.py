@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from surrogate import FinRayDesign, Superquadric, simulate_grasp
+from surrogate.data import read_manifest
 from surrogate.evaluate import regret
 from surrogate.jobs import compose_config
 from surrogate.model_files import load_model
@@ -81,7 +82,8 @@ def score(model: Path, queries: list[dict]) -> dict:
     m = meta["metrics"]
     return {
         "model": str(model),
-        "n_cases": meta["data"]["n_cases"],
+        # models trained before their metadata counted cases: their dataset's manifest does
+        "n_cases": meta["data"].get("n_cases") or read_manifest(meta["data"]["path"])["n_cases"],
         "rows": meta["data"]["rows"],
         "median_regret": float(np.median(regrets)),
         "p95_regret": float(np.percentile(regrets, 95)),
@@ -99,18 +101,25 @@ def plot(curves: dict, path: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
 
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
-    for name, style in (("sobol", "o-"), ("active", "s-")):
-        pts = curves[name]
-        n = [p["n_cases"] for p in pts]
-        axes[0].plot(n, [100 * p["median_regret"] for p in pts], style, label=f"{name}, median")
-        axes[0].plot(n, [100 * p["p95_regret"] for p in pts], style, alpha=0.4, label=f"{name}, 95th pct")
-        axes[1].plot(n, [p["capacity_rmse_rel"] for p in pts], style, label=name)
-        axes[2].plot(n, [100 * p["flank_rmse_rel"] for p in pts], style, label=name)
-    titles = ("regret on the held-out queries, %", "capacity RMSE (log), test", "flank RMSE / max deflection, %")
-    for ax, title in zip(axes, titles):
+    panels = [
+        ("median regret on the held-out queries, %", lambda p: 100 * p["median_regret"]),
+        ("choices that collapse (of the queries)", lambda p: p["collapses"]),
+        ("capacity RMSE (log), test rows", lambda p: p["capacity_rmse_rel"]),
+        ("flank RMSE / max deflection, %, test rows", lambda p: 100 * p["flank_rmse_rel"]),
+    ]
+    fig, axes = plt.subplots(1, 4, figsize=(16, 3.8))
+    sizes = sorted({p["n_cases"] for pts in curves.values() for p in pts})
+    for ax, (title, value) in zip(axes, panels):
+        for name, style in (("sobol", "o-"), ("active", "s-")):
+            pts = curves[name]
+            ax.plot([p["n_cases"] for p in pts], [value(p) for p in pts], style, label=name)
         ax.set(xscale="log", xlabel="FE cases (traces of 8 forces)", title=title)
+        ax.set_xticks(sizes)
+        ax.xaxis.set_major_formatter(ScalarFormatter())
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.tick_params(axis="x", labelrotation=45, labelsize=8)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()

@@ -15,6 +15,14 @@ def _ms(v: float) -> str:
     return f"{v:.1f} ms"
 
 
+def _active(d: dict) -> list[tuple[str, str]]:
+    """The active plan's final model against the Sobol plan's, on the evaluation's queries."""
+    act, sob = d["final"]["tpu95a_active"], d["final"]["tpu95a"]
+    name = f"active learning, {act['n_cases']} FE cases: regret median / 95th pct (Sobol, {sob['n_cases']})"
+    pair = lambda p: f"{pct(p['median_regret'])} / {pct(p['p95_regret'])}"  # noqa: E731
+    return [(name, f"{pair(act)} ({pair(sob)})")]
+
+
 def _headline_rows(src: Sources) -> list[list[str]]:
     rows: list[list[str]] = []
 
@@ -41,6 +49,7 @@ def _headline_rows(src: Sources) -> list[list[str]]:
             ),
         ],
     )
+    add(src.bench("active_curve"), COMMANDS["active_curve"], _active)
     add(
         src.bench("design_selection"),
         COMMANDS["design_selection"],
