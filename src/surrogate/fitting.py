@@ -81,6 +81,7 @@ def _check_points(points: np.ndarray, source: str = "points") -> np.ndarray:
 
 
 MIN_SPREAD_RATIO = 0.02  # the narrower in-plane extent of a point set, over its longest, below which it is a line
+SUBSAMPLE = 2000  # points the starts are fitted on (all of a smaller set): fewer let a wrong basin win
 
 
 def fit_superquadric(points: np.ndarray, *, plane: str = "grasp", loss: str = "soft_l1") -> SuperquadricFit:
@@ -120,7 +121,7 @@ def fit_superquadric(points: np.ndarray, *, plane: str = "grasp", loss: str = "s
         hi = [10 * scale] * 3 + [E_BOUNDS[1]] * 2 + [np.inf] * 6
     # Several starts on a subsample, the best one refined on every point.
     rng = np.random.default_rng(0)
-    sub = p[rng.choice(len(p), size=min(len(p), 600), replace=False)]
+    sub = p[rng.choice(len(p), size=min(len(p), SUBSAMPLE), replace=False)]
     starts = list(_starts(p, centre, axes))
     fits = []
     for x0 in starts:
