@@ -252,3 +252,15 @@ def test_every_experiment_composes():
     for path in sorted((CONF / "experiment").glob("*.yaml")):
         cfg = compose_config(f"+experiment={path.stem}")
         Settings.from_config(cfg["generate"])
+
+
+def test_progress_off_a_terminal_is_log_lines_not_a_bar(tmp_path, caplog, capsys):
+    import logging
+
+    cfg = compose_config("+experiment=small", f"paths.dataset={tmp_path / 'd'}", "generate.n_cases=8")
+    cfg["generate"] |= {"n_jobs": 1, "chunk_size": 2}
+    with caplog.at_level(logging.INFO, logger="surrogate.generate"):
+        generate(cfg, progress=True)  # pytest's stderr is no terminal
+    lines = [r.getMessage() for r in caplog.records if "rows/s, about" in r.getMessage()]
+    assert len(lines) == 4 and "32/32 rows (100%)" in lines[-1]
+    assert "\r" not in capsys.readouterr().err

@@ -14,6 +14,7 @@ chunks on disk, so a killed job resumes where it stopped and a finished one does
 from __future__ import annotations
 
 import logging
+import sys
 import time
 from collections import Counter
 from dataclasses import asdict, dataclass
@@ -133,17 +134,17 @@ def _compute(
     done_before: dict[str, int],
     progress: bool,
 ) -> Counter[str]:
-    """Run the tasks' chunks, writing each as it lands; this run's rows by status."""
+    """Run the tasks' chunks, writing each as it lands; this run's rows by status. Progress: a bar
+    on a terminal, else (CI, a log file, DVC) a log line at every tenth of the chunks."""
     counts: Counter[str] = Counter()
+    total = sum(len(c) for _, c in tasks)
+    terminal = sys.stderr.isatty()
     bar = tqdm(
-        total=sum(len(c) for _, c in tasks),
-        unit="row",
-        desc=f"FE rows -> {ledger.out}",
-        disable=not progress,
-        smoothing=0.1,
+        total=total, unit="row", desc=f"FE rows -> {ledger.out}", disable=not (progress and terminal), smoothing=0.1
     )
+    every, start = max(1, len(tasks) // 10), time.perf_counter()
     try:
-        for k, rows in run_chunks(s, client, tasks, args):
+        for i, (k, rows) in enumerate(run_chunks(s, client, tasks, args), 1):
             ledger.add_chunk(k, rows)
             counts.update(r["status"] for r in rows)
             # The listing goes to disk with each chunk: a kill loses at most the chunks in flight.
@@ -151,10 +152,28 @@ def _compute(
             ledger.write(so_far, complete=False)
             bar.update(len(rows))
             bar.set_postfix({key: counts.get(key, 0) for key in ("ok", "overshot", "failed")}, refresh=False)
+            if progress and not terminal and (i % every == 0 or i == len(tasks)):
+                _log_progress(ledger.out, counts, total, time.perf_counter() - start)
     finally:
         bar.close()
         close_client(client)
     return counts
+
+
+def _log_progress(out: Path, counts: Counter[str], total: int, elapsed: float) -> None:
+    done = sum(counts.values())
+    rate = done / max(elapsed, 1e-9)
+    left = (total - done) / rate if rate > 0 else float("nan")
+    log.info(
+        "%s: %d/%d rows (%.0f%%), %.1f rows/s, about %.0f s left; %s",
+        out,
+        done,
+        total,
+        100 * done / total,
+        rate,
+        left,
+        _fmt(counts),
+    )
 
 
 def _finish(ledger: Ledger, counts: Counter[str], tasks: list[tuple[int, list[dict]]], start: float) -> Summary:
