@@ -25,9 +25,9 @@ test: $(STAMP)
 	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -q
 
-# The loop while editing: everything but the tests marked slow (under a minute).
+# The loop while editing: everything but the tests marked slow, on two workers (pytest-xdist).
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -m "not slow" -n 2
 
 demo: $(STAMP)
 	$(BIN)/surrogate solve --a 0.8 --h 10 --force 3 --a1 37.5 --a2 37.5 --e2 1 --plot reports/demo_grasp.png

@@ -35,6 +35,7 @@ def _box(meta):
     return lo, hi
 
 
+@pytest.mark.slow  # trains the small model (the session's `trained`)
 def test_a_batch_lies_in_the_box_with_its_shares_and_no_near_duplicates(model):
     net, meta = model
     lo, hi = _box(meta)
@@ -54,6 +55,7 @@ def test_a_batch_lies_in_the_box_with_its_shares_and_no_near_duplicates(model):
     assert not propose(net, meta, 24, existing, seed=4, acq=acq).equals(batch)
 
 
+@pytest.mark.slow  # trains the small model (the session's `trained`)
 def test_decision_cases_are_the_searchs_own_optimum_of_their_task_and_held_out_objects_are_left(model):
     import torch
 

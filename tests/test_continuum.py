@@ -63,6 +63,7 @@ def test_tip_loaded_strip_matches_timoshenko_beam_theory():
     assert tip == pytest.approx(expected, rel=5e-3)
 
 
+@pytest.mark.slow  # a continuum solve of the finger (or a large-deflection one)
 def test_large_deflection_strip_matches_the_elastica():
     # Dead tip load with P L^2 / EI = 2: tip deflections (0.49346, 0.16064) L (Bisshopp & Drucker).
     length, height, depth = 20.0, 0.5, 1.0
@@ -122,6 +123,7 @@ def test_region_is_the_frame_members_with_their_thickness():
     assert 2 * GEOMETRY.L * GEOMETRY.t < poly.area < 2 * GEOMETRY.L * GEOMETRY.t + ribs * GEOMETRY.W * design.a
 
 
+@pytest.mark.slow  # a continuum solve of the finger (or a large-deflection one)
 def test_refining_the_mesh_changes_the_deflection_less_and_less():
     design = FinRayDesign(0.8, 10.0)
     tops = []
@@ -139,6 +141,7 @@ def references():
     return {ah: finger_linear(FinRayDesign(*ah), GEOMETRY, across=3) for ah in DESIGNS}
 
 
+@pytest.mark.slow  # a continuum solve of the finger (or a large-deflection one)
 def test_classic_centre_line_frame_is_too_soft(references):
     # The measurement: +7.7 to +10.1% max deflection, 5.2 to 6.6% RMS.
     for ah, ref in references.items():
@@ -147,6 +150,7 @@ def test_classic_centre_line_frame_is_too_soft(references):
         assert 0.04 < c.rms < 0.08
 
 
+@pytest.mark.slow  # the continuum references of the finger
 @pytest.mark.parametrize("ah", DESIGNS)
 def test_default_frame_matches_the_continuum(references, ah):
     c = compare(FinRayDesign(*ah), GEOMETRY, reference=references[ah])
