@@ -180,3 +180,18 @@ def test_a_rounds_dataset_loads_as_one_with_a_round_column(tmp_path):
     (folder / "manifest.json").write_text(json.dumps({"rounds": rounds[:1] + [rounds[1] | {"n_cases": 5}]}))
     with pytest.raises(DatasetError, match="4 cases, the manifest says 5"):
         load_dataset(folder)
+
+
+def test_a_job_refuses_to_resume_rounds_of_other_settings(tmp_path):
+    from surrogate.active import active
+
+    folder = tmp_path / "data"
+    folder.mkdir()
+    cfg = compose_config("+experiment=small", f"paths.dataset={folder}")
+    theirs = {"rounds": [], "acquisition": cfg["active"] | {"batch": 99}, "physics_hash": "x"}
+    (folder / "manifest.json").write_text(json.dumps(theirs))
+    with pytest.raises(ValueError, match="holds rounds made with other physics"):
+        active(cfg)
+    (folder / "manifest.json").write_text(json.dumps({"n_rows": 4, "chunks": {}}))
+    with pytest.raises(ValueError, match="no active-learning one"):
+        active(cfg)

@@ -110,6 +110,24 @@ def _write_manifest(cfg: dict, folder: Path, rounds: list[dict], finished: bool)
     atomic_write_text(folder / "manifest.json", json.dumps(manifest, indent=2))
 
 
+def _finished_rounds(cfg: dict, folder: Path) -> list[dict]:
+    """The rounds already in `folder`, refused when they were made with other active settings or
+    other physics (a resumed job must go on with the plan it started)."""
+    if not (folder / "manifest.json").exists():
+        return []
+    old = read_manifest(folder)
+    if not isinstance(old.get("rounds"), list):
+        raise ValueError(f"paths.dataset = {str(folder)!r} holds a dataset that is no active-learning one")
+    _, _, _, physics_hash = physics_from_config(cfg)
+    if old.get("acquisition") != cfg["active"] or old.get("physics_hash") != physics_hash:
+        what = "physics" if old.get("physics_hash") != physics_hash else "active settings"
+        raise ValueError(
+            f"paths.dataset = {str(folder)!r} holds rounds made with other {what}; "
+            "run with those settings to resume, or give another paths.dataset"
+        )
+    return old["rounds"]
+
+
 def _short_hash(obj: object) -> str:
     return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
@@ -166,7 +184,7 @@ def active(cfg: dict) -> dict:
     s = ActiveSettings.from_config(cfg["active"])
     folder = path_of(cfg, "dataset")
     folder.mkdir(parents=True, exist_ok=True)
-    done = read_manifest(folder)["rounds"] if (folder / "manifest.json").exists() else []
+    done = _finished_rounds(cfg, folder)
     ml = cfg["mlflow"]
     client = MlflowClient(ml["tracking_uri"])
     experiment = client.get_experiment_by_name(ml["experiment"])
