@@ -37,6 +37,7 @@ from surrogate.model_files import load_model
 from surrogate.queries import physics
 from surrogate.select import NoFeasibleDesign, predict_design
 from surrogate.training import run as train
+from surrogate.training_config import flatten_config
 
 QUERIES = Path("reports/tpu95a/selection.json")
 
@@ -48,16 +49,9 @@ def sobol_model(n: int, recipe: dict) -> Path:
         return folder
     overrides = [f"data.max_cases={n}", "mlflow.registered_model=null", "train.progress=false"]
     overrides += [f"paths.{k}={k}/tpu95a_sobol/{n}" for k in ("models", "reports", "checkpoints")]
-    overrides += [f"train.{k}={json.dumps(v).replace(' ', '')}" for k, v in _flat(recipe).items()]
+    overrides += [f"{k}={json.dumps(v).replace(' ', '')}" for k, v in flatten_config(recipe, "train.").items()]
     train(compose_config("+experiment=tpu95a", *overrides))
     return folder
-
-
-def _flat(d: dict, prefix: str = "") -> dict:
-    out = {}
-    for k, v in d.items():
-        out.update(_flat(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}": v})
-    return out
 
 
 def score(model: Path, queries: list[dict]) -> dict:

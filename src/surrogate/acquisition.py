@@ -16,6 +16,7 @@ import pandas as pd
 import torch
 from scipy.stats import qmc
 
+from ._checks import finite_number, whole_number
 from .model import Surrogate
 from .objective import _objective
 from .objects import Superquadric
@@ -53,13 +54,13 @@ class Acquisition:
         a = cls(**{k: c[k] for k in cls.__dataclass_fields__ if k in c})
         for key in ("decision", "edge", "jitter", "min_distance", "min_feasible"):
             v = getattr(a, key)
-            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and 0 <= v <= 1):
+            if not (finite_number(v) and 0 <= v <= 1):
                 raise ValueError(f"active.acquisition.{key} = {v!r}: must be a number in [0, 1]")
         if a.decision + a.edge > 1:
             raise ValueError(f"active.acquisition: decision + edge = {a.decision + a.edge:g}: must be at most 1")
         for key in ("tasks", "grid"):
             v = getattr(a, key)
-            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 2):
+            if not (whole_number(v) and v >= 2):
                 raise ValueError(f"active.acquisition.{key} = {v!r}: must be an integer >= 2")
         return a
 

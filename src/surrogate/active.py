@@ -14,9 +14,9 @@ resumes its chunks, and a round's cases come from the model of the round before,
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
+from collections import Counter
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -29,7 +29,7 @@ from ._version import __version__
 from .acquisition import CASE_COLUMNS, Acquisition, propose
 from .data import load_dataset, read_manifest
 from .generate import generate
-from .generate_settings import Settings, physics_from_config
+from .generate_settings import Settings, config_hash, physics_from_config
 from .jobs import hydra_entry, path_of
 from .tracking import process_tags
 from .training import run as train
@@ -99,7 +99,7 @@ def _write_manifest(cfg: dict, folder: Path, rounds: list[dict], finished: bool)
         "kind": "active",
         "package_version": __version__,
         "physics_hash": physics_hash,
-        "plan_hash": Settings.from_config(cfg["generate"]).plan_hash()[:8] + "-" + _short_hash(plan),
+        "plan_hash": Settings.from_config(cfg["generate"]).plan_hash()[:8] + "-" + config_hash(plan),
         "acquisition": cfg["active"],
         "rounds": rounds,
         "n_cases": sum(r["n_cases"] for r in rounds),
@@ -128,10 +128,6 @@ def _finished_rounds(cfg: dict, folder: Path) -> list[dict]:
     return old["rounds"]
 
 
-def _short_hash(obj: object) -> str:
-    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
-
-
 def _train_round(cfg: dict, s: ActiveSettings, r: int, n_cases: int, parent: str, final: bool) -> tuple[dict, Path]:
     """Train on rounds 0..r (their first n_cases cases): with `round_train` into models/NAME/rounds/
     round_RR, or as `train` says into models/NAME for the final model. A model already there that
@@ -147,10 +143,10 @@ def _train_round(cfg: dict, s: ActiveSettings, r: int, n_cases: int, parent: str
         round_cfg = cfg | {"train": _merge(cfg["train"], s.round_train), "data": data, "paths": paths}
         round_cfg["mlflow"] = ml | {"registered_model": None}
     model = path_of(round_cfg, "models")
-    kept = model / "metadata.json"
-    if kept.exists() and json.loads(kept.read_text())["data"].get("n_cases") == n_cases:
+    kept = json.loads((model / "metadata.json").read_text()) if (model / "metadata.json").exists() else {}
+    if kept and kept["data"].get("n_cases") == n_cases:
         log.info("round %d: the model in %s trained on these %d cases already; kept", r, model, n_cases)
-        return json.loads(kept.read_text())["metrics"], model
+        return kept["metrics"], model
     return train(round_cfg), model
 
 
@@ -211,7 +207,7 @@ def _rounds(cfg: dict, s: ActiveSettings, folder: Path, done: list[dict], log_me
         if r >= len(done):
             cases = None if r == 0 else _propose(cfg, s, folder, model, r, n)
             summary = generate(_round_config(cfg, folder, r, cases), progress=bool(cfg["train"].get("progress")))
-            sources = {"sobol": n} if cases is None else _count(c["source"] for c in cases)
+            sources = {"sobol": n} if cases is None else dict(Counter(c["source"] for c in cases))
             plan_hash = read_manifest(summary.out)["plan_hash"]
             entry = {"round": r, "folder": summary.out.name, "n_cases": n, "n_rows": summary.n_rows, "sources": sources}
             done = done + [entry | {"plan_hash": plan_hash}]
@@ -227,13 +223,6 @@ def _rounds(cfg: dict, s: ActiveSettings, folder: Path, done: list[dict], log_me
         test = {k: round(v, 4) for k, v in results.items() if k.startswith("test/")}
         log.info("round %d: %d FE cases so far; %s", r, spent, test)
     return results
-
-
-def _count(values) -> dict[str, int]:
-    out: dict[str, int] = {}
-    for v in values:
-        out[v] = out.get(v, 0) + 1
-    return out
 
 
 def main() -> None:

@@ -13,7 +13,7 @@ from .geometry import FingerGeometry
 from .materials import Material
 from .objects import Superquadric
 
-__all__ = ["PLANS", "SCHEDULERS", "Settings", "physics_from_config"]
+__all__ = ["PLANS", "SCHEDULERS", "Settings", "physics_from_config", "config_hash"]
 
 PLANS = ("sobol", "lhs", "grid", "cases")
 CASE_KEYS = ("a", "h", "a1", "a2", "e2", "shift")  # a case of plan cases: mm, mm, mm, mm, -, [0, 1)
@@ -176,7 +176,7 @@ class Settings:
         """Hash of everything that decides the rows (not where or how fast they are made)."""
         skip = ("n_jobs", "scheduler", "address") + (() if self.cases else ("cases",))  # older plans' hashes hold
         keep = {k: v for k, v in asdict(self).items() if k not in skip}
-        return _hash(keep)
+        return config_hash(keep)
 
 
 def physics_from_config(cfg: dict) -> tuple[Material, FingerGeometry, dict[str, Any], str]:
@@ -188,9 +188,10 @@ def physics_from_config(cfg: dict) -> tuple[Material, FingerGeometry, dict[str, 
         material,
         geometry,
         grasp,
-        _hash({"material": asdict(material), "geometry": asdict(geometry), "grasp": grasp}),
+        config_hash({"material": asdict(material), "geometry": asdict(geometry), "grasp": grasp}),
     )
 
 
-def _hash(obj: Any) -> str:
+def config_hash(obj: Any) -> str:
+    """16 hex digits of the SHA-256 of obj as sorted JSON: the identity of a plan or of physics."""
     return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]

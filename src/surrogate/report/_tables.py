@@ -7,7 +7,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["table", "pct", "section", "read"]
+__all__ = ["table", "pct", "ms", "section", "read"]
 
 
 def table(header: list[str], rows: list[list[Any]]) -> str:
@@ -20,6 +20,11 @@ def table(header: list[str], rows: list[list[Any]]) -> str:
 def pct(x: float, signed: bool = False) -> str:
     """A fraction as a percentage with two decimals (a sign when `signed`)."""
     return f"{100 * x:+.2f}%" if signed else f"{100 * x:.2f}%"
+
+
+def ms(v: float) -> str:
+    """A time in milliseconds with one decimal."""
+    return f"{v:.1f} ms"
 
 
 def read(path: Path) -> dict | None:

@@ -5,14 +5,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from ._tables import pct, read, table
+from ._tables import ms, pct, read, table
 from .results import COMMANDS, EVALUATE, TRAIN, Sources
 
 __all__ = ["headline_table"]
-
-
-def _ms(v: float) -> str:
-    return f"{v:.1f} ms"
 
 
 def _active(d: dict) -> list[tuple[str, str]]:
@@ -53,7 +49,7 @@ def _headline_rows(src: Sources) -> list[list[str]]:
     add(
         src.bench("design_selection"),
         COMMANDS["design_selection"],
-        lambda d: [("`predict_design` latency, idle", _ms(d["idle/one_thread"]["median_ms"]))],
+        lambda d: [("`predict_design` latency, idle", ms(d["idle/one_thread"]["median_ms"]))],
     )
     add(
         src.experiment / "metrics.json",
@@ -76,7 +72,7 @@ def _headline_rows(src: Sources) -> list[list[str]]:
     add(
         src.bench("fe"),
         COMMANDS["fe"],
-        lambda d: [("one FE case (one force), median", _ms(next(iter(d["models"].values()))["median_ms"]))],
+        lambda d: [("one FE case (one force), median", ms(next(iter(d["models"].values()))["median_ms"]))],
     )
     add(
         src.bench("generate"),

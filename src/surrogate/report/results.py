@@ -10,20 +10,20 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from ._tables import pct, section, table
+from ._tables import ms, pct, section, table
+from .physics import SOURCES
 
 __all__ = ["Sources", "results_page", "COMMANDS", "TRAIN", "EVALUATE"]
 
 TRAIN = "python train.py +experiment=tpu95a"
 EVALUATE = "python -m surrogate.evaluate +experiment=tpu95a"
 COMMANDS = {
+    **{k: SOURCES[k] for k in ("fe", "continuum")},  # the physics page's commands, named once
     "fresh_train": "python benchmarks/fresh_train.py",
     "generate": "python benchmarks/generate.py",
-    "fe": "python benchmarks/fe.py",
     "profile_fe": "python benchmarks/profile_fe.py",
     "design_selection": "python benchmarks/design_selection.py",
     "pareto": "python benchmarks/pareto.py",
-    "continuum": "python benchmarks/continuum.py",
     "active_curve": "python benchmarks/active_curve.py",
 }
 SELECTORS = {
@@ -55,10 +55,6 @@ class Sources:
 
     def bench(self, key: str) -> Path:
         return self.benchmarks / f"{key}.json"
-
-
-def _ms(v: float) -> str:
-    return f"{v:.1f} ms"
 
 
 def _training(m: dict) -> str:
@@ -97,7 +93,7 @@ def _selection(data: dict) -> str:
             continue
         r = s[key]
         time = r.get("median_latency_ms"), r.get("median_time_s")
-        when = _ms(time[0]) if time[0] is not None else (f"{time[1]:.2f} s" if time[1] is not None else "")
+        when = ms(time[0]) if time[0] is not None else (f"{time[1]:.2f} s" if time[1] is not None else "")
         row = [pct(r["median_regret"]), pct(r["p95_regret"]), pct(r["mean_regret"]), _collapses(queries, key), when]
         rows.append([name] + row)
     rows.append(["FE brute force (the truth)", "0", "0", "0", "0", f"{s['fe']['median_brute_force_s']:.0f} s"])
@@ -148,7 +144,7 @@ def _pareto(d: dict) -> str:
             pct(s["median_hv_ratio"]),
             pct(s["min_hv_ratio"]),
         ],
-        ["latency of one front (idle, one thread)", _ms(s["median_latency_ms"]), ""],
+        ["latency of one front (idle, one thread)", ms(s["median_latency_ms"]), ""],
         ["constraints met by the FE of the choice", s["constraints_met"], ""],
         ["force band: the choice's FE worst-case w_G short of the grid's best", pct(s["median_band_shortfall"]), ""],
     ]
@@ -179,9 +175,9 @@ def _fe(d: dict) -> str:
     rows = [
         [
             name,
-            _ms(m["median_ms"]),
+            ms(m["median_ms"]),
             f"{m['min_ms']:.1f}-{m['max_ms']:.0f}",
-            _ms(m["mean_ms"]),
+            ms(m["mean_ms"]),
             f"{m['evaluations_median']:.0f}",
             pct(m["failed"]),
         ]
