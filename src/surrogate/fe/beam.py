@@ -149,6 +149,7 @@ def _corotational(
     N, M1, M2 = np.empty(m), np.empty(m), np.empty(m)
     W = np.zeros((4, 6))
     D = np.zeros((4, 4))
+    DW = np.empty((4, 6))
     fs = np.empty(6)
     Ks = np.empty((6, 6))
     for e in range(m):
@@ -201,12 +202,17 @@ def _corotational(
         D[1, 2] = D[2, 1] = -k_sym + 0.5 * c_anti
         D[0, 3] = D[3, 0] = (M1[e] + M2[e]) / (Ln * Ln)
         D[3, 3] = N[e] / Ln
+        for p in range(4):
+            for b in range(6):
+                acc = 0.0
+                for q in range(4):
+                    acc += D[p, q] * W[q, b]
+                DW[p, b] = acc
         for a in range(6):
             for b in range(a, 6):
                 acc = 0.0
                 for p in range(4):
-                    for q in range(4):
-                        acc += W[p, a] * D[p, q] * W[q, b]
+                    acc += W[p, a] * DW[p, b]
                 Ks[a, b] = acc
                 Ks[b, a] = acc
         # Back to the nodes: d(p_i)/d(theta_i) = (-r_iy, r_ix), so f = T^T fs and
@@ -219,23 +225,23 @@ def _corotational(
 def _offset_transform(
     fs: np.ndarray, Ks: np.ndarray, rix: float, riy: float, rjx: float, rjy: float, f: np.ndarray, K: np.ndarray
 ) -> None:
-    """Node forces f (6,) and tangent K (6, 6) from those of the flexible part, in place."""
-    T = np.eye(6)
-    T[0, 2], T[1, 2], T[3, 5], T[4, 5] = -riy, rix, -rjy, rjx
+    """Node forces f (6,) and tangent K (6, 6) from those of the flexible part, in place.
+
+    T is the identity but for T[0, 2], T[1, 2] = -r_iy, r_ix and T[3, 5], T[4, 5] = -r_jy, r_jx, so
+    T^T Ks T only adds multiples of columns (then rows) 0, 1 to 2 and 3, 4 to 5.
+    """
     for a in range(6):
-        acc = 0.0
-        for p in range(6):
-            acc += T[p, a] * fs[p]
-        f[a] = acc
-    for a in range(6):
+        f[a] = fs[a]
         for b in range(6):
-            acc = 0.0
-            for p in range(6):
-                if T[p, a] == 0.0:
-                    continue
-                for q in range(6):
-                    acc += T[p, a] * Ks[p, q] * T[q, b]
-            K[a, b] = acc
+            K[a, b] = Ks[a, b]
+    f[2] += -riy * fs[0] + rix * fs[1]
+    f[5] += -rjy * fs[3] + rjx * fs[4]
+    for r in range(6):
+        K[r, 2] += -riy * K[r, 0] + rix * K[r, 1]
+        K[r, 5] += -rjy * K[r, 3] + rjx * K[r, 4]
+    for c in range(6):
+        K[2, c] += -riy * K[0, c] + rix * K[1, c]
+        K[5, c] += -rjy * K[3, c] + rjx * K[4, c]
     K[2, 2] -= fs[0] * rix + fs[1] * riy
     K[5, 5] -= fs[3] * rjx + fs[4] * rjy
 
