@@ -51,8 +51,8 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/capacity_data.py
 	$(MAKE) docs
 
-# The physics checks behind docs/physics.md (the 3D strip takes most of the time; design_choices.py
-# needs the trained model), then the pages. `make docs` alone redraws docs/physics.md, docs/results.md
+# The physics checks behind docs/physics.md (the 3D strip takes most of the time; design_choices.py and
+# metrics_by_box.py need the trained model), then the pages. `make docs` alone redraws docs/physics.md, docs/results.md
 # and the README's headline table from reports/ and reports/benchmarks/*.json.
 bench-physics: $(STAMP)
 	$(BIN)/python benchmarks/continuum.py
@@ -60,6 +60,7 @@ bench-physics: $(STAMP)
 	$(BIN)/python benchmarks/frame_models.py
 	$(BIN)/python benchmarks/design_box.py
 	$(BIN)/python benchmarks/design_choices.py
+	$(BIN)/python benchmarks/metrics_by_box.py
 	$(BIN)/python benchmarks/fe.py
 	$(MAKE) docs
 

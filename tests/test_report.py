@@ -58,6 +58,23 @@ def test_the_physics_page_carries_the_benchmark_figures_and_names_the_missing_on
     assert "Not run yet: `python benchmarks/continuum.py`" in page
 
 
+def test_the_physics_page_tables_the_surrogate_on_either_side_of_the_old_box(tmp_path):
+    part = {
+        "flank_rmse_rel": 0.0112,
+        "quality_mae": 0.00158,
+        "feasible_acc": 0.9919,
+        "capacity_rmse_rel": 0.031,
+        "n": 3568,
+    }
+    wide = part | {"quality_mae": 0.00236, "n": 4376}
+    data = {"experiment": "tpu95a", "h": 16.0, "parts": {"h <= 16 mm": part, "h > 16 mm": wide}}
+    (tmp_path / "metrics_by_box.json").write_text(json.dumps(data))
+    page = physics_page(tmp_path)
+    assert "| metric | h <= 16 mm | h > 16 mm |" in page
+    assert "| w_G MAE | 0.00158 | 0.00236 |" in page
+    assert "| rows | 3568 | 4376 |" in page
+
+
 def test_the_results_page_and_headline_come_from_the_reports(tmp_path):
     bench, experiment = tmp_path / "bench", tmp_path / "tpu95a"
     bench.mkdir()

@@ -22,6 +22,7 @@ SOURCES = {
     "frame_models": "python benchmarks/frame_models.py",
     "design_box": "python benchmarks/design_box.py",
     "design_choices": "python benchmarks/design_choices.py",
+    "metrics_by_box": "python benchmarks/metrics_by_box.py",
     "fe": "python benchmarks/fe.py",
 }
 
@@ -173,12 +174,33 @@ def _fe(data: dict) -> str:
     )
 
 
+def _metrics_by_box(data: dict) -> str:
+    keys = {
+        "flank_rmse_rel": ("flank RMSE / max deflection", _pct),
+        "quality_mae": ("w_G MAE", lambda v: f"{v:.5f}"),
+        "feasible_acc": ("feasible accuracy", _pct),
+        "capacity_rmse_rel": ("capacity RMSE (log)", lambda v: f"{v:.3f}"),
+        "n": ("rows", lambda v: f"{v:.0f}"),
+    }
+    parts = data["parts"]
+    rows = [[label] + [fmt(p[key]) for p in parts.values()] for key, (label, fmt) in keys.items()]
+    return "\n".join(
+        [
+            f"The `{data['experiment']}` surrogate's test rows (held-out objects) on either side of "
+            f"h = {data['h']:g} mm, the top of the box before it grew:",
+            "",
+            _table(["metric", *parts], rows),
+        ]
+    )
+
+
 SECTIONS: list[tuple[str, str, Callable[[dict], str]]] = [
     ("continuum", "The frame against a plane-stress continuum of the finger", _continuum),
     ("strip", "The wide-strip law against a 3D continuum of a strip", _strip),
     ("frame_models", "What the refined frame changes", _frame_models),
     ("design_box", "The design box", _design_box),
     ("design_choices", "Where the surrogate's choices fall", _design_choices),
+    ("metrics_by_box", "The surrogate inside and outside the old box", _metrics_by_box),
     ("fe", "Speed", _fe),
 ]
 
