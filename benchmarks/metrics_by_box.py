@@ -41,15 +41,15 @@ def main() -> None:
     parts = split(df, cfg["data"], {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
     tensors = to_tensors(df, length)
     test = parts["test"]
-    parts = {}
+    by_side = {}
     for name, inside in ((f"h <= {args.h:g} mm", True), (f"h > {args.h:g} mm", False)):
         rows = test[(df.h.to_numpy()[test] <= args.h) == inside]
         sub = tensors.subset(rows)
         m = metrics(predict_surrogate(net, sub.x), sub, length)
-        parts[name] = {k: float(m[k]) for k in KEYS if k in m}
+        by_side[name] = {k: float(m[k]) for k in KEYS if k in m}
         print(f"test rows with {name}: " + ", ".join(f"{k} {m[k]:.4g}" for k in KEYS if k in m))
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.json).write_text(json.dumps({"experiment": args.experiment, "h": args.h, "parts": parts}, indent=2))
+    Path(args.json).write_text(json.dumps({"experiment": args.experiment, "h": args.h, "parts": by_side}, indent=2))
     print(f"figures written to {args.json}")
 
 

@@ -183,7 +183,7 @@ def _metrics_by_box(data: dict) -> str:
         "n": ("rows", lambda v: f"{v:.0f}"),
     }
     parts = data["parts"]
-    rows = [[label] + [fmt(p[key]) for p in parts.values()] for key, (label, fmt) in keys.items()]
+    rows = [[label] + [fmt(p[key]) if key in p else "" for p in parts.values()] for key, (label, fmt) in keys.items()]
     return "\n".join(
         [
             f"The `{data['experiment']}` surrogate's test rows (held-out objects) on either side of "
