@@ -162,7 +162,8 @@ def closest_points(
         p: (n, 2) points in the object frame, mm.
         vertex: (n,) nearest polyline vertex of each point (-1 where start is known instead).
         grid: (m,) polar angles of the polyline's vertices, increasing in [0, 2 pi).
-        start: (n,) earlier closest angles (NaN where unknown), tried first within one grid step.
+        start: (n,) earlier closest angles (NaN where unknown), tried first (a warm Newton
+            that may settle up to _WARM_WINDOW grid steps away).
         exact: (n,) bool; where False and start is known, the earlier closest point is kept:
             it lies on the contour, so the distance to it is an upper bound (for far points).
         prev_closest, prev_normal, prev_curvature: the earlier answers at `start` (read where

@@ -7,7 +7,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["table", "pct", "ms", "section", "read"]
+__all__ = ["table", "pct", "ms", "section", "read", "METRICS"]
 
 
 def table(header: list[str], rows: list[list[Any]]) -> str:
@@ -42,3 +42,17 @@ def section(title: str, command: str, path: Path, render: Callable[[dict], str])
     data = read(path)
     body = f"Not run yet: `{command}` writes {path}.\n" if data is None else render(data) + "\n"
     return head + "\n" + body
+
+
+# The surrogate's test metrics (surrogate.training.metrics keys): label and format, for every page.
+METRICS = {
+    "flank_rmse_rel": ("flank RMSE / max deflection", pct),
+    "flank_rmse_mm": ("flank RMSE, mm", lambda v: f"{v:.3f}"),
+    "quality_mae": ("w_G MAE", lambda v: f"{v:.4f}"),
+    "feasible_acc": ("feasible accuracy", pct),
+    "feasible_brier": ("feasible Brier score", lambda v: f"{v:.4f}"),
+    "max_stress_mae_mpa": ("max stress MAE, MPa", lambda v: f"{v:.3f}"),
+    "contact_force_mae_n": ("closing force MAE, N", lambda v: f"{v:.3f}"),
+    "capacity_rmse_rel": ("capacity RMSE (log)", lambda v: f"{v:.3f}"),
+    "n": ("rows", lambda v: f"{v:.0f}"),
+}

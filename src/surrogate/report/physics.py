@@ -10,8 +10,8 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ._continuum import continuum as _continuum
+from ._tables import METRICS, section
 from ._tables import pct as _pct
-from ._tables import section
 from ._tables import table as _table
 
 __all__ = ["physics_page", "SOURCES"]
@@ -175,15 +175,11 @@ def _fe(data: dict) -> str:
 
 
 def _metrics_by_box(data: dict) -> str:
-    keys = {
-        "flank_rmse_rel": ("flank RMSE / max deflection", _pct),
-        "quality_mae": ("w_G MAE", lambda v: f"{v:.5f}"),
-        "feasible_acc": ("feasible accuracy", _pct),
-        "capacity_rmse_rel": ("capacity RMSE (log)", lambda v: f"{v:.3f}"),
-        "n": ("rows", lambda v: f"{v:.0f}"),
-    }
+    # w_G MAE to five decimals here: the bar on the old box is 0.0017.
+    keys = METRICS | {"quality_mae": (METRICS["quality_mae"][0], lambda v: f"{v:.5f}")}
     parts = data["parts"]
-    rows = [[label] + [fmt(p[key]) if key in p else "" for p in parts.values()] for key, (label, fmt) in keys.items()]
+    shown = [k for k in keys if any(k in p for p in parts.values())]
+    rows = [[keys[k][0]] + [keys[k][1](p[k]) if k in p else "" for p in parts.values()] for k in shown]
     return "\n".join(
         [
             f"The `{data['experiment']}` surrogate's test rows (held-out objects) on either side of "

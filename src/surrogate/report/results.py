@@ -10,7 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from ._tables import ms, pct, section, table
+from ._tables import METRICS, ms, pct, section, table
 from .physics import SOURCES
 
 __all__ = ["Sources", "results_page", "COMMANDS", "TRAIN", "EVALUATE"]
@@ -31,17 +31,6 @@ SELECTORS = {
     "surrogate_verified": "`predict_design(verify=True)` (the FE checks its top 5)",
     "lookup": "the paper's lookup (Eq. 4 + Algorithm 1)",
     "knn": "kNN",
-}
-METRICS = {
-    "flank_rmse_rel": ("flank RMSE / max deflection", pct),
-    "flank_rmse_mm": ("flank RMSE, mm", lambda v: f"{v:.3f}"),
-    "quality_mae": ("w_G MAE", lambda v: f"{v:.4f}"),
-    "feasible_acc": ("feasible accuracy", pct),
-    "feasible_brier": ("feasible Brier score", lambda v: f"{v:.4f}"),
-    "max_stress_mae_mpa": ("max stress MAE, MPa", lambda v: f"{v:.3f}"),
-    "contact_force_mae_n": ("closing force MAE, N", lambda v: f"{v:.3f}"),
-    "capacity_rmse_rel": ("capacity RMSE (log)", lambda v: f"{v:.3f}"),
-    "n": ("rows", lambda v: f"{v:.0f}"),
 }
 
 
