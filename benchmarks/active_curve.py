@@ -5,13 +5,16 @@
 Run `python -m surrogate.active +experiment=tpu95a_active` and `python -m surrogate.evaluate
 +experiment=tpu95a` first. Then:
 
-- Sobol: for each size N, a model trained on the first N cases of the tpu95a plan (a scrambled
-  Sobol plan of N: `data.max_cases=N`), with the active job's round recipe (`active.round_train`),
-  into models/tpu95a_sobol/N (kept when it is there).
+- Sobol: one scrambled Sobol plan of as many cases as the largest size, with the active experiment's
+  physics and forces per case (data/fe/tpu95a_sobol, generated when missing or resumed), so that the
+  two plans differ only in which cases they run. For each size N, a model trained on its first N
+  cases (`data.max_cases=N`, itself a Sobol plan of N) with the active job's round recipe
+  (`active.round_train`), into models/tpu95a_sobol/N; a model there is kept only when it was
+  trained on those N cases of that dataset.
 - Active: the job's models of each round (models/tpu95a_active/rounds/round_RR: the same recipe,
   trained on rounds 0..R), at the FE cases spent by then.
-- Final: models/tpu95a (4096 Sobol cases) and models/tpu95a_active (the active plan), both trained
-  as `train` says (the cross-validated calibration, the full steps).
+- Final: models/tpu95a (4096 Sobol cases of 8 forces) and models/tpu95a_active (the active plan),
+  both trained as `train` says (the cross-validated calibration, the full steps).
 
 Every model answers the held-out queries of `surrogate.evaluate` (reports/tpu95a/selection.json:
 objects drawn from the test split's object cells, which no model trains on, and forces; drawn once,
@@ -32,25 +35,39 @@ import numpy as np
 from surrogate import FinRayDesign, Superquadric, simulate_grasp
 from surrogate.data import read_manifest
 from surrogate.evaluate import regret
-from surrogate.jobs import compose_config
+from surrogate.jobs import compose_config, path_of
 from surrogate.model_files import load_model
 from surrogate.queries import physics
 from surrogate.select import NoFeasibleDesign, predict_design
 from surrogate.training import run as train
 from surrogate.training_config import flatten_config
+from surrogate.training_record import manifest_hash
 
 QUERIES = Path("reports/tpu95a/selection.json")
+SOBOL = "tpu95a_sobol"  # the Sobol plans' name: data/fe/SOBOL, models/SOBOL/N
 
 
-def sobol_model(n: int, recipe: dict) -> Path:
-    """The model of the tpu95a plan's first n cases, trained with `recipe` (train.* overrides) once."""
-    folder = Path(f"models/tpu95a_sobol/{n}")
-    if (folder / "metadata.json").exists():
-        return folder
-    overrides = [f"data.max_cases={n}", "mlflow.registered_model=null", "train.progress=false"]
-    overrides += [f"paths.{k}={k}/tpu95a_sobol/{n}" for k in ("models", "reports", "checkpoints")]
+def sobol_model(n: int, top: int, recipe: dict) -> Path:
+    """The model of the first n cases of the Sobol plan of `top` cases, trained with `recipe`
+    (train.* overrides); one already there is kept when its metadata names those n cases."""
+    overrides = [
+        f"name={SOBOL}",
+        f"generate.n_cases={top}",
+        f"data.max_cases={n}",
+        "mlflow.registered_model=null",
+        "train.progress=false",
+    ]
+    overrides += [f"paths.{k}={k}/{SOBOL}/{n}" for k in ("models", "reports", "checkpoints")]
     overrides += [f"{k}={json.dumps(v).replace(' ', '')}" for k, v in flatten_config(recipe, "train.").items()]
-    train(compose_config("+experiment=tpu95a", *overrides))
+    cfg = compose_config("+experiment=tpu95a_active", *overrides)
+    folder, dataset = Path(path_of(cfg, "models")), Path(path_of(cfg, "dataset"))
+    meta = folder / "metadata.json"
+    if meta.exists() and (dataset / "manifest.json").exists():
+        data = json.loads(meta.read_text())["data"]
+        if data.get("manifest_hash") == manifest_hash(dataset) and data.get("n_cases") == n:
+            return folder
+        print(f"{folder}: trained on other cases than the first {n} of {dataset}; training it again")
+    train(cfg)
     return folder
 
 
@@ -90,7 +107,7 @@ def score(model: Path, queries: list[dict]) -> dict:
     }
 
 
-def plot(curves: dict, path: Path) -> None:
+def plot(curves: dict, forces: int, path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -109,7 +126,7 @@ def plot(curves: dict, path: Path) -> None:
         for name, style in (("sobol", "o-"), ("active", "s-")):
             pts = curves[name]
             ax.plot([p["n_cases"] for p in pts], [value(p) for p in pts], style, label=name)
-        ax.set(xscale="log", xlabel="FE cases (traces of 8 forces)", title=title)
+        ax.set(xscale="log", xlabel=f"FE cases (traces of {forces} forces)", title=title)
         ax.set_xticks(sizes)
         ax.xaxis.set_major_formatter(ScalarFormatter())
         ax.xaxis.set_minor_formatter(NullFormatter())
@@ -127,10 +144,11 @@ def main() -> None:
     parser.add_argument("--json", default="reports/benchmarks/active_curve.json", help="where to write the figures")
     args = parser.parse_args()
     queries = json.loads(QUERIES.read_text())["queries"]
-    recipe = compose_config("+experiment=tpu95a_active")["active"]["round_train"]
+    active_cfg = compose_config("+experiment=tpu95a_active")
+    recipe, forces = active_cfg["active"]["round_train"], int(active_cfg["generate"]["forces_per_case"])
     rounds = sorted(Path("models/tpu95a_active/rounds").glob("round_*"))
     curves = {
-        "sobol": [score(sobol_model(n, recipe), queries) for n in args.sizes],
+        "sobol": [score(sobol_model(n, max(args.sizes), recipe), queries) for n in sorted(args.sizes)],
         "active": [score(r, queries) for r in rounds],
     }
     final = {name: score(Path(f"models/{name}"), queries) for name in ("tpu95a", "tpu95a_active")}
@@ -147,8 +165,9 @@ def main() -> None:
         )
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"queries": len(queries), "recipe": recipe, **curves, "final": final}, indent=2))
-    plot(curves, out.with_suffix(".png"))
+    figures = {"queries": len(queries), "recipe": recipe, "forces_per_case": forces, **curves, "final": final}
+    out.write_text(json.dumps(figures, indent=2))
+    plot(curves, forces, out.with_suffix(".png"))
     print(f"wrote {out} and {out.with_suffix('.png')}")
 
 

@@ -96,14 +96,16 @@ def test_the_results_page_and_headline_come_from_the_reports(tmp_path):
 
 
 def test_the_active_curve_is_tabled_per_plan_and_budget(tmp_path):
-    point = {"n_cases": 512, "median_regret": 0.01, "p95_regret": 0.03, "collapses": 1, "no_answer": 0}
+    point = {"n_cases": 512, "rows": 8192, "median_regret": 0.01, "p95_regret": 0.03, "collapses": 1, "no_answer": 0}
     point |= {"capacity_rmse_rel": 0.09, "flank_rmse_rel": 0.02}
-    curve = {"queries": 24, "recipe": {"steps": 1000}, "sobol": [point], "active": [point | {"n_cases": 2000}]}
-    curve["final"] = {"tpu95a": point | {"n_cases": 4096}}
+    curve = {"queries": 24, "recipe": {"steps": 1000}, "forces_per_case": 16, "sobol": [point]}
+    curve["active"] = [point | {"n_cases": 2000, "rows": 32000}]
+    curve["final"] = {"tpu95a": point | {"n_cases": 4096, "rows": 32768}}
     (tmp_path / "active_curve.json").write_text(json.dumps(curve))
     page = results_page(Sources(tmp_path, tmp_path / "x", tmp_path / "y"))
-    assert "| Sobol | 512 | 1.00% | 3.00% | 1 | 0 | 0.090 | 2.00% |" in page
-    assert "| active | 2000 | 1.00% |" in page and "| `models/tpu95a` | 4096 |" in page
+    assert "| Sobol | 512 | 8192 | 1.00% | 3.00% | 1 | 0 | 0.090 | 2.00% |" in page
+    assert "| active | 2000 | 32000 | 1.00% |" in page and "| `models/tpu95a` | 4096 | 32768 |" in page
+    assert "each with its rows at 16 forces" in page
 
 
 def test_main_redraws_the_pages_and_only_the_readme_block(tmp_path):

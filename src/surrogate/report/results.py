@@ -211,6 +211,7 @@ def _curve_rows(points: list[dict], plan: str) -> list[list[str]]:
         [
             plan,
             p["n_cases"],
+            p["rows"],
             pct(p["median_regret"]),
             pct(p["p95_regret"]),
             p["collapses"],
@@ -223,17 +224,20 @@ def _curve_rows(points: list[dict], plan: str) -> list[list[str]]:
 
 
 def _active_curve(d: dict) -> str:
-    header = ["plan", "FE cases", "median regret", "95th pct", "collapses", "no answer", "capacity RMSE", "flank RMSE"]
+    header = ["plan", "FE cases", "rows", "median regret", "95th pct", "collapses", "no answer"]
+    header += ["capacity RMSE", "flank RMSE"]
     final = [[f"`models/{k}`"] + row[1:] for k, p in d["final"].items() for row in _curve_rows([p], k)]
     return "\n".join(
         [
             f"Regret on the {d['queries']} held-out queries of `surrogate.evaluate` (each model's choice simulated "
-            "by the FE) and the models' own test errors, against the FE cases (traces of 8 forces) their data cost; "
-            f"every curve model trained alike (`active.round_train`: {d['recipe']}):",
+            "by the FE) and the models' own test errors, against the FE cases (traces, each with its rows at "
+            f"{d['forces_per_case']} forces) their data cost; every curve model trained alike "
+            f"(`active.round_train`: {d['recipe']}):",
             "",
             table(header, _curve_rows(d["sobol"], "Sobol") + _curve_rows(d["active"], "active")),
             "",
-            "The two final models, each trained as `train` says (calibration cross-validated, the full steps):",
+            "The two final models, each trained as `train` says (calibration cross-validated, the full steps; "
+            "tpu95a's cases are traces of 8 forces):",
             "",
             table(header, final),
             "",
