@@ -10,7 +10,7 @@ Run `python -m surrogate.active +experiment=tpu95a_active` and `python -m surrog
   two plans differ only in which cases they run. For each size N, a model trained on its first N
   cases (`data.max_cases=N`, itself a Sobol plan of N) with the active job's round recipe
   (`active.round_train`), into models/tpu95a_sobol/N; a model there is kept only when it was
-  trained on those N cases of that dataset.
+  trained on those N cases of that dataset with the same model and recipe.
 - Active: the job's models of each round (models/tpu95a_active/rounds/round_RR: the same recipe,
   trained on rounds 0..R), at the FE cases spent by then.
 - Final: models/tpu95a (4096 Sobol cases of 8 forces) and models/tpu95a_active (the active plan),
@@ -31,6 +31,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from surrogate import FinRayDesign, Superquadric, simulate_grasp
 from surrogate.data import read_manifest
@@ -49,7 +50,8 @@ SOBOL = "tpu95a_sobol"  # the Sobol plans' name: data/fe/SOBOL, models/SOBOL/N
 
 def sobol_model(n: int, top: int, recipe: dict) -> Path:
     """The model of the first n cases of the Sobol plan of `top` cases, trained with `recipe`
-    (train.* overrides); one already there is kept when its metadata names those n cases."""
+    (train.* overrides); one already there is kept when its metadata names those n cases of that
+    dataset and its run's config (paths.reports/config.yaml) has the same model and training."""
     overrides = [
         f"name={SOBOL}",
         f"generate.n_cases={top}",
@@ -61,12 +63,16 @@ def sobol_model(n: int, top: int, recipe: dict) -> Path:
     overrides += [f"{k}={json.dumps(v).replace(' ', '')}" for k, v in flatten_config(recipe, "train.").items()]
     cfg = compose_config("+experiment=tpu95a_active", *overrides)
     folder, dataset = Path(path_of(cfg, "models")), Path(path_of(cfg, "dataset"))
-    meta = folder / "metadata.json"
-    if meta.exists() and (dataset / "manifest.json").exists():
+    meta, ran = folder / "metadata.json", Path(path_of(cfg, "reports")) / "config.yaml"
+    if meta.exists() and ran.exists() and (dataset / "manifest.json").exists():
         data = json.loads(meta.read_text())["data"]
-        if data.get("manifest_hash") == manifest_hash(dataset) and data.get("n_cases") == n:
+        same_cases = data.get("manifest_hash") == manifest_hash(dataset) and data.get("n_cases") == n
+        old = yaml.safe_load(ran.read_text())
+        same_fit = all(old.get(k) == cfg[k] for k in ("model", "train", "trainer", "data"))
+        if same_cases and same_fit:
             return folder
-        print(f"{folder}: trained on other cases than the first {n} of {dataset}; training it again")
+        why = f"other cases than the first {n} of {dataset}" if not same_cases else "another model or recipe"
+        print(f"{folder}: trained on {why}; training it again")
     train(cfg)
     return folder
 
