@@ -67,8 +67,8 @@ def sobol_model(n: int, top: int, recipe: dict) -> Path:
     if meta.exists() and ran.exists() and (dataset / "manifest.json").exists():
         data = json.loads(meta.read_text())["data"]
         same_cases = data.get("manifest_hash") == manifest_hash(dataset) and data.get("n_cases") == n
-        old = yaml.safe_load(ran.read_text())
-        same_fit = all(old.get(k) == cfg[k] for k in ("model", "train", "trainer", "data"))
+        ran_cfg = yaml.safe_load(ran.read_text())
+        same_fit = all(ran_cfg.get(k) == cfg[k] for k in ("model", "train", "trainer", "data"))
         if same_cases and same_fit:
             return folder
         why = f"other cases than the first {n} of {dataset}" if not same_cases else "another model or recipe"

@@ -237,7 +237,7 @@ def _active_curve(d: dict) -> str:
             table(header, _curve_rows(d["sobol"], "Sobol") + _curve_rows(d["active"], "active")),
             "",
             "The two final models, each trained as `train` says (calibration cross-validated, the full steps; "
-            "tpu95a's cases are traces of 8 forces):",
+            "their rows per case are their own):",
             "",
             table(header, final),
             "",
