@@ -59,7 +59,7 @@ def test_choice_is_inside_the_space_at_print_resolution(model_dir):
             "min",
         )
         mine = _objective(net, torch.tensor([c.a]), torch.tensor([c.h]), obj, [2.0], 1.0, 0.9, "min")
-    assert float(mine["objective"][0]) >= float(scan["objective"].max()) - 2e-3
+    assert float(mine["objective"][0]) >= float(scan["objective"].max()) - 1e-4
     if float(scan["feasible"].max()) >= 0.9:  # the chance constraint holds where it can
         assert c.feasible_prob >= 0.9
 

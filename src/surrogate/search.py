@@ -1,5 +1,6 @@
-"""The design search: a batched grid screen, gradient refinement inside the box, and the printable
-designs around the best ranked under a print tolerance; and the DesignChoice it makes of them."""
+"""The design search: a batched grid screen, local screens about its best down to the print
+resolution, and the printable designs around them ranked under a print tolerance; and the
+DesignChoice it makes of them."""
 
 from __future__ import annotations
 
@@ -13,6 +14,9 @@ import torch
 from .answers import DesignChoice, NoFeasibleDesign
 from .model import Surrogate
 from .objective import _penalised, _screening_dtype, _Settings, design_inputs
+
+REFINE_STARTS = 3  # grid points the refinement climbs from
+REFINE_POINTS = 5  # designs per axis of each local screen (odd: the centre is one of them)
 
 
 @dataclass
@@ -61,13 +65,14 @@ def _search(
     tolerance: tuple[float, float],
     top_k: int,
 ) -> _Found:
-    """Screen a grid x grid design grid, refine the best three by gradient steps, rank the
-    printable designs around them (and the best grid points) under the print tolerance."""
+    """Screen a grid x grid design grid, refine the best REFINE_STARTS by local screens (`_refined`),
+    rank the printable designs around them (and the best grid points) under the print tolerance."""
     ga, gh, res = _screen(net, space, settings, grid)
     top_capacity = int(torch.argmax(res["capacity"]))
     capable = tuple(float(v) for v in _printed(torch.stack([ga[top_capacity], gh[top_capacity]]), resolution))
-    starts = torch.topk(res["objective"], k=min(3, len(ga))).indices
-    refined = _refined(net, space, settings, ga[starts], gh[starts], refine_steps)
+    starts = torch.topk(res["objective"], k=min(REFINE_STARTS, len(ga))).indices
+    cell = ((space["a"][1] - space["a"][0]) / (grid - 1), (space["h"][1] - space["h"][0]) / (grid - 1))
+    refined = _refined(net, space, settings, (ga[starts], gh[starts]), cell, refine_steps, resolution, tolerance)
     with torch.no_grad():
         best_grid = torch.topk(res["objective"], k=min(max(24, top_k), len(ga))).indices
         cand = _candidates(space, resolution, refined, (ga[best_grid], gh[best_grid]))
@@ -93,23 +98,40 @@ def _screen(
 
 
 def _refined(
-    net: Surrogate, space: dict, settings: _Settings, a0: torch.Tensor, h0: torch.Tensor, steps: int
+    net: Surrogate,
+    space: dict,
+    settings: _Settings,
+    start: tuple[torch.Tensor, torch.Tensor],
+    cell: tuple[float, float],
+    steps: int,
+    resolution: float,
+    tolerance: tuple[float, float],
 ) -> tuple[torch.Tensor, torch.Tensor]:
-    """Designs a, h (n,) mm after `steps` gradient steps up the objective from a0, h0 (n,) mm, in
-    unit coordinates clamped to the box."""
+    """Designs a, h (n,) mm climbed from start (n,) mm by `steps` local screens: each ranks the
+    REFINE_POINTS x REFINE_POINTS designs spanning +- one spacing about each design under the
+    print tolerance and moves it to the best (itself included, so the objective never falls), then
+    halves the spacing, from one cell (da, dh) mm of the grid down to the print resolution.
+
+    A screen rather than gradient steps: the objective is a plateau cut by the steep penalty at the
+    feasibility edge, where the best designs sit, and gradient steps with a fixed rate overshot
+    into it and came back worse than the grid point they started from."""
     (a_lo, a_hi), (h_lo, h_hi) = space["a"], space["h"]
-    u = torch.stack([(a0 - a_lo) / (a_hi - a_lo), (h0 - h_lo) / (h_hi - h_lo)], dim=1).clone().requires_grad_(True)
-    opt = torch.optim.Adam([u], lr=0.04)
-    for _ in range(steps):
-        opt.zero_grad()
-        a = a_lo + u[:, 0] * (a_hi - a_lo)
-        h = h_lo + u[:, 1] * (h_hi - h_lo)
-        (-settings.objective(net, a, h)["objective"].sum()).backward()
-        opt.step()
-        with torch.no_grad():
-            u.clamp_(0.0, 1.0)
+    a, h = start
+    offsets = torch.linspace(-1.0, 1.0, REFINE_POINTS)
+    oa, oh = (t.reshape(-1) for t in torch.meshgrid(offsets, offsets, indexing="ij"))
+    da, dh = cell
     with torch.no_grad():
-        return (a_lo + u[:, 0] * (a_hi - a_lo)).detach(), (h_lo + u[:, 1] * (h_hi - h_lo)).detach()
+        for _ in range(steps):
+            if max(da, dh) < resolution / 2:
+                break
+            pa = torch.clamp(a[:, None] + da * oa, a_lo, a_hi)  # (n, REFINE_POINTS**2)
+            ph = torch.clamp(h[:, None] + dh * oh, h_lo, h_hi)
+            value = _held(net, settings, pa.reshape(-1), ph.reshape(-1), tolerance)["objective"].reshape(pa.shape)
+            pick = value.argmax(1)
+            rows = torch.arange(len(a))
+            a, h = pa[rows, pick], ph[rows, pick]
+            da, dh = da / 2, dh / 2
+    return a, h
 
 
 def _candidates(
@@ -175,6 +197,23 @@ def _choice(
     )
 
 
+def _held(
+    net: Surrogate, settings: _Settings, a: torch.Tensor, h: torch.Tensor, tolerance: tuple[float, float]
+) -> dict[str, torch.Tensor]:
+    """`_objective` at designs a, h (n,) mm, with feasibility held across the print tolerance (da,
+    dh) mm: a printed finger is only as good as its neighbours within it, since the best designs
+    sit at the edge of collapse."""
+    r = settings.objective(net, a, h)
+    ta, th = tolerance
+    if ta > 0 or th > 0:
+        stencil = torch.tensor([[-ta, 0.0], [ta, 0.0], [0.0, -th], [0.0, th]])
+        pts = torch.stack([a, h], 1)[None, :, :] + stencil[:, None, :]
+        around = settings.objective(net, pts[..., 0].reshape(-1), pts[..., 1].reshape(-1))["feasible"]
+        r["feasible"] = torch.minimum(r["feasible"], around.reshape(len(stencil), -1).min(0).values)
+        r["objective"] = _penalised(r["score"], r["feasible"], settings.min_feasible)
+    return r
+
+
 def _rank(
     net: Surrogate,
     cand: torch.Tensor,
@@ -184,16 +223,10 @@ def _rank(
 ) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
     """The contenders' objective (and feasibility) under a print tolerance (da, dh) mm, and their
     order, best first. cand (n, 2) mm; contenders: `_objective` at cand, left unchanged."""
-    ta, th = tolerance
     r = dict(contenders)
-    if ta > 0 or th > 0:
-        # A printed finger is only as good as its neighbours within the print tolerance: the best
-        # designs sit at the edge of collapse, so feasibility must hold across them.
-        stencil = torch.tensor([[0.0, 0.0], [-ta, 0.0], [ta, 0.0], [0.0, -th], [0.0, th]])
-        pts = (cand[None, :, :] + stencil[:, None, :]).reshape(-1, 2)
-        sp = settings.objective(net, pts[:, 0], pts[:, 1])["feasible"]
-        r["feasible"] = sp.reshape(len(stencil), -1).min(0).values
-        r["objective"] = _penalised(r["score"], r["feasible"], settings.min_feasible)
+    if tolerance[0] > 0 or tolerance[1] > 0:
+        held = _held(net, settings, cand[:, 0], cand[:, 1], tolerance)
+        r["feasible"], r["objective"] = held["feasible"], held["objective"]
     return r, torch.argsort(r["objective"], descending=True)
 
 

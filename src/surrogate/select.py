@@ -63,7 +63,7 @@ def predict_design(
     aggregate: str = "min",
     resolution: float = RESOLUTION,
     grid: int = 15,
-    refine_steps: int = 4,
+    refine_steps: int = 8,
     tolerance: tuple[float, float] = (0.0, 0.0),
     threads: int | None = SEARCH_THREADS,
     constraints: dict[str, float] | None = None,
@@ -92,7 +92,8 @@ def predict_design(
         top_k: number of alternatives.
         resolution: printable resolution of a and h, mm.
         grid: grid points per axis of the first, batched search.
-        refine_steps: gradient steps from the best grid points.
+        refine_steps: at most this many local screens about the best grid points, each at half
+            the spacing of the last, from one grid cell down to the print resolution.
         tolerance: (da, dh) mm, a print tolerance to hedge against: a design counts as feasible
             only if the designs at a +- da and h +- dh are too (the optimum hugs the collapse
             edge; the FE optimum it is measured against assumes an exact print, so 0 by default).

@@ -1,0 +1,59 @@
+"""The design search's refinement on a landscape with a known maximum: the plateau the surrogate's
+objective has, rising towards a feasibility edge where the steep penalty cuts it off."""
+
+import math
+
+import pytest
+import torch
+
+from surrogate.objective import _penalised
+from surrogate.search import _refined
+
+SPACE = {"a": (0.4, 1.6), "h": (4.0, 30.0)}
+GRID = 15
+CELL = ((SPACE["a"][1] - SPACE["a"][0]) / (GRID - 1), (SPACE["h"][1] - SPACE["h"][0]) / (GRID - 1))
+
+
+class EdgeLandscape:
+    """w_G = 0.9 + 0.004 h - 0.1 (a - 1)^2, P(feasible) a logistic step 0.05 mm wide at the edge
+    h = 12 + 10 a (mm). Along the edge w_G rises until a = 1.2 mm, so the optimum is there, on
+    the edge less c = 0.05 ln 9 mm (where P(feasible) = 0.9): a point of no grid, on the cliff."""
+
+    min_feasible = 0.9
+
+    def objective(self, net, a: torch.Tensor, h: torch.Tensor, dtype=torch.float32) -> dict:
+        score = 0.9 + 0.004 * h - 0.1 * (a - 1.0) ** 2
+        feasible = torch.sigmoid((12.0 + 10.0 * a - h) / 0.05)
+        return {"score": score, "feasible": feasible, "objective": _penalised(score, feasible, self.min_feasible)}
+
+    @staticmethod
+    def best() -> tuple[float, float]:
+        return 1.2, 24.0 - 0.05 * math.log(9.0)
+
+
+@pytest.mark.parametrize("start", [(0.4, 4.0), (1.0, 17.0), (1.6, 30.0)])
+def test_refinement_climbs_to_the_edge_and_never_falls(start):
+    land = EdgeLandscape()
+    a0, h0 = (torch.tensor([v]) for v in start)
+    a, h = _refined(None, SPACE, land, (a0, h0), CELL, steps=8, resolution=0.05, tolerance=(0.0, 0.0))
+    before = float(land.objective(None, a0, h0)["objective"][0])
+    after = float(land.objective(None, a, h)["objective"][0])
+    assert after >= before
+    assert float(land.objective(None, a, h)["feasible"][0]) >= land.min_feasible
+
+
+def test_refinement_from_the_grids_best_reaches_the_optimum_within_the_print_resolution():
+    land = EdgeLandscape()
+    ga, gh = (
+        t.reshape(-1)
+        for t in torch.meshgrid(torch.linspace(*SPACE["a"], GRID), torch.linspace(*SPACE["h"], GRID), indexing="ij")
+    )
+    best = int(land.objective(None, ga, gh)["objective"].argmax())
+    a, h = _refined(None, SPACE, land, (ga[best : best + 1], gh[best : best + 1]), CELL, 8, 0.05, (0.0, 0.0))
+    a_star, h_star = land.best()
+    found = land.objective(None, a, h)
+    optimum = land.objective(None, torch.tensor([a_star]), torch.tensor([h_star]))
+    # w_G is flat along the edge near the optimum: within a print step of it, and on the edge
+    assert abs(float(a[0]) - a_star) <= 0.05
+    assert 0.9 <= float(found["feasible"][0]) <= 0.95
+    assert float(found["objective"][0]) >= float(optimum["objective"][0]) - 1e-4
