@@ -31,7 +31,6 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from surrogate import FinRayDesign, Superquadric, simulate_grasp
 from surrogate.data import read_manifest
@@ -42,7 +41,7 @@ from surrogate.queries import physics
 from surrogate.select import NoFeasibleDesign, predict_design
 from surrogate.training import run as train
 from surrogate.training_config import flatten_config
-from surrogate.training_record import manifest_hash
+from surrogate.training_record import manifest_hash, same_fit
 
 QUERIES = Path("reports/tpu95a/selection.json")
 SOBOL = "tpu95a_sobol"  # the Sobol plans' name: data/fe/SOBOL, models/SOBOL/N
@@ -63,13 +62,11 @@ def sobol_model(n: int, top: int, recipe: dict) -> Path:
     overrides += [f"{k}={json.dumps(v).replace(' ', '')}" for k, v in flatten_config(recipe, "train.").items()]
     cfg = compose_config("+experiment=tpu95a_active", *overrides)
     folder, dataset = Path(path_of(cfg, "models")), Path(path_of(cfg, "dataset"))
-    meta, ran = folder / "metadata.json", Path(path_of(cfg, "reports")) / "config.yaml"
-    if meta.exists() and ran.exists() and (dataset / "manifest.json").exists():
+    meta = folder / "metadata.json"
+    if meta.exists() and (dataset / "manifest.json").exists():
         data = json.loads(meta.read_text())["data"]
         same_cases = data.get("manifest_hash") == manifest_hash(dataset) and data.get("n_cases") == n
-        ran_cfg = yaml.safe_load(ran.read_text())
-        same_fit = all(ran_cfg.get(k) == cfg[k] for k in ("model", "train", "trainer", "data"))
-        if same_cases and same_fit:
+        if same_cases and same_fit(cfg):
             return folder
         why = f"other cases than the first {n} of {dataset}" if not same_cases else "another model or recipe"
         print(f"{folder}: trained on {why}; training it again")

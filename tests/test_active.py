@@ -195,3 +195,18 @@ def test_a_job_refuses_to_resume_rounds_of_other_settings(tmp_path):
     (folder / "manifest.json").write_text(json.dumps({"n_rows": 4, "chunks": {}}))
     with pytest.raises(ValueError, match="no active-learning one"):
         active(cfg)
+
+
+def test_a_model_is_kept_only_for_the_fit_its_run_had(tmp_path):
+    import yaml
+
+    from surrogate.training_record import same_fit
+
+    cfg = compose_config("+experiment=small", f"paths.reports={tmp_path}")
+    assert not same_fit(cfg)  # no run there
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))  # as log_run writes it
+    assert same_fit(cfg)
+    assert same_fit(cfg | {"train": cfg["train"] | {"progress": not cfg["train"].get("progress", True)}})
+    assert not same_fit(cfg | {"train": cfg["train"] | {"steps": cfg["train"]["steps"] + 1}})
+    assert not same_fit(cfg | {"data": cfg["data"] | {"max_cases": 3}})
+    assert not same_fit(cfg | {"model": cfg["model"] | {"members": 99}})

@@ -34,6 +34,7 @@ from .jobs import hydra_entry, path_of
 from .tracking import process_tags
 from .training import run as train
 from .training_data import object_cells, split
+from .training_record import same_fit
 
 __all__ = ["ActiveSettings", "active", "main"]
 
@@ -131,7 +132,7 @@ def _finished_rounds(cfg: dict, folder: Path) -> list[dict]:
 def _train_round(cfg: dict, s: ActiveSettings, r: int, n_cases: int, parent: str, final: bool) -> tuple[dict, Path]:
     """Train on rounds 0..r (their first n_cases cases): with `round_train` into models/NAME/rounds/
     round_RR, or as `train` says into models/NAME for the final model. A model already there that
-    trained on as many cases is kept (a resumed job reads it; delete the folder to train again)."""
+    trained on as many cases with the same settings (`same_fit`) is kept: a resumed job reads it."""
     tags = {"mlflow.parentRunId": parent, "active_round": str(r), "fe_cases": str(n_cases)}
     ml = dict(cfg["mlflow"]) | {"tags": tags}
     data = dict(cfg["data"]) | {"max_cases": n_cases}  # case ids count on across the rounds
@@ -145,8 +146,10 @@ def _train_round(cfg: dict, s: ActiveSettings, r: int, n_cases: int, parent: str
     model = path_of(round_cfg, "models")
     kept = json.loads((model / "metadata.json").read_text()) if (model / "metadata.json").exists() else {}
     if kept and kept["data"].get("n_cases") == n_cases:
-        log.info("round %d: the model in %s trained on these %d cases already; kept", r, model, n_cases)
-        return kept["metrics"], model
+        if same_fit(round_cfg):
+            log.info("round %d: the model in %s trained on these %d cases already; kept", r, model, n_cases)
+            return kept["metrics"], model
+        log.info("round %d: the model in %s trained with other settings; training it again", r, model)
     return train(round_cfg), model
 
 

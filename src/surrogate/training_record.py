@@ -32,7 +32,9 @@ from .training_config import flatten_config
 log = logging.getLogger(__name__)
 
 __all__ = ["TEST_SPLIT", "Tracking", "manifest_hash", "start_tracking", "save_run", "save_figures", "log_run"]
-__all__ += ["register_model"]
+__all__ += ["register_model", "same_fit"]
+
+FIT_SECTIONS = ("model", "train", "trainer", "data")  # what decides a fit, given its dataset
 
 TEST_SPLIT = "test (unseen object cells and held-out designs)"  # what the test rows are, for figures
 
@@ -41,6 +43,23 @@ def manifest_hash(folder: Path) -> str:
     """Identity of a dataset: its plan and physics hashes."""
     m = read_manifest(folder)
     return f"{m['plan_hash']}-{m['physics_hash']}"
+
+
+def same_fit(cfg: dict) -> bool:
+    """Whether the run in paths.reports (its config.yaml, which `log_run` writes) had cfg's model,
+    train, trainer and data settings, progress bars aside: a model kept rather than trained again
+    must be the one cfg would train."""
+    import yaml
+
+    ran = path_of(cfg, "reports") / "config.yaml"
+    if not ran.exists():
+        return False
+    ran_cfg = yaml.safe_load(ran.read_text()) or {}
+
+    def fit(c: dict) -> list:
+        return [{k: v for k, v in (c.get(s) or {}).items() if k != "progress"} for s in FIT_SECTIONS]
+
+    return fit(ran_cfg) == fit(cfg)
 
 
 @dataclass
