@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -68,10 +69,19 @@ def test_decision_cases_are_the_searchs_own_optimum_of_their_task_and_held_out_o
     batch = propose(net, meta, 6, np.empty((0, 5)), seed=1, acq=acq)
     a, h = np.meshgrid(np.linspace(lo[0], hi[0], 9), np.linspace(lo[1], hi[1], 9), indexing="ij")
     ta, th = torch.tensor(a.ravel(), dtype=torch.float32), torch.tensor(h.ravel(), dtype=torch.float32)
+    cell = ((hi[0] - lo[0]) / 8, (hi[1] - lo[1]) / 8)
     for row in batch.itertuples():
         obj = [("o", Superquadric(row.a1, row.a2, row.e2))]
         objective = _objective(net, ta, th, obj, [row.task_F], 1.0, 0.9, "min")["objective"]
         best = int(objective.argmax())
+        # the grid's best, climbed by the search's local screens: no worse, and within a cell of it
+        mine = _objective(net, torch.tensor([row.a]), torch.tensor([row.h]), obj, [row.task_F], 1.0, 0.9, "min")
+        assert float(mine["objective"][0]) >= float(objective[best]) - 1e-6
+        assert abs(row.a - a.ravel()[best]) <= cell[0] + 1e-6 and abs(row.h - h.ravel()[best]) <= cell[1] + 1e-6
+    grid_only = propose(net, meta, 6, np.empty((0, 5)), seed=1, acq=replace(acq, refine_steps=0))
+    for row in grid_only.itertuples():
+        obj = [("o", Superquadric(row.a1, row.a2, row.e2))]
+        best = int(_objective(net, ta, th, obj, [row.task_F], 1.0, 0.9, "min")["objective"].argmax())
         assert (row.a, row.h) == pytest.approx((a.ravel()[best], h.ravel()[best]))
     assert batch["source"].eq("decision").all() and batch["task_F"].between(*meta["input_ranges"]["force"]).all()
     small = lambda objects: objects[:, 0] < 30.0  # noqa: E731 - objects with a1 under 30 mm only

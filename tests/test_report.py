@@ -128,3 +128,26 @@ def test_main_redraws_the_pages_and_only_the_readme_block(tmp_path):
 def test_a_readme_without_the_markers_is_refused():
     with pytest.raises(ValueError, match="no headline markers"):
         with_headline("# a README\n", "| table |")
+
+
+def test_the_search_settings_are_tabled_with_the_queries_they_were_tuned_on(tmp_path):
+    row = {"model": "models/tpu95a", "grid": 15, "refine_steps": 8, "median_regret": 0.004, "p95_regret": 0.0114}
+    row |= {"mean_regret": 0.0047, "collapses": 0}
+    data = {"queries": "reports/tpu95a/selection_val.json", "n_queries": 24, "results": [row, row | {"grid": 29}]}
+    (tmp_path / "search_settings.json").write_text(json.dumps(data))
+    page = results_page(Sources(tmp_path, tmp_path / "x", tmp_path / "y"))
+    assert "| `models/tpu95a` | 15 | 8 | 0.40% | 1.14% | 0.47% | 0 |" in page
+    assert "| `models/tpu95a` | 29 | 8 |" in page
+    assert "24 validation queries (`reports/tpu95a/selection_val.json`" in page
+
+
+def test_a_band_choice_that_over_shoots_under_the_fe_is_named(tmp_path):
+    summary = {"n_queries": 2, "median_hv_ratio": 0.998, "min_hv_ratio": 0.99, "median_latency_ms": 60.0}
+    summary |= {"constraints_met": "2 of 2", "median_band_shortfall": 0.01}
+    band = {"a": 0.4, "h": 10.3, "fe_statuses": ["ok", "overshot"], "shortfall": 1.0}
+    queries = [{"query": {"name": "held-out 0"}, "band": band}]
+    queries.append({"query": {"name": "held-out 1"}, "band": band | {"fe_statuses": ["ok", "ok"], "shortfall": 0.01}})
+    (tmp_path / "pareto.json").write_text(json.dumps({"summary": summary, "queries": queries}))
+    page = results_page(Sources(tmp_path, tmp_path / "x", tmp_path / "y"))
+    assert "| force band: the choice's FE worst-case w_G short of the grid's best | 1.00% | 100.00% |" in page
+    assert "over-shoot at a force of their band under the FE: 1 (held-out 0 at (0.4, 10.3) mm)" in page

@@ -18,8 +18,9 @@ from scipy.stats import qmc
 
 from ._checks import finite_number, whole_number
 from .model import Surrogate
-from .objective import _objective
+from .objective import _Settings
 from .objects import Superquadric
+from .search import _refined
 
 __all__ = ["Acquisition", "CASE_COLUMNS", "propose"]
 
@@ -36,7 +37,9 @@ class Acquisition:
     jitter: std of the normal step (in box units) taken from a predicted optimum, so that a round
     learns its neighbourhood and not one point; min_distance: the least distance (in box units,
     over the five coordinates) between a proposed case and any other case, proposed or run;
-    risk, min_feasible: the search's (as `predict_design`'s).
+    risk, min_feasible: the search's (as `predict_design`'s); refine_steps: the local screens that
+    refine a task's best grid design, as `predict_design`'s do, so that a decision case lies where
+    the selector would answer; resolution: the spacing (mm) they stop at.
     """
 
     decision: float = 0.5
@@ -47,6 +50,8 @@ class Acquisition:
     min_distance: float = 0.03
     risk: float = 1.0
     min_feasible: float = 0.9
+    refine_steps: int = 8
+    resolution: float = 0.05
 
     @classmethod
     def from_config(cls, c: dict) -> Acquisition:
@@ -62,6 +67,10 @@ class Acquisition:
             v = getattr(a, key)
             if not (whole_number(v) and v >= 2):
                 raise ValueError(f"active.acquisition.{key} = {v!r}: must be an integer >= 2")
+        if not (whole_number(a.refine_steps) and a.refine_steps >= 0):
+            raise ValueError(f"active.acquisition.refine_steps = {a.refine_steps!r}: must be an integer >= 0")
+        if not (finite_number(a.resolution) and a.resolution > 0):
+            raise ValueError(f"active.acquisition.resolution = {a.resolution!r}: must be a number > 0 mm")
         return a
 
 
@@ -83,17 +92,26 @@ def _screen(net: Surrogate, tasks: np.ndarray, lo: np.ndarray, hi: np.ndarray, a
     """Each task's predicted optimum and feasibility-edge design on a grid over (a, h).
 
     tasks: (T, 4) a1, a2 mm, e2, F N. The optimum is the grid design of highest `predict_design`
-    objective (w_G as mean - risk x std, P(feasible) >= min_feasible as its penalty); the edge, the
-    one where the members' P(feasible) disagree most, weighted towards a mean P(feasible) of 1/2.
+    objective (w_G as mean - risk x std, P(feasible) >= min_feasible as its penalty), refined by
+    acq.refine_steps local screens as the search refines it; the edge, the grid design where the
+    members' P(feasible) disagree most, weighted towards a mean P(feasible) of 1/2.
     Returns "optimum" and "edge" (T, 2) a, h mm, and "disagreement" (T,) at the edge design."""
     g = acq.grid
     a, h = np.meshgrid(np.linspace(lo[0], hi[0], g), np.linspace(lo[1], hi[1], g), indexing="ij")
     designs = np.stack([a.ravel(), h.ravel()], 1)  # (G, 2), G = g * g
     ta, th = torch.tensor(designs[:, 0], dtype=torch.float32), torch.tensor(designs[:, 1], dtype=torch.float32)
-    best = np.empty(len(tasks), dtype=int)
+    space = {"a": (float(lo[0]), float(hi[0])), "h": (float(lo[1]), float(hi[1]))}
+    cell = ((hi[0] - lo[0]) / (g - 1), (hi[1] - lo[1]) / (g - 1))
+    optimum = np.empty((len(tasks), 2))
     for i, (a1, a2, e2, F) in enumerate(tasks):
-        obj = [("task", Superquadric(float(a1), float(a2), float(e2)))]
-        best[i] = int(_objective(net, ta, th, obj, [float(F)], acq.risk, acq.min_feasible, "min")["objective"].argmax())
+        settings = _Settings(
+            [("task", Superquadric(float(a1), float(a2), float(e2)))], [float(F)], acq.risk, acq.min_feasible, "min"
+        )
+        with torch.no_grad():
+            best = int(settings.objective(net, ta, th)["objective"].argmax())
+        start = (ta[best : best + 1], th[best : best + 1])
+        ra, rh = _refined(net, space, settings, start, cell, acq.refine_steps, acq.resolution, (0.0, 0.0))
+        optimum[i] = float(ra[0]), float(rh[0])
     T, G = len(tasks), len(designs)
     x = np.concatenate([np.repeat(designs[None], T, 0), np.repeat(tasks[:, None, [3, 0, 1, 2]], G, 1)], 2)
     flat = torch.tensor(x.reshape(-1, 6), dtype=torch.float32)  # a, h, F, a1, a2, e2
@@ -102,7 +120,7 @@ def _screen(net: Surrogate, tasks: np.ndarray, lo: np.ndarray, hi: np.ndarray, a
     spread_p = pk.std(0, unbiased=False) if K > 1 else torch.zeros_like(pk[0])
     edge_score = spread_p * (1 - 2 * (pk.mean(0) - 0.5).abs())
     edge = edge_score.argmax(1).numpy()
-    return {"optimum": designs[best], "edge": designs[edge], "disagreement": edge_score[np.arange(T), edge].numpy()}
+    return {"optimum": optimum, "edge": designs[edge], "disagreement": edge_score[np.arange(T), edge].numpy()}
 
 
 def _greedy(candidates: np.ndarray, taken: list[np.ndarray], n: int, min_distance: float) -> list[int]:

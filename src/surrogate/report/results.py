@@ -23,6 +23,7 @@ COMMANDS = {
     "generate": "python benchmarks/generate.py",
     "profile_fe": "python benchmarks/profile_fe.py",
     "design_selection": "python benchmarks/design_selection.py",
+    "search_settings": "python benchmarks/search_settings.py",
     "pareto": "python benchmarks/pareto.py",
     "active_curve": "python benchmarks/active_curve.py",
 }
@@ -125,6 +126,29 @@ def _latency(d: dict) -> str:
     )
 
 
+def _search_settings(d: dict) -> str:
+    rows = [
+        [
+            f"`{r['model']}`",
+            r["grid"],
+            r["refine_steps"],
+            pct(r["median_regret"]),
+            pct(r["p95_regret"]),
+            pct(r["mean_regret"]),
+            r["collapses"],
+        ]
+        for r in d["results"]
+    ]
+    return "\n".join(
+        [
+            f"The search's settings on the {d['n_queries']} validation queries (`{d['queries']}`, from "
+            f"`{EVALUATE} evaluate.split=val`), not the test queries above; `refine_steps` = 0 is the grid alone:",
+            "",
+            table(["model", "grid", "refine_steps", "median regret", "95th pct", "mean", "collapses"], rows),
+        ]
+    )
+
+
 def _pareto(d: dict) -> str:
     s = d["summary"]
     rows = [
@@ -135,11 +159,18 @@ def _pareto(d: dict) -> str:
         ],
         ["latency of one front (idle, one thread)", ms(s["median_latency_ms"]), ""],
         ["constraints met by the FE of the choice", s["constraints_met"], ""],
-        ["force band: the choice's FE worst-case w_G short of the grid's best", pct(s["median_band_shortfall"]), ""],
     ]
-    return "\n".join(
-        [f"{s['n_queries']} of the evaluation's held-out queries:", "", table(["", "median", "worst"], rows)]
+    bands = [q["band"] for q in d.get("queries", [])]
+    worst = pct(max(b["shortfall"] for b in bands)) if bands else ""
+    rows.append(
+        ["force band: the choice's FE worst-case w_G short of the grid's best", pct(s["median_band_shortfall"]), worst]
     )
+    lines = [f"{s['n_queries']} of the evaluation's held-out queries:", "", table(["", "median", "worst"], rows)]
+    over = [q for q in d.get("queries", []) if any(st != "ok" for st in q["band"]["fe_statuses"])]
+    if over:  # a band answer the FE sees over-shoot is a collapse the search did not expect: say so
+        names = ", ".join(f"{q['query']['name']} at ({q['band']['a']:g}, {q['band']['h']:g}) mm" for q in over)
+        lines += ["", f"Band choices that over-shoot at a force of their band under the FE: {len(over)} ({names})."]
+    return "\n".join(lines)
 
 
 def _generate(d: dict) -> str:
@@ -255,6 +286,7 @@ SECTIONS: list[tuple[str, Callable[[Sources], tuple[str, Path]], Callable[[dict]
     ("`make train` on a fresh clone", lambda s: (COMMANDS["fresh_train"], s.bench("fresh_train")), _fresh_train),
     ("The surrogate's accuracy", lambda s: (TRAIN, s.experiment / "metrics.json"), _training),
     ("Choosing a design: regret against the FE", lambda s: (EVALUATE, s.experiment / "selection.json"), _selection),
+    ("The search's settings", lambda s: (COMMANDS["search_settings"], s.bench("search_settings")), _search_settings),
     ("Design latency", lambda s: (COMMANDS["design_selection"], s.bench("design_selection")), _latency),
     ("Trade-offs: fronts, constraints, bands", lambda s: (COMMANDS["pareto"], s.bench("pareto")), _pareto),
     (

@@ -17,3 +17,5 @@ acquisition:
   min_distance: 0.03  # least distance between cases (box units, five coordinates): no near-duplicates
   risk: 1.0
   min_feasible: 0.9
+  refine_steps: 8   # local screens refining a task's grid optimum, as predict_design's (0: the grid's best)
+  resolution: 0.05  # mm, the spacing they stop at (predict_design's print resolution)
