@@ -25,7 +25,8 @@ train:
   progress: true       # a bar over the whole fit on a terminal, log lines with the losses elsewhere
   # Optimiser steps of the fit, when trainer.max_epochs is null (epochs follow the data). 3000 rather than
   # 2000 on tpu95a: held-out flank error 0.0185 -> 0.0161, quality 0.0022 -> 0.0020, selection regret
-  # median 0.58% -> 0.53%, for half as much fit time again (a heavier quality loss instead cost collapses).
+  # median 0.58% -> 0.53% (the search before its local screens), for half as much fit time again (a
+  # heavier quality loss instead cost collapses).
   steps: 3000
   optim:
     lr: 3.0e-3
