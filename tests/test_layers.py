@@ -66,6 +66,7 @@ LAYERS: list[list[str]] = [
         "evaluate",
         "report._tables",
         "report._continuum",
+        "report._choosing",
         "report.physics",
         "report.results",
     ],

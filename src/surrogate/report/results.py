@@ -10,13 +10,17 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from ._choosing import EVALUATE
+from ._choosing import latency as _latency
+from ._choosing import pareto as _pareto
+from ._choosing import search_settings as _search_settings
+from ._choosing import selection as _selection
 from ._tables import METRICS, ms, pct, section, table
 from .physics import SOURCES
 
 __all__ = ["Sources", "results_page", "COMMANDS", "TRAIN", "EVALUATE"]
 
 TRAIN = "python train.py +experiment=tpu95a"
-EVALUATE = "python -m surrogate.evaluate +experiment=tpu95a"
 COMMANDS = {
     **{k: SOURCES[k] for k in ("fe", "continuum")},  # the physics page's commands, named once
     "fresh_train": "python benchmarks/fresh_train.py",
@@ -26,12 +30,6 @@ COMMANDS = {
     "search_settings": "python benchmarks/search_settings.py",
     "pareto": "python benchmarks/pareto.py",
     "active_curve": "python benchmarks/active_curve.py",
-}
-SELECTORS = {
-    "surrogate": "`predict_design` (the surrogate alone)",
-    "surrogate_verified": "`predict_design(verify=True)` (the FE checks its top 5)",
-    "lookup": "the paper's lookup (Eq. 4 + Algorithm 1)",
-    "knn": "kNN",
 }
 
 
@@ -69,108 +67,6 @@ def _training(m: dict) -> str:
             f"(cross-validated; {m['capacity_scale_val']:.3f} on the validation objects alone).",
         ]
     )
-
-
-def _collapses(queries: list[dict], selector: str) -> int:
-    return sum(q["selectors"][selector]["status"] != "ok" for q in queries if selector in q["selectors"])
-
-
-def _selection(data: dict) -> str:
-    s, queries = data["summary"], data["queries"]
-    rows = []
-    for key, name in SELECTORS.items():
-        if key not in s:
-            continue
-        r = s[key]
-        time = r.get("median_latency_ms"), r.get("median_time_s")
-        when = ms(time[0]) if time[0] is not None else (f"{time[1]:.2f} s" if time[1] is not None else "")
-        row = [pct(r["median_regret"]), pct(r["p95_regret"]), pct(r["mean_regret"]), _collapses(queries, key), when]
-        rows.append([name] + row)
-    rows.append(["FE brute force (the truth)", "0", "0", "0", "0", f"{s['fe']['median_brute_force_s']:.0f} s"])
-    return "\n".join(
-        [
-            f"{s['n_queries']} held-out objects and forces, each selector's choice simulated by the FE, regret = 1 - "
-            "its w_G / the FE optimum's on a 41 x 41 (a, h) grid (1 for a choice that over-shoots), "
-            "`reports/tpu95a/selection.json`:",
-            "",
-            table(["selector", "median regret", "95th pct", "mean", "collapses", "time per query"], rows),
-            "",
-            f"Mean regret of the lookup over the surrogate's: {s['lookup_over_surrogate_mean_regret']:.0f}x "
-            f"({s['lookup_over_surrogate_verified_mean_regret']:.0f}x with `verify=True`).",
-        ]
-    )
-
-
-def _latency(d: dict) -> str:
-    def cell(key: str) -> str:
-        r = d[key]
-        return f"{r['median_ms']:.1f} ms ({r['min_ms']:.1f}-{r['max_ms']:.1f})"
-
-    rows = [
-        ["one torch thread (the default)", cell("idle/one_thread"), cell("busy/one_thread")],
-        [
-            f"torch's own {d['torch_threads']} threads",
-            cell("idle/torch_default_threads"),
-            cell("busy/torch_default_threads"),
-        ],
-    ]
-    return "\n".join(
-        [
-            f"`predict_design` with `{d['model']}`, {d['queries']} queries on {d['machine_cores']} cores, idle and "
-            "with one process spinning on each core; median (min-max):",
-            "",
-            table(["threads", "idle", "cores busy"], rows),
-            "",
-            f"Against FE brute force on the same grid ({d['fe_brute_force_s']:.1f} s): {d['speedup']:.0f}x.",
-        ]
-    )
-
-
-def _search_settings(d: dict) -> str:
-    rows = [
-        [
-            f"`{r['model']}`",
-            r["grid"],
-            r["refine_steps"],
-            pct(r["median_regret"]),
-            pct(r["p95_regret"]),
-            pct(r["mean_regret"]),
-            r["collapses"],
-        ]
-        for r in d["results"]
-    ]
-    return "\n".join(
-        [
-            f"The search's settings on the {d['n_queries']} validation queries (`{d['queries']}`, from "
-            f"`{EVALUATE} evaluate.split=val`), not the test queries above; `refine_steps` = 0 is the grid alone:",
-            "",
-            table(["model", "grid", "refine_steps", "median regret", "95th pct", "mean", "collapses"], rows),
-        ]
-    )
-
-
-def _pareto(d: dict) -> str:
-    s = d["summary"]
-    rows = [
-        [
-            "hypervolume of the surrogate's front (re-run by the FE) / the FE grid front's",
-            pct(s["median_hv_ratio"]),
-            pct(s["min_hv_ratio"]),
-        ],
-        ["latency of one front (idle, one thread)", ms(s["median_latency_ms"]), ""],
-        ["constraints met by the FE of the choice", s["constraints_met"], ""],
-    ]
-    bands = [q["band"] for q in d.get("queries", [])]
-    worst = pct(max(b["shortfall"] for b in bands)) if bands else ""
-    rows.append(
-        ["force band: the choice's FE worst-case w_G short of the grid's best", pct(s["median_band_shortfall"]), worst]
-    )
-    lines = [f"{s['n_queries']} of the evaluation's held-out queries:", "", table(["", "median", "worst"], rows)]
-    over = [q for q in d.get("queries", []) if any(st != "ok" for st in q["band"]["fe_statuses"])]
-    if over:  # a band answer the FE sees over-shoot is a collapse the search did not expect: say so
-        names = ", ".join(f"{q['query']['name']} at ({q['band']['a']:g}, {q['band']['h']:g}) mm" for q in over)
-        lines += ["", f"Band choices that over-shoot at a force of their band under the FE: {len(over)} ({names})."]
-    return "\n".join(lines)
 
 
 def _generate(d: dict) -> str:
