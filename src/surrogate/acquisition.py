@@ -42,8 +42,8 @@ class Acquisition:
     the selector would answer; resolution: the spacing (mm) they stop at.
     """
 
-    decision: float = 0.5
-    edge: float = 0.3
+    decision: float = 0.6
+    edge: float = 0.2
     tasks: int = 2
     grid: int = 15
     jitter: float = 0.03

@@ -8,9 +8,12 @@ seed: 0             # of the acquisition (round r draws with seed * 1000 + r)
 round_train:        # train.* overrides for the models between rounds (the final model trains as train says)
   steps: 1000
   capacity_cv: {folds: 0}
+# The shares 0.6 / 0.2 (0.2 explores) against 0.5 / 0.3, each a whole job (its final model scored by
+# `python benchmarks/search_settings.py --models ... --grids 15 --refine 8` on the validation queries):
+# median / p95 regret 0.44% / 1.32% against 0.46% / 1.48%, no collapse either way.
 acquisition:
-  decision: 0.5     # share of a batch near the tasks' predicted optima
-  edge: 0.3         # share on their predicted feasibility edges, where the members disagree most
+  decision: 0.6     # share of a batch near the tasks' predicted optima
+  edge: 0.2         # share on their predicted feasibility edges, where the members disagree most
   tasks: 3          # (object, force) tasks drawn per case those two ask for (those in training cells kept)
   grid: 15          # designs per axis the optimum and the edge are screened on
   jitter: 0.03      # std of the step from a predicted optimum, in box units
