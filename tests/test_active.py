@@ -95,6 +95,8 @@ def test_decision_cases_are_the_searchs_own_optimum_of_their_task_and_held_out_o
         ({"decision": 1.5}, "active.acquisition.decision = 1.5"),
         ({"decision": 0.7, "edge": 0.5}, r"decision \+ edge = 1.2"),
         ({"grid": 1}, "active.acquisition.grid = 1"),
+        ({"refine_steps": -1}, "active.acquisition.refine_steps = -1"),
+        ({"resolution": 0.0}, "active.acquisition.resolution = 0.0"),
     ],
 )
 def test_a_bad_acquisition_is_refused_naming_the_key(group, word):
