@@ -27,18 +27,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import warnings
 from pathlib import Path
 
-import numpy as np
+from _regrets import choice_regrets
 
-from surrogate import FinRayDesign, Superquadric, simulate_grasp
 from surrogate.data import read_manifest
-from surrogate.evaluate import regret
 from surrogate.jobs import compose_config, path_of
 from surrogate.model_files import load_model
-from surrogate.queries import physics
-from surrogate.select import NoFeasibleDesign, predict_design
 from surrogate.training import run as train
 from surrogate.training_config import flatten_config
 from surrogate.training_record import manifest_hash, same_fit
@@ -77,33 +72,13 @@ def sobol_model(n: int, top: int, recipe: dict) -> Path:
 def score(model: Path, queries: list[dict]) -> dict:
     """The model's regrets on the queries (its choice simulated by the FE), and its test metrics."""
     _, meta = load_model(model)
-    material, geometry, grasp = physics(meta)
-    regrets, collapses, refused = [], 0, 0
-    for q in queries:
-        obj, F = Superquadric(q["query"]["a1"], q["query"]["a2"], q["query"]["e2"]), q["query"]["F"]
-        optimum = q["fe_optimum"]["quality"]
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", UserWarning)  # out-of-range notes: the queries are fixed
-                c = predict_design(obj, F, model=str(model))
-        except NoFeasibleDesign:
-            regrets.append(regret(optimum, 0.0))
-            refused += 1
-            continue
-        r = simulate_grasp(FinRayDesign(c.a, c.h), obj, F, material=material, geometry=geometry, **grasp)
-        regrets.append(regret(optimum, r.quality))
-        collapses += r.status != "ok"
     m = meta["metrics"]
     return {
         "model": str(model),
         # models trained before their metadata counted cases: their dataset's manifest does
         "n_cases": meta["data"].get("n_cases") or read_manifest(meta["data"]["path"])["n_cases"],
         "rows": meta["data"]["rows"],
-        "median_regret": float(np.median(regrets)),
-        "p95_regret": float(np.percentile(regrets, 95)),
-        "mean_regret": float(np.mean(regrets)),
-        "collapses": int(collapses),
-        "no_answer": int(refused),
+        **{k: v for k, v in choice_regrets(model, queries).items() if k != "median_search_ms"},
         "capacity_rmse_rel": m.get("test/capacity_rmse_rel"),
         "flank_rmse_rel": m.get("test/flank_rmse_rel"),
         "feasible_acc": m.get("test/feasible_acc"),

@@ -15,48 +15,16 @@ from __future__ import annotations
 import argparse
 import json
 import time
-import warnings
 from pathlib import Path
 
-import numpy as np
-
-from surrogate import FinRayDesign, Superquadric, simulate_grasp
-from surrogate.evaluate import regret
-from surrogate.model_files import load_model
-from surrogate.queries import physics
-from surrogate.select import NoFeasibleDesign, predict_design
+from _regrets import choice_regrets
 
 
 def scores(model: str, queries: list[dict], grid: int, refine_steps: int) -> dict:
     """The model's regrets on the queries with these search settings."""
-    _, meta = load_model(model)
-    material, geometry, grasp = physics(meta)
-    regrets, collapses, refused, times = [], 0, 0, []
-    for q in queries:
-        obj, F = Superquadric(q["query"]["a1"], q["query"]["a2"], q["query"]["e2"]), q["query"]["F"]
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", UserWarning)  # out-of-range notes: the queries are fixed
-                c = predict_design(obj, F, model=model, grid=grid, refine_steps=refine_steps)
-        except NoFeasibleDesign:
-            regrets.append(1.0)
-            refused += 1
-            continue
-        times.append(c.latency_s)
-        r = simulate_grasp(FinRayDesign(c.a, c.h), obj, F, material=material, geometry=geometry, **grasp)
-        regrets.append(regret(q["fe_optimum"]["quality"], r.quality))
-        collapses += r.status != "ok"
-    return {
-        "model": model,
-        "grid": grid,
-        "refine_steps": refine_steps,
-        "median_regret": float(np.median(regrets)),
-        "p95_regret": float(np.percentile(regrets, 95)),
-        "mean_regret": float(np.mean(regrets)),
-        "collapses": int(collapses),
-        "no_answer": int(refused),
-        "median_search_ms": 1e3 * float(np.median(times)) if times else None,
-    }
+    return {"model": model, "grid": grid, "refine_steps": refine_steps} | choice_regrets(
+        model, queries, grid=grid, refine_steps=refine_steps
+    )
 
 
 def main() -> None:

@@ -1,0 +1,47 @@
+"""The regret of a model's choices on held-out queries with their FE optima (as `surrogate.evaluate`
+writes them), each choice simulated by the FE: what active_curve.py and search_settings.py score."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from surrogate import FinRayDesign, Superquadric, simulate_grasp
+from surrogate.evaluate import regret
+from surrogate.model_files import load_model
+from surrogate.queries import physics
+from surrogate.select import NoFeasibleDesign, predict_design
+
+
+def choice_regrets(model: str | Path, queries: list[dict], **search) -> dict:
+    """Median, 95th-percentile and mean regret of predict_design(**search) on `model` over the
+    queries (a query it refuses counts as regret 1), the choices that collapse, those refused, and
+    the median search time, ms (None when it refused them all)."""
+    _, meta = load_model(model)
+    material, geometry, grasp = physics(meta)
+    regrets, collapses, refused, times = [], 0, 0, []
+    for q in queries:
+        obj, F = Superquadric(q["query"]["a1"], q["query"]["a2"], q["query"]["e2"]), q["query"]["F"]
+        optimum = q["fe_optimum"]["quality"]
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)  # out-of-range notes: the queries are fixed
+                c = predict_design(obj, F, model=str(model), **search)
+        except NoFeasibleDesign:
+            regrets.append(regret(optimum, 0.0))
+            refused += 1
+            continue
+        times.append(c.latency_s)
+        r = simulate_grasp(FinRayDesign(c.a, c.h), obj, F, material=material, geometry=geometry, **grasp)
+        regrets.append(regret(optimum, r.quality))
+        collapses += r.status != "ok"
+    return {
+        "median_regret": float(np.median(regrets)),
+        "p95_regret": float(np.percentile(regrets, 95)),
+        "mean_regret": float(np.mean(regrets)),
+        "collapses": int(collapses),
+        "no_answer": int(refused),
+        "median_search_ms": 1e3 * float(np.median(times)) if times else None,
+    }
