@@ -186,10 +186,10 @@ def test_the_package_root_shows_predict_design_itself_and_imports_torch_only_whe
 
 
 PHYSICS_LAYERS = 5  # LAYERS[:5]: up to `simulate`, where the physics ends
-PHYSICS_IMPORTS = {"numpy", "scipy", "numba"}
+PHYSICS_IMPORTS = {"numpy", "scipy", "numba", "threadpoolctl"}  # threadpoolctl: one BLAS thread for the banded solves
 
 
-def test_the_physics_imports_numpy_scipy_and_numba_only():
+def test_the_physics_imports_numerical_libraries_only():
     import sys
 
     physics = {m for layer in LAYERS[:PHYSICS_LAYERS] for m in layer if m}

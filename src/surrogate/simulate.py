@@ -11,6 +11,7 @@ import numpy as np
 from ._checks import finite_number
 from .contact_points import contact_spacing as contact_spacing
 from .contact_points import contact_spacings
+from .fe.assembly import one_blas_thread
 from .fe.closing import press_forces
 from .fe.contact import RigidContact
 from .fe.press_result import PressResult
@@ -124,7 +125,8 @@ def simulate_forces(
         st = Structure(frame, material)
         newton = NewtonOptions(tol=opts.tol, max_iter=opts.max_iter)
         closing = _Closing(st, obj, centre, spacing, g.t, max_delta, newton, opts, probe_force)
-        results, penetrations = _retraced_far_beyond(closing, targets, *closing.trace(targets))
+        with one_blas_thread():
+            results, penetrations = _retraced_far_beyond(closing, targets, *closing.trace(targets))
     except (ArithmeticError, np.linalg.LinAlgError, ValueError) as err:
         return [failed(f, f"{type(err).__name__}: {err}", opts.n_stations, start) for f in targets]
 

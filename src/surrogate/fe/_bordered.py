@@ -44,6 +44,7 @@ class Point:
     band: np.ndarray
     coupling: np.ndarray  # (n_eq,) d(residual)/d(delta)
     stiffness: float = math.nan  # dF/d(delta) once asked for (at equilibria), N/mm
+    solved: tuple[np.ndarray, float] | None = None  # (K^-1 [-residual, coupling] (n_eq, 2), dF/d(delta))
 
     def converged(self, tol: float) -> bool:
         return float(np.linalg.norm(self.residual)) <= tol and abs(self.c_res) <= tol
@@ -64,15 +65,21 @@ class PressNewton:
         f, band, b = with_contact(st, es, self.contact, cs)
         return Point(u, delta, es, cs, st.asm.to_equations(f), cs.total - target, band, b)
 
-    def direction(self, p: Point) -> tuple[np.ndarray, float, float] | None:
-        """Newton step (du (3 n,), d_delta) and dF/d(delta) at p, or None when singular."""
-        asm = self.st.asm
-        y = asm.solve(p.band.copy(), np.column_stack([-p.residual, p.coupling]))
-        slope = p.cs.total_slope - float(p.coupling @ y[:, 1])  # dF/d(delta) with equilibrium kept
+    def direction(self, p: Point, target: float | None = None) -> tuple[np.ndarray, float, float] | None:
+        """Newton step (du (3 n,), d_delta) and dF/d(delta) at p, or None when singular.
+
+        `target`, N, replaces the force p was evaluated for: at an equilibrium that step is the
+        tangent towards the new force. The solve is kept on p, so asking again costs no solve.
+        """
+        if p.solved is None:
+            y = self.st.asm.solve(p.band, np.column_stack([-p.residual, p.coupling]))
+            p.solved = (y, p.cs.total_slope - float(p.coupling @ y[:, 1]))  # dF/d(delta) with equilibrium kept
+        y, slope = p.solved
         if not np.all(np.isfinite(y)) or not slope > 1e-12 * max(p.cs.total_slope, 1e-300):
             return None
-        d_delta = (-p.c_res - float(p.coupling @ y[:, 0])) / slope
-        return asm.to_global(y[:, 0] - y[:, 1] * d_delta), d_delta, slope
+        c_res = p.c_res if target is None else p.cs.total - target
+        d_delta = (-c_res - float(p.coupling @ y[:, 0])) / slope
+        return self.st.asm.to_global(y[:, 0] - y[:, 1] * d_delta), d_delta, slope
 
     def step(self, p: Point, target: float, penetration_cap: float) -> Point | None:
         """One damped Newton iteration from p.

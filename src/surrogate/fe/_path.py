@@ -9,7 +9,7 @@ import numpy as np
 
 from ._bordered import Point, PressNewton, newton
 from .assembly import DOF
-from .contact import RigidContact
+from .contact import ContactState, RigidContact
 from .touch import first_touch, penetration_step
 
 __all__ = ["Trace", "limit_estimate", "start_trace"]
@@ -25,9 +25,26 @@ def start_trace(solver: PressNewton, contact: RigidContact, first: float, steps:
     touch = first_touch(st, contact)
     zero = np.zeros(DOF * st.n_nodes)
     start = solver.at(zero, touch, 0.0)
-    while start.cs.total > 1e-3 * first / steps:
-        start = solver.at(zero, start.delta - 2.0 * solver.contact.smoothing, 0.0, near=start)
+    threshold = 1e-3 * first / steps
+    while start.cs.total > threshold:
+        start = solver.at(zero, start.delta - _standoff(start.cs, solver.contact, threshold), 0.0, near=start)
     return Trace(solver, [start], [0.0], first / steps, touch, max_delta, 0.0)
+
+
+def _standoff(cs: ContactState, contact: RigidContact, threshold: float) -> float:
+    """How far (mm) to back the undeformed finger off for the smoothed law to carry about threshold / 2, N.
+
+    Backing off by s opens a point's gap by about s |n_x|, and the smoothed force at a gap g is
+    below k g0 exp(-g / g0): the s that brings that bound's sum to threshold / 2 is one step,
+    where steps of a fixed 2 g0 took half a dozen evaluations.
+    """
+    k, g0 = contact.penalty, contact.smoothing
+    near = cs.gap < 40.0 * g0
+    nx = np.maximum(np.abs(cs.normal[near, 0]), 0.1)
+    exponents = np.log(k * g0 * nx) - cs.gap[near] / g0
+    top = float(np.max(exponents))
+    bound = top + math.log(float(np.sum(np.exp(exponents - top))))  # log of the summed bound
+    return max(2.0 * g0, g0 * (bound - math.log(0.5 * threshold)) / float(np.min(nx)))
 
 
 @dataclass
@@ -49,61 +66,102 @@ class Trace:
         status "ok", "unreachable" (a limit point or the stroke limit: `limit` is the force
         there) or "failed"; `cap` bounds the penetration of a predicted step, mm.
         """
-        solver, path, levels = self.solver, self.path, self.levels
+        path, levels = self.path, self.levels
         while levels[-1] < goal * (1 - 1e-12):
             level = levels[-1]
             # Land on the goal itself, not a round-off short of it (the loop's test allows 1e-12).
             target = goal if level + self.dlevel >= goal * (1 - 1e-12) else level + self.dlevel
-            last = path[-1]
-            u, d = last.u.copy(), last.delta
-            if len(path) > 1:
-                # Secant predictor along the path: far better than the tangent once the contact
-                # zone grows and the force-closing curve stiffens.
-                ratio = (target - level) / (level - levels[-2])
-                du, dd = ratio * (last.u - path[-2].u), ratio * (last.delta - path[-2].delta)
-                s = penetration_step(last.cs, solver.contact, du, dd, cap)
-                u, d = u + s * du, d + s * dd
-            p, ok, it = newton(solver, solver.at(u, d, target, near=last), target, self.tol, cap)
-            peak = limit_estimate(solver, path, levels) if not ok else None
-            fold_inside = peak is not None and level <= peak < target  # a fold explains the failure
-            if not ok and len(path) > 1 and not fold_inside:
-                # Where the flank turns against a pointed object the predictor can land deep in it,
-                # and a smaller increment, clipped by the same penetration cap, lands there again:
-                # start from the last equilibrium instead before cutting the increment (unless a
-                # fold inside the increment explains the failure).
-                p, ok, it = newton(
-                    solver, solver.at(last.u.copy(), last.delta, target, near=last), target, self.tol, cap
-                )
+            p, ok, it, peak = self._increment(target, cap)
             if ok:
                 path.append(p)
                 levels.append(target)
                 if p.delta - self.touch > self.max_delta:
-                    # The force where the stroke ran out, between the last two levels.
-                    end = self.touch + self.max_delta
-                    w = (end - path[-2].delta) / max(p.delta - path[-2].delta, 1e-300)
-                    limit = levels[-2] + min(max(w, 0.0), 1.0) * (target - levels[-2])
-                    return (
-                        "unreachable",
-                        f"stroke limit: delta = {p.delta - self.touch:.3g} mm > {self.max_delta:.3g} mm at F = "
-                        f"{target:.3g} N",
-                        limit,
-                    )
+                    return self._stroke_limit()
                 if it <= 5:
                     self.dlevel *= 1.5
                 continue
-            self.dlevel /= 2.0
-            if fold_inside:
-                # A fold lies inside the failed increment: close in on it by halves of what is left
-                # rather than by blind halvings, and stop once that is within the resolution.
-                if peak - level <= self.resolution * goal:
-                    return "unreachable", f"limit point: the closing force peaks near {peak:.3g} N", peak
-                self.dlevel = min(self.dlevel, 0.5 * (peak - level))
-            if self.dlevel >= solver.opts.min_fraction * goal:
-                continue
-            if peak is not None and peak < goal:
-                return "unreachable", f"limit point: the closing force peaks near {peak:.3g} N", max(peak, level)
-            return "failed", f"Newton did not converge beyond F = {level:.3g} N", level
+            ended = self._cut_back(level, target, goal, peak)
+            if ended is not None:
+                return ended
         return "ok", "", levels[-1]
+
+    def _increment(self, target: float, cap: float) -> tuple[Point, bool, int, float | None]:
+        """Newton for the force `target`, N, from the last equilibrium: (state, ok, iterations, peak).
+
+        `peak` is the limit point ahead (N) when the first try failed and one is in sight.
+        """
+        solver, path, last, level = self.solver, self.path, self.path[-1], self.levels[-1]
+        u, d = last.u.copy(), last.delta
+        if len(path) > 1:
+            # Tangent predictor: the Newton step of the last equilibrium towards the new target
+            # (one solve, no evaluation). Over the dataset's box it saves 7% of the evaluations of
+            # a secant through the last two equilibria. From the start, where the force is nil,
+            # the tangent is no guide.
+            found = solver.direction(last, target)
+            if found is not None:
+                du, dd, _ = found
+                s = penetration_step(last.cs, solver.contact, du, dd, cap)
+                u, d = u + s * du, d + s * dd
+        p, ok, it = newton(solver, solver.at(u, d, target, near=last), target, self.tol, cap)
+        ok = ok and self._continuous(p, target)
+        peak = limit_estimate(solver, path, self.levels) if not ok else None
+        if not ok and len(path) > 1 and not (peak is not None and level <= peak < target):
+            # Where the flank turns against a pointed object the predictor can land deep in it,
+            # and a smaller increment, clipped by the same penetration cap, lands there again:
+            # start from the last equilibrium instead before cutting the increment (unless a
+            # fold inside the increment explains the failure).
+            p, ok, it = newton(solver, solver.at(last.u.copy(), last.delta, target, near=last), target, self.tol, cap)
+            ok = ok and self._continuous(p, target)
+        return p, ok, it, peak
+
+    def _continuous(self, p: Point, target: float) -> bool:
+        """Whether the equilibrium p at `target`, N, continues the path rather than lying past a fold.
+
+        Newton can converge across a limit point onto a branch that stiffens again (the flank
+        wrapping on): the force then rose by far less per mm of closing than the stiffness at
+        either end says. Between two states on one smooth branch the secant slope lies between
+        their stiffnesses; well below the smaller one (0.8 of it), a dip (a fold) lies between them.
+        """
+        if len(self.path) < 2:
+            return True
+        last = self.path[-1]
+        rise = p.delta - last.delta
+        stiffness = min(self.solver.closing_stiffness(last), self.solver.closing_stiffness(p))
+        return rise > 0 and (target - self.levels[-1]) / rise >= 0.8 * stiffness
+
+    def _stroke_limit(self) -> tuple[str, str, float]:
+        """The "unreachable" outcome once the last state has closed past the stroke limit."""
+        path, levels = self.path, self.levels
+        # The force where the stroke ran out, between the last two levels.
+        end = self.touch + self.max_delta
+        w = (end - path[-2].delta) / max(path[-1].delta - path[-2].delta, 1e-300)
+        limit = levels[-2] + min(max(w, 0.0), 1.0) * (levels[-1] - levels[-2])
+        reason = (
+            f"stroke limit: delta = {path[-1].delta - self.touch:.3g} mm > {self.max_delta:.3g} mm at F = "
+            f"{levels[-1]:.3g} N"
+        )
+        return "unreachable", reason, limit
+
+    def _cut_back(self, level: float, target: float, goal: float, peak: float | None) -> tuple[str, str, float] | None:
+        """Shrink the increment after a failed one from `level` to `target`, N; the outcome when the trace ends."""
+        self.dlevel /= 2.0
+        if peak is not None and level <= peak < target:
+            # A fold lies inside the failed increment: close in on it by halves of what is left
+            # rather than by blind halvings, and stop once an increment within the resolution
+            # past the last level fails (the extrapolated peak alone can lie a percent short).
+            step = self.resolution * min(goal, peak)
+            if peak - level <= step and target - level <= 2.0 * step:
+                return "unreachable", f"limit point: the closing force peaks near {peak:.3g} N", peak
+            self.dlevel = min(self.dlevel, max(0.5 * (peak - level), step))
+        # The smallest increment is a fraction of where the trace heads: the goal, or the limit
+        # point ahead when one is in sight (a goal far beyond it would stop the approach early,
+        # on an extrapolated peak a percent or two off).
+        heading = goal if peak is None else min(goal, max(peak, level))
+        if self.dlevel >= self.solver.opts.min_fraction * heading:
+            return None
+        if peak is not None and peak < goal:
+            return "unreachable", f"limit point: the closing force peaks near {peak:.3g} N", max(peak, level)
+        return "failed", f"Newton did not converge beyond F = {level:.3g} N", level
 
     def reach(self, goal: float, path_tol: float) -> tuple[str, str, float]:
         """`run` to `goal`, N, at the path tolerance for it (path_tol relative, never below Newton's own)."""

@@ -1,23 +1,42 @@
 """Assembly of element matrices into banded storage over the free dofs, and its solve.
 
 Nodes are renumbered by reverse Cuthill-McKee so that a fin-ray frame of a few hundred nodes has a
-half bandwidth of a few dozen dofs: a banded LU then costs far less than a dense or general sparse one.
+half bandwidth of a few dozen dofs: a banded Cholesky then costs far less than a dense or general sparse solve.
 """
 
 from __future__ import annotations
+
+import contextlib
+import functools
 
 import numpy as np
 from scipy.linalg import LinAlgError, lapack
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import reverse_cuthill_mckee
+from threadpoolctl import ThreadpoolController
 
-__all__ = ["BandedAssembler"]
+__all__ = ["BandedAssembler", "one_blas_thread"]
 
 DOF = 3  # ux, uy, rotation
 
 
+@functools.cache
+def _blas_pools() -> ThreadpoolController:
+    return ThreadpoolController()  # inspecting the loaded libraries takes a few hundred microseconds: once
+
+
+def one_blas_thread() -> contextlib.AbstractContextManager:
+    """A context in which BLAS and LAPACK run on one thread.
+
+    The banded Cholesky of a few hundred equations is several times slower threaded than serial
+    (OpenBLAS splits its small block updates over threads): measured 416 us against 47 us on
+    414 equations, half bandwidth 23.
+    """
+    return _blas_pools().limit(limits=1, user_api="blas")
+
+
 class BandedAssembler:
-    """Maps global dofs to equations and scatters matrices into LAPACK (l = u = bw) band storage.
+    """Maps global dofs to equations and scatters symmetric matrices into LAPACK's (upper, bw) band storage.
 
     Args:
         n_nodes: number of nodes n.
@@ -52,28 +71,31 @@ class BandedAssembler:
         cols = self.eq[edofs][:, None, :].repeat(2 * DOF, axis=1)
         keep = (rows >= 0) & (cols >= 0)
         self.bw = int(np.max(np.abs(rows - cols)[keep])) if keep.any() else 0
-        self._element_keep = keep.reshape(-1)
+        # The matrices are symmetric: the band keeps the diagonal and the entries above it.
+        self._element_keep = (keep & (rows <= cols)).reshape(-1)
         self._element_index = self._band_index(
             rows.reshape(-1)[self._element_keep], cols.reshape(-1)[self._element_keep]
         )
 
     def _band_index(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-        # LAPACK gbsv layout: row 2 bw + i - j holds A[i, j]; the top bw rows are LU workspace.
-        return (2 * self.bw + rows - cols) * self.n_eq + cols
+        # LAPACK pbsv layout, upper triangle, column-major: A[i, j] (i <= j) at row bw + i - j of column j.
+        return cols * (self.bw + 1) + self.bw + rows - cols
 
     @property
     def band_shape(self) -> tuple[int, int]:
-        return (3 * self.bw + 1, self.n_eq)
+        return (self.bw + 1, self.n_eq)
 
     def matrix(self, ke: np.ndarray) -> np.ndarray:
-        """Band storage of the sum of (m, 6, 6) element matrices over the free dofs.
+        """Band storage of the sum of (m, 6, 6) symmetric element matrices over the free dofs.
 
         Returns:
-            (3 bw + 1, n_eq) array in LAPACK's gbsv layout, for `solve`.
+            (bw + 1, n_eq) Fortran-ordered array in LAPACK's pbsv layout (the upper triangle),
+            for `solve`.
         """
         size = self.band_shape[0] * self.n_eq
         values = ke.reshape(-1)[self._element_keep]
-        return np.bincount(self._element_index, weights=values, minlength=size).reshape(self.band_shape)
+        summed = np.bincount(self._element_index, weights=values, minlength=size)
+        return summed.reshape(self.n_eq, self.bw + 1).T
 
     def vector(self, fe: np.ndarray, element_ids: np.ndarray | None = None) -> np.ndarray:
         """(3 n,) global vector summed from (m, 6) element vectors, or (k, 6) on element_ids."""
@@ -83,12 +105,28 @@ class BandedAssembler:
     def solve(self, band: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         """Solve K x = rhs for (n_eq,) or (n_eq, k) right-hand sides in equation order.
 
-        `band` is overwritten by its LU factors. Raises LinAlgError when K is singular.
+        A banded Cholesky factorisation (a quarter of the work of a banded LU); where K is not
+        positive definite (past a bifurcation, or a contact that softens the flank), the LU with
+        pivoting instead. `band` (from `matrix`) is left as it was. Raises LinAlgError when K is
+        singular. Run it under `one_blas_thread`: a threaded factorisation of this size is
+        several times slower than a serial one.
         """
-        _, _, x, info = lapack.dgbsv(self.bw, self.bw, band, rhs, overwrite_ab=1, overwrite_b=0)
+        _, x, info = lapack.dpbsv(band, rhs, lower=0, overwrite_ab=0, overwrite_b=0)
+        if info == 0:
+            return x
+        _, _, x, info = lapack.dgbsv(self.bw, self.bw, self._general(band), rhs, overwrite_ab=1, overwrite_b=0)
         if info > 0:
             raise LinAlgError(f"singular stiffness matrix (zero pivot at equation {info})")
         return x
+
+    def _general(self, band: np.ndarray) -> np.ndarray:
+        """The (3 bw + 1, n_eq) gbsv layout of an upper (bw + 1, n_eq) pbsv band: row 2 bw + i - j holds A[i, j]."""
+        bw, n = self.bw, self.n_eq
+        general = np.zeros((3 * bw + 1, n), order="F")
+        general[bw : 2 * bw + 1] = band  # the diagonal and above
+        for k in range(1, bw + 1):
+            general[2 * bw + k, : n - k] = band[bw - k, k:]  # A[j + k, j] = A[j, j + k]
+        return general
 
     def to_equations(self, global_vector: np.ndarray) -> np.ndarray:
         """(n_eq, ...) entries of a (3 n, ...) global vector, in equation order."""

@@ -83,11 +83,11 @@ def press_forces(
     """Close the base along +x through each of `forces`, N, in one trace.
 
     The force is raised in increments (grown after easy ones, halved after failed ones) that land
-    exactly on every requested force; each starts from a secant extrapolation of the last two
-    equilibria. The path only leads to the answers, so it is traced with a contact law
-    `path_smoothing` times smoother and a looser tolerance, which spares most Newton iterations;
-    the state at each force is then re-converged with the real contact law and tolerance, from
-    the path's state there (the path itself goes on undisturbed).
+    exactly on every requested force; each starts from the tangent at the last equilibrium. The
+    path only leads to the answers, so it is traced with a contact law `path_smoothing` times
+    smoother and a looser tolerance, which spares most Newton iterations; the state at each force
+    is then re-converged with the real contact law and tolerance, from the path's state there (the
+    path itself goes on undisturbed).
 
     Args:
         st: the finger structure (clamped at its base).

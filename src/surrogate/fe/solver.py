@@ -12,7 +12,7 @@ import numpy as np
 
 from ..geometry import Frame
 from ..materials import Material
-from .assembly import DOF, BandedAssembler
+from .assembly import DOF, BandedAssembler, one_blas_thread
 from .beam import ElementState, Sections, element_state, element_stress
 
 __all__ = ["FrameResult", "NewtonOptions", "Structure", "solve_frame"]
@@ -156,10 +156,23 @@ def solve_frame(
     f_ext = asm.to_equations(loads.reshape(-1))
     tolerance = max(opts.tol * float(np.linalg.norm(f_ext)), st.force_floor)
 
+    with one_blas_thread():
+        u, lam, iterations, converged = _increments(st, f_ext, tolerance, steps, opts)
+    es = st.elements_at(u.reshape(n, DOF))
+    fint = st.internal_force(es).reshape(n, DOF)
+    reactions = np.zeros((n, DOF))
+    reactions[st.fixed] = fint[st.fixed] - lam * loads[st.fixed]
+    return FrameResult(u.reshape(n, DOF), reactions, converged, iterations, st.stress(es))
+
+
+def _increments(
+    st: Structure, f_ext: np.ndarray, tolerance: float, steps: int, opts: NewtonOptions
+) -> tuple[np.ndarray, float, int, bool]:
+    """Load increments with cut-back towards f_ext (n_eq,): (u (3 n,), load factor reached, iterations, converged)."""
+    asm, n = st.asm, st.n_nodes
     u = np.zeros(DOF * n)
     lam, dlam = 0.0, 1.0 / steps
     iterations = 0
-    converged = True
     while lam < 1.0 - 1e-12:
         target = min(1.0, lam + dlam)
         trial = u.copy()
@@ -183,10 +196,5 @@ def solve_frame(
         else:
             dlam /= 2.0
             if dlam < opts.min_fraction:
-                converged = False
-                break
-    es = st.elements_at(u.reshape(n, DOF))
-    fint = st.internal_force(es).reshape(n, DOF)
-    reactions = np.zeros((n, DOF))
-    reactions[st.fixed] = fint[st.fixed] - lam * loads[st.fixed]
-    return FrameResult(u.reshape(n, DOF), reactions, converged, iterations, st.stress(es))
+                return u, lam, iterations, False
+    return u, lam, iterations, True
