@@ -72,3 +72,25 @@ def test_the_per_element_layout_matches_the_finest_spacing_everywhere():
         assert laid.status == fine.status
         assert np.max(np.abs(laid.flank - fine.flank)) < 1e-3 * laid.max_deflection
         assert abs(laid.quality - fine.quality) < 1e-3
+
+
+@pytest.mark.parametrize("e2", [0.3, 1.0, 1.8])
+def test_the_first_touch_is_where_the_smallest_exact_gap_closes(can, e2):
+    """first_touch measures exactly only the points that may hold the smallest gap: every point
+    measured afresh at its answer must touch (gap 0), and none a micron before."""
+    from surrogate.fe.solver import Structure
+    from surrogate.fe.touch import first_touch
+    from surrogate.materials import TPU95A
+
+    obj = Superquadric(can.a1, 0.8 * can.a2, e2)
+    g = FingerGeometry()
+    frame = build_frame(FinRayDesign(0.8, 10.0), g)
+    centre = np.array([g.t / 2 + 1.0 + obj.a1, g.L / 2])
+    contact = RigidContact.on_flank(frame, obj, centre, 100.0, 0.003 * g.t, contact_spacing(obj, g.t))
+    st = Structure(frame, TPU95A)
+    delta = first_touch(st, contact)
+    u = np.zeros((st.n_nodes, 3))
+    radius = contact.radius[contact.owner]
+    for at, low, high in ((delta, -1e-9, 1e-9), (delta - 1e-3, 1e-4, 1.01e-3)):
+        gap = contact.gaps(frame.nodes, u, at).distance - radius  # no warm start: every point afresh
+        assert low <= gap.min() <= high

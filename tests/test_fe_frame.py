@@ -80,3 +80,31 @@ def test_bad_loads_and_steps():
         solve_frame(frame, STEEL_LIKE, np.zeros((5, 3)), steps=0)
     with pytest.raises(ValueError, match="fixed"):
         solve_frame(frame, STEEL_LIKE, np.zeros((5, 3)), fixed=np.array([], dtype=int))
+
+
+def test_the_banded_solve_matches_a_dense_one_with_or_without_positive_definiteness():
+    """The band keeps the upper triangle of a symmetric matrix; a Cholesky solves it, and the
+    pivoted LU takes over where the matrix is indefinite (past a bifurcation)."""
+    from surrogate.fe.assembly import one_blas_thread
+    from surrogate.fe.solver import Structure
+
+    st = Structure(cantilever(20), STEEL_LIKE)
+    u = np.zeros((st.n_nodes, 3))
+    u[:, 1] = np.linspace(0.0, 30.0, st.n_nodes) ** 2 / 30.0  # a bent state
+    u[:, 2] = np.linspace(0.0, 2.0, st.n_nodes)
+    ke = st.elements_at(u).stiffness
+    asm = st.asm
+    rhs = np.random.default_rng(0).normal(size=(asm.n_eq, 2))
+    for shift in (0.0, 0.5):
+        shifted = ke - shift * np.mean(np.abs(ke)) * np.eye(6)  # shift 0.5: indefinite
+        band = asm.matrix(shifted)
+        dense = np.zeros((asm.n_eq, asm.n_eq))
+        for e, dofs in enumerate(asm.eq[asm.element_dofs]):
+            keep = dofs >= 0
+            dense[np.ix_(dofs[keep], dofs[keep])] += shifted[e][np.ix_(keep, keep)]
+        assert (np.linalg.eigvalsh(dense)[0] < 0) == (shift > 0)
+        before = band.copy()
+        with one_blas_thread():
+            x = asm.solve(band, rhs)
+        assert np.allclose(x, np.linalg.solve(dense, rhs), rtol=1e-8, atol=1e-10 * np.abs(x).max())
+        assert np.array_equal(band, before)  # the band is left for another solve

@@ -100,7 +100,7 @@ def test_the_probe_past_F_measures_the_capacity_that_an_unreachable_force_meets(
     assert plain.status == probed.status == "ok"
     # Still scored at F: the probe only goes on past it.
     assert probed.quality == plain.quality and np.array_equal(probed.flank, plain.flank)
-    assert probed.capacity_exact and probed.capacity == pytest.approx(over.capacity, rel=5e-3)
+    assert probed.capacity_exact and probed.capacity == pytest.approx(over.capacity, rel=2e-3)
     assert not plain.capacity_exact and plain.capacity == F  # without a probe: only a lower bound
 
 

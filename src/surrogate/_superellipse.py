@@ -18,7 +18,9 @@ _TINY = 1e-150
 # by more than one spacing (1024 vertices) in a fifth of the calls, and a Newton step that far is
 # still a step to the minimum in reach of the start, as the bracketed walk would find.
 _WARM_WINDOW = 16.0
-_SETTLED = 1e-9  # rad: a Newton step this small leaves an error far below round-off
+# rad: after a Newton step s the error is of order s^2 times the slope's relative curvature, here
+# below 1e-12 rad (a closest point 1e-10 mm off along a 50 mm contour): far inside the FE tolerance.
+_SETTLED = 1e-7
 
 
 @njit(cache=True)
@@ -115,9 +117,7 @@ def _warm_newton(px: float, py: float, phi: float, window: float, a1: float, a2:
         if abs(phi - start) > window:
             return phi, False
         if abs(step) <= _SETTLED:
-            # Newton's error after a step s is of order s^2 times the slope's relative curvature:
-            # below round-off, so the check at the new angle would only confirm it.
-            return phi, True
+            return phi, True  # the check at the new angle would only confirm it
     return phi, False
 
 
@@ -152,6 +152,7 @@ def closest_points(
     prev_closest: np.ndarray,
     prev_normal: np.ndarray,
     prev_curvature: np.ndarray,
+    prev_inside: np.ndarray,
     a1: float,
     a2: float,
     q: float,
@@ -166,8 +167,8 @@ def closest_points(
             that may settle up to _WARM_WINDOW grid steps away).
         exact: (n,) bool; where False and start is known, the earlier closest point is kept:
             it lies on the contour, so the distance to it is an upper bound (for far points).
-        prev_closest, prev_normal, prev_curvature: the earlier answers at `start` (read where
-            exact is False).
+        prev_closest, prev_normal, prev_curvature, prev_inside: the earlier answers at `start`
+            (read where exact is False).
     Returns:
         (distance (n,) unsigned, closest (n, 2), normal (n, 2) outward, curvature (n,), phi (n,),
         inside (n,) bool: strictly inside the contour, |x/a1|^q + |y/a2|^q < 1).
@@ -201,7 +202,10 @@ def closest_points(
     closest, normal = np.empty((n, 2)), np.empty((n, 2))
     inside = np.empty(n, dtype=np.bool_)
     for i in range(n):
-        inside[i] = abs(p[i, 0] / a1) ** q + abs(p[i, 1] / a2) ** q < 1.0
+        if exact[i] or not math.isfinite(start[i]):
+            inside[i] = abs(p[i, 0] / a1) ** q + abs(p[i, 1] / a2) ** q < 1.0
+        else:
+            inside[i] = prev_inside[i]  # a far point that moved less than its distance kept its side
     corners = np.array([[a1, 0.0], [0.0, a2], [-a1, 0.0], [0.0, -a2]])
     for i in range(n):
         if not exact[i] and math.isfinite(start[i]):

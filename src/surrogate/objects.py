@@ -162,13 +162,13 @@ class Superquadric:
         if start is None:
             warm = np.full(n, np.nan)
             vertex = self._tree.query(p)[1].astype(np.int64)
-            prev = (np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n))
+            prev = (np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n, dtype=bool))
         else:
             if len(start.phi) != n:
                 raise ValueError(f"start holds {len(start.phi)} points: expected {n}, one per point")
             warm = start.phi
             vertex = np.full(n, -1, dtype=np.int64)
-            prev = (start.closest, start.normal, start.curvature)
+            prev = (start.closest, start.normal, start.curvature, start.distance < 0)
         keep = np.ones(n, dtype=bool) if exact is None else np.asarray(exact, dtype=bool)
         dist, closest, normal, curvature, phi, inside = closest_points(
             p, vertex, self._grid, warm, keep, *prev, self.a1, self.a2, 2.0 / self.e2

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..objects import ContourDistance
 from .assembly import DOF
 from .beam import ElementState
 from .contact import ContactState, RigidContact
@@ -57,11 +58,15 @@ class PressNewton:
         self.st, self.contact, self.opts = st, contact, opts
         self.evaluations = 0
 
-    def at(self, u: np.ndarray, delta: float, target: float, near: Point | None = None) -> Point:
+    def at(
+        self, u: np.ndarray, delta: float, target: float, near: Point | None = None, seed: ContourDistance | None = None
+    ) -> Point:
+        """The state at (u (3 n,), delta mm) for the closing force `target`, N; `near` (a nearby
+        state) or `seed` (closest contour points of nearby contact points) warm-starts the contact."""
         st, n = self.st, self.st.n_nodes
         self.evaluations += 1
         es = st.elements_at(u.reshape(n, DOF))
-        cs = self.contact.state(st.frame.nodes, u.reshape(n, DOF), delta, None if near is None else near.cs)
+        cs = self.contact.state(st.frame.nodes, u.reshape(n, DOF), delta, None if near is None else near.cs, seed)
         f, band, b = with_contact(st, es, self.contact, cs)
         return Point(u, delta, es, cs, st.asm.to_equations(f), cs.total - target, band, b)
 

@@ -10,7 +10,7 @@ import numpy as np
 from ._bordered import Point, PressNewton, newton
 from .assembly import DOF
 from .contact import ContactState, RigidContact
-from .touch import first_touch, penetration_step
+from .touch import penetration_step, touching
 
 __all__ = ["Trace", "limit_estimate", "start_trace"]
 
@@ -22,9 +22,9 @@ def start_trace(solver: PressNewton, contact: RigidContact, first: float, steps:
     smoothed law carries almost nothing: a flat face meeting the flank puts many points at zero gap at once.
     """
     st = solver.st
-    touch = first_touch(st, contact)
+    touch, seed = touching(st, contact)
     zero = np.zeros(DOF * st.n_nodes)
-    start = solver.at(zero, touch, 0.0)
+    start = solver.at(zero, touch, 0.0, seed=seed)
     threshold = 1e-3 * first / steps
     while start.cs.total > threshold:
         start = solver.at(zero, start.delta - _standoff(start.cs, solver.contact, threshold), 0.0, near=start)
@@ -132,10 +132,15 @@ class Trace:
     def _stroke_limit(self) -> tuple[str, str, float]:
         """The "unreachable" outcome once the last state has closed past the stroke limit."""
         path, levels = self.path, self.levels
-        # The force where the stroke ran out, between the last two levels.
-        end = self.touch + self.max_delta
-        w = (end - path[-2].delta) / max(path[-1].delta - path[-2].delta, 1e-300)
-        limit = levels[-2] + min(max(w, 0.0), 1.0) * (levels[-1] - levels[-2])
+        # The force where the stroke ran out, between the last two levels: the cubic through both
+        # with their closing stiffnesses as slopes (a straight line between increments of a
+        # newton or more is a percent or two off).
+        (a, b), (f1, f2) = path[-2:], levels[-2:]
+        span = max(b.delta - a.delta, 1e-300)
+        t = min(max((self.touch + self.max_delta - a.delta) / span, 0.0), 1.0)
+        k1, k2 = (self.solver.closing_stiffness(p) * span for p in (a, b))
+        cubic = (2 * t**3 - 3 * t**2 + 1) * f1 + (t**3 - 2 * t**2 + t) * k1 + (3 * t**2 - 2 * t**3) * f2
+        limit = min(max(cubic + (t**3 - t**2) * k2, f1), f2)
         reason = (
             f"stroke limit: delta = {path[-1].delta - self.touch:.3g} mm > {self.max_delta:.3g} mm at F = "
             f"{levels[-1]:.3g} N"

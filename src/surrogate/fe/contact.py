@@ -175,22 +175,39 @@ class RigidContact:
         """(2,) object centre in the finger frame after closing by delta mm."""
         return np.asarray(self.centre, dtype=float) - np.array([delta, 0.0])
 
-    def gaps(self, X: np.ndarray, u: np.ndarray, delta: float, near: ContourDistance | None = None) -> ContourDistance:
+    def gaps(
+        self,
+        X: np.ndarray,
+        u: np.ndarray,
+        delta: float,
+        near: ContourDistance | None = None,
+        exact: np.ndarray | None = None,
+    ) -> ContourDistance:
         """Closest contour points of the contact points, without forces (for first-touch searches).
 
-        Returns the ContourDistance; its `distance` minus the radius is the surface gap.
+        `near` warm-starts the search; where `exact` (p,) is False its closest points are kept
+        (see Superquadric.signed_distance). Returns the ContourDistance; its `distance` minus the
+        radius is the surface gap.
         """
-        return self.shape.signed_distance(self.points(X, u) - self.object_centre(delta), start=near)
+        return self.shape.signed_distance(self.points(X, u) - self.object_centre(delta), start=near, exact=exact)
 
-    def state(self, X: np.ndarray, u: np.ndarray, delta: float, near: ContactState | None = None) -> ContactState:
+    def state(
+        self,
+        X: np.ndarray,
+        u: np.ndarray,
+        delta: float,
+        near: ContactState | None = None,
+        seed: ContourDistance | None = None,
+    ) -> ContactState:
         """Gaps, forces and their derivatives at displacements u (n, 3) and closing delta (mm).
 
-        `near`, a state at nearby (u, delta), warm-starts the closest-point search.
+        `near`, a state at nearby (u, delta), warm-starts the closest-point search; without one,
+        `seed` (closest contour points of nearby points, as `gaps` returns) does.
         """
         owner = self.owner
         radius = self.radius[owner]
         point, J, aux = axis_points(X, u, self.elements, owner, self.weight)
-        start, exact = None, None
+        start, exact = seed, None
         if near is not None:
             # The distance is 1-Lipschitz: a point that was far and moved little is still far, and
             # beyond 40 smoothing widths it carries no force, so its distance need not be exact.

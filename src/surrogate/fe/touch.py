@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..objects import ContourDistance
 from ._hermite import penetration_fraction
 from .assembly import DOF
 from .contact import ContactState, RigidContact
 from .solver import Structure
 
-__all__ = ["first_touch", "penetration_step"]
+__all__ = ["first_touch", "penetration_step", "touching"]
 
 
 def penetration_step(cs: ContactState, contact: RigidContact, du: np.ndarray, d_delta: float, cap: float) -> float:
@@ -23,10 +24,18 @@ def penetration_step(cs: ContactState, contact: RigidContact, du: np.ndarray, d_
 
 
 def first_touch(st: Structure, contact: RigidContact, max_iter: int = 60) -> float:
-    """Closing delta (mm) at which the undeformed finger first touches the object.
+    """Closing delta (mm) at which the undeformed finger first touches the object (see `touching`)."""
+    return touching(st, contact, max_iter)[0]
+
+
+def touching(st: Structure, contact: RigidContact, max_iter: int = 60) -> tuple[float, ContourDistance]:
+    """Closing delta (mm) at which the undeformed finger first touches the object, and the closest
+    contour points of the contact points last found (exact near the object; a warm start for the
+    first state there).
 
     Moving the object by the smallest gap cannot make any point penetrate, so the iteration
-    delta += min(gap) approaches the first touch from below.
+    delta += min(gap) approaches the first touch from below. A move by s changes no distance by
+    more than s, so only the points that may still hold the smallest gap are measured exactly.
     """
     u = np.zeros((st.n_nodes, DOF))
     X = st.frame.nodes
@@ -36,11 +45,18 @@ def first_touch(st: Structure, contact: RigidContact, max_iter: int = 60) -> flo
     gap = found.distance - radius
     if np.min(gap) < 0:
         raise ValueError(f"the object overlaps the undeformed finger by {-np.min(gap):.3g} mm: increase the gap")
+    lower = gap.copy()  # (p,) lower bounds of the gaps, mm
+    exact = np.ones(len(gap), dtype=bool)
     for _ in range(max_iter):
         step = float(np.min(gap))
         if step < 1e-10:
             break
         delta += step
-        found = contact.gaps(X, u, delta, near=found)
+        # The point that held the smallest gap now has one of at most `step`: a point whose
+        # gap is surely larger cannot hold the new smallest, and keeps its upper bound.
+        lower -= step
+        exact = lower <= step
+        found = contact.gaps(X, u, delta, near=found, exact=exact)
         gap = found.distance - radius
-    return delta
+        lower[exact] = gap[exact]
+    return delta, found
