@@ -129,15 +129,18 @@ class PressNewton:
 def newton(solver: PressNewton, p: Point, target: float, tol: float, cap: float) -> tuple[Point, bool, int]:
     """Newton iterations from p until converged, stalled or out of iterations: (point, ok, its)."""
     opts = solver.opts
-    best = math.inf
+    norms: list[float] = []
     for it in range(opts.max_iter):
         log.debug("F=%.4g it=%d |R|=%.3e C=%.3e delta=%.5g", target, it, np.linalg.norm(p.residual), p.c_res, p.delta)
         if p.converged(tol):
             return p, True, it
-        norm = float(np.linalg.norm(p.residual)) + abs(p.c_res)
-        if it >= opts.stall_iter and norm >= best:
-            break  # not converging from here: a smaller increment is cheaper than more iterations
-        best = min(best, norm)
+        norms.append(float(np.linalg.norm(p.residual)) + abs(p.c_res))
+        if it >= opts.stall_iter and norms[-1] >= 0.5 * norms[-4]:
+            # Not converging from here (the residual did not halve over the last three
+            # iterations): a smaller increment is cheaper than more iterations. Not the start's
+            # residual as the mark: from a state with no contact the first steps drive the flank
+            # into the object, and the residual climbs by orders before it converges.
+            break
         q = solver.step(p, target, cap)
         if q is None:
             break

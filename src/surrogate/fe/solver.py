@@ -27,7 +27,7 @@ class NewtonOptions:
         max_iter: Newton iterations per increment before a cut-back.
         min_fraction: smallest increment, as a fraction of the total load, before giving up.
         max_rotation_step: cap on a nodal rotation change in one iteration, rad.
-        stall_iter: after this many iterations, cut back as soon as the residual stops falling.
+        stall_iter: after this many iterations, cut back once the residual stops halving in three.
         line_search: at most this many secant steps along one Newton direction.
     """
 
