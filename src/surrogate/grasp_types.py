@@ -42,7 +42,7 @@ class GraspOptions:
         tol: Newton residual tolerance relative to the target force.
         max_iter: Newton iterations per force increment before it is cut back.
         path_smoothing: the loading path is traced with a contact law this many times smoother
-            (and a 1e-5 tolerance), then the final state is re-converged with the real one.
+            (and a 1e-4 tolerance), then the final state is re-converged with the real one.
     """
 
     gap: float = 1.0

@@ -35,7 +35,7 @@ def press(
     max_delta: float = math.inf,
     options: NewtonOptions | None = None,
     path_smoothing: float = 3.0,
-    path_tol: float = 1e-5,
+    path_tol: float = 1e-4,
     probe: float | None = None,
 ) -> PressResult:
     """Close the base along +x until the closing force on the object equals `force`.
@@ -77,7 +77,7 @@ def press_forces(
     max_delta: float = math.inf,
     options: NewtonOptions | None = None,
     path_smoothing: float = 3.0,
-    path_tol: float = 1e-5,
+    path_tol: float = 1e-4,
     probe: float | None = None,
 ) -> PressTrace:
     """Close the base along +x through each of `forces`, N, in one trace.
