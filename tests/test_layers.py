@@ -29,7 +29,7 @@ LAYERS: list[list[str]] = [
         "fe._hermite",
         "fe.assembly",
     ],
-    ["objects", "fe.beam"],
+    ["objects", "fe.beam", "fe._contact_kernel"],
     ["fe.contact", "fe.solver"],
     ["fe.touch", "fe._bordered", "fe.press_result", "fe._reconverge", "fe._path", "fe.closing", "fe"],
     ["contact_points", "grasp_types", "grasp_score", "simulate"],  # the physics ends here: numpy, scipy and numba only

@@ -161,7 +161,7 @@ class Superquadric:
         n = len(p)
         if start is None:
             warm = np.full(n, np.nan)
-            vertex = self._tree.query(p)[1].astype(np.int64)
+            vertex = self.nearest_vertex(p)
             prev = (np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n, dtype=bool))
         else:
             if len(start.phi) != n:
@@ -171,10 +171,14 @@ class Superquadric:
             prev = (start.closest, start.normal, start.curvature, start.distance < 0)
         keep = np.ones(n, dtype=bool) if exact is None else np.asarray(exact, dtype=bool)
         dist, closest, normal, curvature, phi, inside = closest_points(
-            p, vertex, self._grid, warm, keep, *prev, self.a1, self.a2, 2.0 / self.e2
+            p, vertex, self.vertex_angles, warm, keep, *prev, self.a1, self.a2, 2.0 / self.e2
         )
         sign = np.where(inside, -1.0, 1.0)
         return ContourDistance(distance=sign * dist, closest=closest, normal=normal, curvature=curvature, phi=phi)
+
+    def nearest_vertex(self, points: np.ndarray) -> np.ndarray:
+        """(n,) index into `vertex_angles` of the polyline vertex nearest each of (n, 2) points, mm."""
+        return self._tree.query(points)[1].astype(np.int64)
 
     # ---- internals ---------------------------------------------------------------------------
     def _radius_and_slope(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -202,12 +206,13 @@ class Superquadric:
         return fine, np.concatenate([[0.0], np.cumsum(seg)])
 
     @cached_property
-    def _grid(self) -> np.ndarray:
+    def vertex_angles(self) -> np.ndarray:
+        """(m,) increasing polar angles in [0, 2 pi) of the polyline that seeds closest-point searches."""
         return self._phi_by_arclength(_N_GRID)
 
     @cached_property
     def _tree(self) -> cKDTree:
-        return cKDTree(self._point_and_tangent(self._grid)[0])
+        return cKDTree(self._point_and_tangent(self.vertex_angles)[0])
 
 
 def _as_points(points: np.ndarray, allowed: tuple[int, ...]) -> np.ndarray:

@@ -17,19 +17,7 @@ from .touch import penetration_step
 
 log = logging.getLogger(__name__)
 
-__all__ = ["Point", "PressNewton", "newton", "with_contact"]
-
-
-def with_contact(
-    st: Structure, es: ElementState, contact: RigidContact, cs: ContactState
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Residual force (3 n,), band matrix and delta-coupling (n_eq,) of elements plus contact."""
-    ids = contact.element_ids
-    residual = st.internal_force(es) - st.asm.vector(cs.element_force, ids)
-    ke = es.stiffness.copy()
-    ke[ids] += cs.element_stiffness
-    coupling = st.asm.to_equations(st.asm.vector(cs.element_coupling, ids))
-    return residual, st.asm.matrix(ke), coupling
+__all__ = ["Point", "PressNewton", "newton"]
 
 
 @dataclass
@@ -67,8 +55,9 @@ class PressNewton:
         self.evaluations += 1
         es = st.elements_at(u.reshape(n, DOF))
         cs = self.contact.state(st.frame.nodes, u.reshape(n, DOF), delta, None if near is None else near.cs, seed)
-        f, band, b = with_contact(st, es, self.contact, cs)
-        return Point(u, delta, es, cs, st.asm.to_equations(f), cs.total - target, band, b)
+        extra = (cs.element_stiffness, cs.element_force, cs.element_coupling)
+        residual, band, coupling = st.asm.system(es.stiffness, es.force, self.contact.element_ids, extra)
+        return Point(u, delta, es, cs, residual, cs.total - target, band, coupling)
 
     def direction(self, p: Point, target: float | None = None) -> tuple[np.ndarray, float, float] | None:
         """Newton step (du (3 n,), d_delta) and dF/d(delta) at p, or None when singular.

@@ -14,6 +14,8 @@ from .touch import penetration_step, touching
 
 __all__ = ["Trace", "limit_estimate", "start_trace"]
 
+LINEAR_SHARE = 0.3  # of the linear point-load response that starts the first increment (Trace._first_guess)
+
 
 def start_trace(solver: PressNewton, contact: RigidContact, first: float, steps: int, max_delta: float) -> Trace:
     """A trace heading for the force `first`, N, in `steps` increments, from a little short of touching.
@@ -95,13 +97,14 @@ class Trace:
         if len(path) > 1:
             # Tangent predictor: the Newton step of the last equilibrium towards the new target
             # (one solve, no evaluation). Over the dataset's box it saves 7% of the evaluations of
-            # a secant through the last two equilibria. From the start, where the force is nil,
-            # the tangent is no guide.
+            # a secant through the last two equilibria.
             found = solver.direction(last, target)
             if found is not None:
                 du, dd, _ = found
                 s = penetration_step(last.cs, solver.contact, du, dd, cap)
                 u, d = u + s * du, d + s * dd
+        else:
+            u, d = self._first_guess(target)  # from the start, where the force is nil, the tangent is no guide
         p, ok, it = newton(solver, solver.at(u, d, target, near=last), target, self.tol, cap)
         ok = ok and self._continuous(p, target)
         peak = limit_estimate(solver, path, self.levels) if not ok else None
@@ -113,6 +116,28 @@ class Trace:
             p, ok, it = newton(solver, solver.at(last.u.copy(), last.delta, target, near=last), target, self.tol, cap)
             ok = ok and self._continuous(p, target)
         return p, ok, it, peak
+
+    def _first_guess(self, target: float) -> tuple[np.ndarray, float]:
+        """A start for the first increment, to `target` N from the start: (u (3 n,), delta mm).
+
+        The undeformed finger's linear response to `target` pushed at its touching point, along
+        the object's normal there, taken at LINEAR_SHARE of its size: a point load overstates
+        how far the flank gives, since the contact spreads as it wraps (over the dataset's box,
+        shares 0.25-0.35 start the first Newton closest; 0.3 takes 30 evaluations per one-force
+        case in the median against 36 from the start itself).
+        """
+        solver, start = self.solver, self.path[0]
+        st, cs = solver.st, start.cs
+        i = int(np.argmin(cs.gap))
+        normal = cs.normal[i]
+        nx = max(abs(float(normal[0])), 0.1)  # the closing force is the load's x-component
+        dofs = st.asm.element_dofs[solver.contact.element_ids[solver.contact.owner[i]]]
+        load = np.zeros(DOF * st.n_nodes)
+        load[dofs] = cs.jacobian[i].T @ (target * normal / nx)
+        du = st.asm.to_global(st.asm.solve(start.band, st.asm.to_equations(load)))
+        # The object follows the touching point as it gives, closing the gap it had too.
+        dd = (float(normal @ (cs.jacobian[i] @ du[dofs])) + float(cs.gap[i])) / nx
+        return start.u + LINEAR_SHARE * du, start.delta + LINEAR_SHARE * dd
 
     def _continuous(self, p: Point, target: float) -> bool:
         """Whether the equilibrium p at `target`, N, continues the path rather than lying past a fold.

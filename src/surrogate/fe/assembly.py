@@ -10,6 +10,7 @@ import contextlib
 import functools
 
 import numpy as np
+from numba import njit
 from scipy.linalg import LinAlgError, lapack
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import reverse_cuthill_mckee
@@ -73,6 +74,7 @@ class BandedAssembler:
         self.bw = int(np.max(np.abs(rows - cols)[keep])) if keep.any() else 0
         # The matrices are symmetric: the band keeps the diagonal and the entries above it.
         self._element_keep = (keep & (rows <= cols)).reshape(-1)
+        self._element_eqs = np.ascontiguousarray(self.eq[edofs])  # (m, 6) equation of each element dof, -1 fixed
         self._element_index = self._band_index(
             rows.reshape(-1)[self._element_keep], cols.reshape(-1)[self._element_keep]
         )
@@ -96,6 +98,22 @@ class BandedAssembler:
         values = ke.reshape(-1)[self._element_keep]
         summed = np.bincount(self._element_index, weights=values, minlength=size)
         return summed.reshape(self.n_eq, self.bw + 1).T
+
+    def system(
+        self, ke: np.ndarray, fe: np.ndarray, ids: np.ndarray, extra: tuple[np.ndarray, np.ndarray, np.ndarray]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The residual, band and coupling of elements plus loads on some of them, in one pass.
+
+        Args:
+            ke, fe: (m, 6, 6) tangents and (m, 6) internal forces of all elements.
+            ids: (k,) element rows that carry extra loads (the contact's).
+            extra: their (k, 6, 6) tangents, (k, 6) forces (subtracted from the internal ones)
+                and (k, 6) couplings.
+        Returns:
+            (residual (n_eq,), band as `matrix`, coupling (n_eq,)), in equation order.
+        """
+        residual, band, coupling = _system(self._element_eqs, ke, fe, ids, *extra, self.bw, self.n_eq)
+        return residual, band.T, coupling
 
     def vector(self, fe: np.ndarray, element_ids: np.ndarray | None = None) -> np.ndarray:
         """(3 n,) global vector summed from (m, 6) element vectors, or (k, 6) on element_ids."""
@@ -137,3 +155,44 @@ class BandedAssembler:
         out = np.zeros(DOF * self.n_nodes)
         out[self.free_dofs] = eq_vector
         return out
+
+
+@njit(cache=True)
+def _system(
+    eqs: np.ndarray,
+    ke: np.ndarray,
+    fe: np.ndarray,
+    ids: np.ndarray,
+    extra_k: np.ndarray,
+    extra_f: np.ndarray,
+    extra_c: np.ndarray,
+    bw: int,
+    n_eq: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """BandedAssembler.system: the band comes back transposed, (n_eq, bw + 1) with row j holding column j."""
+    band = np.zeros((n_eq, bw + 1))
+    residual, coupling = np.zeros(n_eq), np.zeros(n_eq)
+    for e in range(ke.shape[0]):
+        _scatter(band, residual, eqs[e], ke[e], fe[e], 1.0, bw)
+    for j in range(ids.shape[0]):
+        _scatter(band, residual, eqs[ids[j]], extra_k[j], extra_f[j], -1.0, bw)
+        for a in range(6):
+            if eqs[ids[j], a] >= 0:
+                coupling[eqs[ids[j], a]] += extra_c[j, a]
+    return residual, band, coupling
+
+
+@njit(cache=True)
+def _scatter(
+    band: np.ndarray, vector: np.ndarray, eq: np.ndarray, k: np.ndarray, f: np.ndarray, sign: float, bw: int
+) -> None:
+    """Add one element's (6, 6) matrix k to the transposed upper band and sign * f (6,) to vector, in place."""
+    for a in range(6):
+        row = eq[a]
+        if row < 0:
+            continue
+        vector[row] += sign * f[a]
+        for b in range(6):
+            col = eq[b]
+            if col >= row:
+                band[col, bw + row - col] += k[a, b]

@@ -20,7 +20,8 @@ import numpy as np
 
 from ..geometry import Frame
 from ..objects import ContourDistance, Superquadric
-from ._hermite import axis_points, penalty_loads
+from ._contact_kernel import contact_kernel
+from ._hermite import axis_points
 
 __all__ = ["RigidContact", "ContactState", "penalty_law"]
 
@@ -130,6 +131,7 @@ class RigidContact:
         xi = np.r_[(np.arange(counts.sum()) - first) / counts[owner[:-1]], 1.0]  # the tip closes the chain
         object.__setattr__(self, "_owner", owner)
         object.__setattr__(self, "_wj", np.where(forward[owner], xi, 1.0 - xi))
+        object.__setattr__(self, "_point_radius", np.ascontiguousarray(np.asarray(self.radius, dtype=float)[owner]))
 
     @classmethod
     def on_flank(
@@ -204,42 +206,59 @@ class RigidContact:
         `near`, a state at nearby (u, delta), warm-starts the closest-point search; without one,
         `seed` (closest contour points of nearby points, as `gaps` returns) does.
         """
-        owner = self.owner
-        radius = self.radius[owner]
-        point, J, aux = axis_points(X, u, self.elements, owner, self.weight)
-        start, exact = seed, None
+        n = len(self.owner)
         if near is not None:
-            # The distance is 1-Lipschitz: a point that was far and moved little is still far, and
-            # beyond 40 smoothing widths it carries no force, so its distance need not be exact.
-            moved = np.hypot(*(point - near.point).T) + abs(delta - near.delta)
-            exact = near.clearance - moved <= radius + 40.0 * self.smoothing + 0.1
-            start = near.distance
-        dist = self.shape.signed_distance(point - self.object_centre(delta), start=start, exact=exact)
-        # A lower bound of each point's distance to the contour: exact where computed, else
-        # carried over from the nearby state less how far the point moved.
-        clearance = (
-            np.abs(dist.distance) if exact is None else np.where(exact, np.abs(dist.distance), near.clearance - moved)
+            start, near_point, near_clearance, shift = (
+                near.distance,
+                near.point,
+                near.clearance,
+                abs(delta - near.delta),
+            )
+        else:
+            start, near_point, near_clearance, shift = seed, np.zeros((n, 2)), np.full(n, -np.inf), 0.0
+        centre = self.object_centre(delta)
+        if start is None:
+            vertex, phi = self.shape.nearest_vertex(self.points(X, u) - centre), np.full(n, np.nan)
+            prev = (np.zeros(n), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n))
+        else:
+            vertex, phi = np.full(n, -1, dtype=np.int64), start.phi
+            prev = (start.distance, start.closest, start.normal, start.curvature)
+        shape = self.shape
+        point, J, signed, closest, normal, curvature, phi, clearance, gap, force, ef, ek, ec, total, slope = (
+            contact_kernel(
+                X,
+                u,
+                self.elements,
+                self.owner,
+                self.weight,
+                self._point_radius,  # type: ignore[attr-defined]
+                centre,
+                vertex,
+                shape.vertex_angles,
+                near_point,
+                near_clearance,
+                shift,
+                phi,
+                *prev,
+                shape.a1,
+                shape.a2,
+                2.0 / shape.e2,
+                self.penalty,
+                self.smoothing,
+            )
         )
-        gap = dist.distance - radius
-        n = dist.normal
-        # Level sets of the distance have curvature kappa / (1 + kappa d): the normal turns by
-        # that much per mm the point slides, which softens the contact tangentially.
-        d = np.maximum(dist.distance, 1e-9)
-        turn = dist.curvature / np.maximum(1.0 + dist.curvature * d, 1e-9)
-        force, ef, ek, ec, total, total_slope = penalty_loads(
-            owner, len(self.elements), J, aux, gap, n, turn, self.penalty, self.smoothing
-        )
+        dist = ContourDistance(distance=signed, closest=closest, normal=normal, curvature=curvature, phi=phi)
         return ContactState(
             point=point,
             gap=gap,
-            normal=n,
+            normal=normal,
             active=gap < 5.0 * self.smoothing,
             force=force,
             element_force=ef,
             element_stiffness=ek,
             element_coupling=ec,
             total=total,
-            total_slope=total_slope,
+            total_slope=slope,
             distance=dist,
             clearance=clearance,
             jacobian=J,

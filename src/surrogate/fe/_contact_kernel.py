@@ -1,0 +1,95 @@
+"""One compiled pass for the contact state: points on the deformed flank axis, their closest points
+on the superellipse, and the penalty loads.
+
+`RigidContact.state` runs it at every Newton evaluation. Chained from Python, its three kernels and
+the array arithmetic between them cost about as much again as the kernels themselves.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .._superellipse import closest_points
+from ._hermite import axis_points, penalty_loads
+
+# A point whose distance to the contour is surely beyond this many smoothing widths (plus a
+# margin, mm) carries no force, and its closest point is not sought again.
+FAR_WIDTHS, FAR_MARGIN = 40.0, 0.0
+
+
+@njit(cache=True)
+def contact_kernel(
+    X: np.ndarray,
+    u: np.ndarray,
+    elements: np.ndarray,
+    owner: np.ndarray,
+    xi: np.ndarray,
+    radius: np.ndarray,
+    centre: np.ndarray,
+    vertex: np.ndarray,
+    grid: np.ndarray,
+    near_point: np.ndarray,
+    near_clearance: np.ndarray,
+    near_shift: float,
+    start: np.ndarray,
+    prev_distance: np.ndarray,
+    prev_closest: np.ndarray,
+    prev_normal: np.ndarray,
+    prev_curvature: np.ndarray,
+    a1: float,
+    a2: float,
+    q: float,
+    penalty: float,
+    smoothing: float,
+):
+    """Everything RigidContact.state returns, for p contact points on k flank elements.
+
+    Args:
+        X, u, elements, owner, xi: as `axis_points`; radius: (p,) axis-to-surface distance, mm.
+        centre: (2,) object centre in the finger frame after closing, mm.
+        vertex: (p,) nearest polyline vertex of each point where start is NaN; grid: (m,) the
+            polyline's polar angles (see `closest_points`).
+        near_point, near_clearance: (p, 2) points and (p,) distance lower bounds of a nearby
+            state (near_clearance -inf where there is none: every point is then exact);
+            near_shift: how far the object moved since, mm.
+        start, prev_*: the nearby state's closest angles (NaN where unknown) and answers.
+        a1, a2, q: the superellipse; penalty, smoothing: k (N/mm) and g0 (mm) of the law.
+    Returns:
+        (point (p, 2), J (p, 2, 6), signed distance (p,), closest (p, 2), normal (p, 2),
+        curvature (p,), phi (p,), clearance (p,), gap (p,), force (p, 2), element force (k, 6),
+        element stiffness (k, 6, 6), element coupling (k, 6), total N, total slope N/mm).
+    """
+    point, J, aux = axis_points(X, u, elements, owner, xi)
+    n = point.shape[0]
+    local = np.empty((n, 2))
+    exact = np.empty(n, dtype=np.bool_)
+    moved = np.empty(n)
+    for i in range(n):
+        local[i, 0], local[i, 1] = point[i, 0] - centre[0], point[i, 1] - centre[1]
+        # The distance is 1-Lipschitz: a point that was far and moved little is still far.
+        moved[i] = math.hypot(point[i, 0] - near_point[i, 0], point[i, 1] - near_point[i, 1]) + near_shift
+        exact[i] = near_clearance[i] - moved[i] <= radius[i] + FAR_WIDTHS * smoothing + FAR_MARGIN
+    inside_before = prev_distance < 0.0
+    dist, closest, normal, curvature, phi, inside = closest_points(
+        local, vertex, grid, start, exact, prev_closest, prev_normal, prev_curvature, inside_before, a1, a2, q
+    )
+    signed = np.empty(n)
+    clearance = np.empty(n)
+    gap = np.empty(n)
+    turn = np.empty(n)
+    for i in range(n):
+        signed[i] = -dist[i] if inside[i] else dist[i]
+        # A lower bound of the distance: exact where computed, else carried over less the move.
+        clearance[i] = dist[i] if exact[i] else near_clearance[i] - moved[i]
+        gap[i] = signed[i] - radius[i]
+        # Level sets of the distance have curvature kappa / (1 + kappa d): the normal turns by
+        # that much per mm the point slides, which softens the contact tangentially.
+        d = max(signed[i], 1e-9)
+        turn[i] = curvature[i] / max(1.0 + curvature[i] * d, 1e-9)
+    force, ef, ek, ec, total, total_slope = penalty_loads(
+        owner, elements.shape[0], J, aux, gap, normal, turn, penalty, smoothing
+    )
+    return point, J, signed, closest, normal, curvature, phi, clearance, gap, force, ef, ek, ec, total, total_slope
