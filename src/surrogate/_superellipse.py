@@ -166,7 +166,8 @@ def closest_points(
         start: (n,) earlier closest angles (NaN where unknown), tried first (a warm Newton
             that may settle up to _WARM_WINDOW grid steps away).
         exact: (n,) bool; where False and start is known, the earlier closest point is kept:
-            it lies on the contour, so the distance to it is an upper bound (for far points).
+            it lies on the contour, so the distance to it is an upper bound (for far points);
+            where False and start is not known, the nearest vertex's contour point is taken.
         prev_closest, prev_normal, prev_curvature, prev_inside: the earlier answers at `start`
             (read where exact is False).
     Returns:
@@ -192,6 +193,9 @@ def closest_points(
             k = min(np.searchsorted(grid, start[i] % two_pi), m - 1)
         else:
             k = vertex[i]
+            if not exact[i]:
+                phi[i] = grid[k]  # the nearest vertex's angle: its contour point bounds the distance
+                continue
         # From the nearest vertex (or the stale start) walk downhill to the bracket.
         lo, hi = _bracket(px, py, grid, k, a1, a2, q)
         phi[i] = grid[k]
@@ -237,3 +241,30 @@ def closest_points(
             nx, ny = side * ex / d, side * ey / d
         normal[i, 0], normal[i, 1] = nx, ny
     return dist, closest, normal, curvature, phi, inside
+
+
+@njit(cache=True)
+def nearest_vertices(p: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """(n,) index of the vertex of a closed convex polyline (m, 2) nearest each point of p (n, 2).
+
+    Every sixteenth vertex first, then the vertices within sixteen of the best: the distance
+    along a convex contour has one minimum seen from outside, and from inside the sampling is
+    dense enough (64 samples or more round the contour) not to miss the nearest stretch.
+    """
+    n, m = p.shape[0], vertices.shape[0]
+    stride = 16 if m >= 64 * 16 else 1
+    out = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        best, best_d = 0, math.inf
+        for k in range(0, m, stride):
+            d = (vertices[k, 0] - p[i, 0]) ** 2 + (vertices[k, 1] - p[i, 1]) ** 2
+            if d < best_d:
+                best, best_d = k, d
+        centre = best
+        for j in range(centre - stride, centre + stride + 1):
+            k = j % m
+            d = (vertices[k, 0] - p[i, 0]) ** 2 + (vertices[k, 1] - p[i, 1]) ** 2
+            if d < best_d:
+                best, best_d = k, d
+        out[i] = best
+    return out

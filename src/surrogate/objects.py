@@ -13,10 +13,9 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ._checks import finite_number
-from ._superellipse import closest_points, polar_points
+from ._superellipse import closest_points, nearest_vertices, polar_points
 
 __all__ = ["Superquadric", "ContourDistance", "load_library", "load_aliases", "find_object"]
 
@@ -127,7 +126,7 @@ class Superquadric:
         """Smallest radius of curvature of the contour, mm: 0 where e2 > 1 (pointed axis points)."""
         if self.e2 > 1.0:
             return 0.0
-        _, curvature = self.curvature(self._phi_by_arclength(_N_GRID))
+        _, curvature = self.curvature(self.vertex_angles)
         return float(1.0 / np.max(curvature))
 
     def curvature(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -151,8 +150,8 @@ class Superquadric:
             points: (n, 2) points in the object frame, mm.
             start: the answer of an earlier call for nearby points (same n): its closest angles
                 replace the search where they still bracket the answer.
-            exact: (n,) bool, default all; where False (and start is given) the earlier closest
-                point is kept, so the distance is an upper bound: for points known to be far.
+            exact: (n,) bool, default all; where False the earlier closest point is kept (the
+                nearest polyline vertex's without a start), so the distance is an upper bound.
         Returns:
             ContourDistance with (n,) distances (positive outside), closest points, normals,
             curvatures and polar angles.
@@ -178,7 +177,7 @@ class Superquadric:
 
     def nearest_vertex(self, points: np.ndarray) -> np.ndarray:
         """(n,) index into `vertex_angles` of the polyline vertex nearest each of (n, 2) points, mm."""
-        return self._tree.query(points)[1].astype(np.int64)
+        return nearest_vertices(np.ascontiguousarray(points, dtype=float), self._vertices)
 
     # ---- internals ---------------------------------------------------------------------------
     def _radius_and_slope(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -200,7 +199,7 @@ class Superquadric:
     @cached_property
     def _arclength(self) -> tuple[np.ndarray, np.ndarray]:
         """Polar angles of a fine polyline and the arc length at each, mm."""
-        fine = np.linspace(0.0, 2 * math.pi, 8 * _N_GRID + 1)
+        fine = np.linspace(0.0, 2 * math.pi, 4 * _N_GRID + 1)  # chords a quarter of the vertex spacing
         c, _ = self._point_and_tangent(fine)
         seg = np.hypot(*np.diff(c, axis=0).T)
         return fine, np.concatenate([[0.0], np.cumsum(seg)])
@@ -211,8 +210,8 @@ class Superquadric:
         return self._phi_by_arclength(_N_GRID)
 
     @cached_property
-    def _tree(self) -> cKDTree:
-        return cKDTree(self._point_and_tangent(self.vertex_angles)[0])
+    def _vertices(self) -> np.ndarray:
+        return self._point_and_tangent(self.vertex_angles)[0]
 
 
 def _as_points(points: np.ndarray, allowed: tuple[int, ...]) -> np.ndarray:

@@ -41,12 +41,19 @@ def touching(st: Structure, contact: RigidContact, max_iter: int = 60) -> tuple[
     X = st.frame.nodes
     radius = contact.radius[contact.owner]
     delta = 0.0
-    found = contact.gaps(X, u, delta)
+    # The nearest polyline vertices first: their distances bound each point's from above, and
+    # from below less the most a vertex can lie from the contour's nearest point (half the
+    # vertex spacing; a convex contour in its bounding box is at most 4 (a1 + a2) round).
+    shape = contact.shape
+    found = contact.gaps(X, u, delta, exact=np.zeros(len(radius), dtype=bool))
+    sag = 4.0 * (shape.a1 + shape.a2) / len(shape.vertex_angles)
+    lower = found.distance - radius - sag  # (p,) lower bounds of the gaps, mm
+    exact = lower <= np.min(found.distance - radius)
+    found = contact.gaps(X, u, delta, near=found, exact=exact)
     gap = found.distance - radius
+    lower[exact] = gap[exact]
     if np.min(gap) < 0:
         raise ValueError(f"the object overlaps the undeformed finger by {-np.min(gap):.3g} mm: increase the gap")
-    lower = gap.copy()  # (p,) lower bounds of the gaps, mm
-    exact = np.ones(len(gap), dtype=bool)
     for _ in range(max_iter):
         step = float(np.min(gap))
         if step < 1e-10:
