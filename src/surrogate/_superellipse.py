@@ -205,11 +205,6 @@ def closest_points(
     dist, curvature = np.empty(n), np.empty(n)
     closest, normal = np.empty((n, 2)), np.empty((n, 2))
     inside = np.empty(n, dtype=np.bool_)
-    for i in range(n):
-        if exact[i] or not math.isfinite(start[i]):
-            inside[i] = abs(p[i, 0] / a1) ** q + abs(p[i, 1] / a2) ** q < 1.0
-        else:
-            inside[i] = prev_inside[i]  # a far point that moved less than its distance kept its side
     corners = np.array([[a1, 0.0], [0.0, a2], [-a1, 0.0], [0.0, -a2]])
     for i in range(n):
         if not exact[i] and math.isfinite(start[i]):
@@ -218,6 +213,7 @@ def closest_points(
             dist[i] = math.hypot(p[i, 0] - cx, p[i, 1] - cy)
             normal[i, 0], normal[i, 1] = prev_normal[i, 0], prev_normal[i, 1]
             curvature[i] = prev_curvature[i]
+            inside[i] = prev_inside[i]  # a far point that moved less than its distance kept its side
             continue
         cx, cy, dx, dy, ddx, ddy = polar_point(phi[i], a1, a2, q)
         speed = math.hypot(dx, dy)
@@ -230,14 +226,16 @@ def closest_points(
             # Newton cannot settle; they compete as closest points explicitly.
             for j in range(4):
                 fx, fy = p[i, 0] - corners[j, 0], p[i, 1] - corners[j, 1]
-                dj = math.hypot(fx, fy)
-                if dj < d:
-                    cx, cy, ex, ey, d, kappa = corners[j, 0], corners[j, 1], fx, fy, dj, 1e12
+                if fx * fx + fy * fy < d * d:
+                    cx, cy, ex, ey, d, kappa = corners[j, 0], corners[j, 1], fx, fy, math.hypot(fx, fy), 1e12
         closest[i, 0], closest[i, 1] = cx, cy
         dist[i], curvature[i] = d, kappa
+        inside[i] = False
         if d > 1e-9 * max(a1, a2):
-            # Off the contour, (p - c) / |p - c| is the exact normal (up to the side), corners included.
+            # Off the contour, (p - c) / |p - c| is the exact normal (up to the side), corners
+            # included; the contour is convex (e2 <= 2), so p lies inside where p - c points in.
             side = 1.0 if ex * nx + ey * ny >= 0.0 else -1.0
+            inside[i] = side < 0.0
             nx, ny = side * ex / d, side * ey / d
         normal[i, 0], normal[i, 1] = nx, ny
     return dist, closest, normal, curvature, phi, inside

@@ -13,11 +13,8 @@ import numpy as np
 from numba import njit
 
 from .._superellipse import closest_points
-from ._hermite import axis_points, penalty_loads
+from ._hermite import CUTOFF_WIDTHS, axis_points, penalty_loads
 
-# A point whose distance to the contour is surely beyond this many smoothing widths (plus a
-# margin, mm) carries no force, and its closest point is not sought again.
-FAR_WIDTHS, FAR_MARGIN = 40.0, 0.0
 
 
 @njit(cache=True)
@@ -69,9 +66,10 @@ def contact_kernel(
     moved = np.empty(n)
     for i in range(n):
         local[i, 0], local[i, 1] = point[i, 0] - centre[0], point[i, 1] - centre[1]
-        # The distance is 1-Lipschitz: a point that was far and moved little is still far.
+        # The distance is 1-Lipschitz: a point that was far and moved little is still far, and
+        # carries no force: its closest point is not sought again.
         moved[i] = math.hypot(point[i, 0] - near_point[i, 0], point[i, 1] - near_point[i, 1]) + near_shift
-        exact[i] = near_clearance[i] - moved[i] <= radius[i] + FAR_WIDTHS * smoothing + FAR_MARGIN
+        exact[i] = near_clearance[i] - moved[i] <= radius[i] + CUTOFF_WIDTHS * smoothing
     inside_before = prev_distance < 0.0
     dist, closest, normal, curvature, phi, inside = closest_points(
         local, vertex, grid, start, exact, prev_closest, prev_normal, prev_curvature, inside_before, a1, a2, q

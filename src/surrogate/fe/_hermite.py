@@ -16,6 +16,9 @@ import math
 import numpy as np
 from numba import njit
 
+# Beyond this many smoothing widths the smoothed penalty law is exactly zero (it would carry less
+# than 1e-13 k g0 there): a point that far needs no exact gap.
+CUTOFF_WIDTHS = 30.0
 AUX = 8  # per point: ex, ey (chord direction), nx, ny (its left normal), Ln, h, N1, N2
 
 
@@ -39,21 +42,24 @@ def axis_points(
     """
     n_pts = owner.shape[0]
     p = np.empty((n_pts, 2))
-    J = np.zeros((n_pts, 2, 6))
+    J = np.empty((n_pts, 2, 6))
     aux = np.empty((n_pts, AUX))
+    last = -1
     for q in range(n_pts):
         e = owner[q]
         i, j = elements[e, 0], elements[e, 1]
-        x0, y0 = X[j, 0] - X[i, 0], X[j, 1] - X[i, 1]
-        L0 = math.hypot(x0, y0)
-        ax = x0 + u[j, 0] - u[i, 0]
-        ay = y0 + u[j, 1] - u[i, 1]
-        Ln = math.hypot(ax, ay)
-        ex, ey = ax / Ln, ay / Ln
-        nx, ny = -ey, ex
-        c0, s0 = x0 / L0, y0 / L0
-        alpha = math.atan2(c0 * ey - s0 * ex, c0 * ex + s0 * ey)
-        t1, t2 = _wrap(u[i, 2] - alpha), _wrap(u[j, 2] - alpha)
+        if e != last:  # the element's chord and end rotations, once for all its points
+            last = e
+            x0, y0 = X[j, 0] - X[i, 0], X[j, 1] - X[i, 1]
+            L0 = math.hypot(x0, y0)
+            ax = x0 + u[j, 0] - u[i, 0]
+            ay = y0 + u[j, 1] - u[i, 1]
+            Ln = math.hypot(ax, ay)
+            ex, ey = ax / Ln, ay / Ln
+            nx, ny = -ey, ex
+            c0, s0 = x0 / L0, y0 / L0
+            alpha = math.atan2(c0 * ey - s0 * ex, c0 * ex + s0 * ey)
+            t1, t2 = _wrap(u[i, 2] - alpha), _wrap(u[j, 2] - alpha)
         s = xi[q]
         N1, N2 = s * (1.0 - s) ** 2, -s * s * (1.0 - s)
         h = N1 * t1 + N2 * t2
@@ -62,13 +68,9 @@ def axis_points(
         p[q, 1] = X[i, 1] + u[i, 1] + s * ay + h * ax
         # dp/dx_i = (1 - s) I - h R + (N1 + N2) n n^T ; dp/dx_j = s I + h R - (N1 + N2) n n^T
         g = N1 + N2
-        for r in range(2):
-            for c in range(2):
-                eye = 1.0 if r == c else 0.0
-                rot = -1.0 if (r == 0 and c == 1) else (1.0 if (r == 1 and c == 0) else 0.0)
-                nn = (nx if r == 0 else ny) * (nx if c == 0 else ny)
-                J[q, r, c] = (1.0 - s) * eye - h * rot + g * nn
-                J[q, r, 3 + c] = s * eye + h * rot - g * nn
+        gxx, gxy, gyy = g * nx * nx, g * nx * ny, g * ny * ny
+        J[q, 0, 0], J[q, 0, 1], J[q, 1, 0], J[q, 1, 1] = (1.0 - s) + gxx, h + gxy, -h + gxy, (1.0 - s) + gyy
+        J[q, 0, 3], J[q, 0, 4], J[q, 1, 3], J[q, 1, 4] = s - gxx, -h - gxy, h - gxy, s - gyy
         J[q, 0, 2], J[q, 1, 2] = N1 * Ln * nx, N1 * Ln * ny
         J[q, 0, 5], J[q, 1, 5] = N2 * Ln * nx, N2 * Ln * ny
         aux[q, 0], aux[q, 1], aux[q, 2], aux[q, 3] = ex, ey, nx, ny
@@ -109,10 +111,11 @@ def penalty_loads(
     ec = np.zeros((n_elements, 6))
     total, total_slope = 0.0, 0.0
     kp = np.empty((2, 2))
+    va, hrow, H = np.empty(6), np.empty(6), np.empty((6, 6))  # per point, reused
     for q in range(n_pts):
         x = -gap[q] / g0
-        if x < -40.0:
-            continue  # beyond 40 g0 the smoothed law is exactly zero
+        if x < -CUTOFF_WIDTHS:
+            continue
         pressure = k * g0 * (max(x, 0.0) + math.log1p(math.exp(-abs(x))))
         kn = k * 0.5 * (1.0 + math.tanh(0.5 * x))
         nx, ny = normal[q, 0], normal[q, 1]
@@ -142,14 +145,14 @@ def penalty_loads(
         ef_ = ex * fx + ey * fy
         nf = nx * fx + ny * fy
         # d(nu . a-direction) row: nu^T da / Ln, with da = dx_j - dx_i
-        va = np.zeros(6)
-        va[0], va[1], va[3], va[4] = -nx / Ln, -ny / Ln, nx / Ln, ny / Ln
-        hrow = -g * va
+        va[0], va[1], va[2], va[3], va[4], va[5] = -nx / Ln, -ny / Ln, 0.0, nx / Ln, ny / Ln, 0.0
+        for b in range(6):
+            hrow[b] = -g * va[b]
         hrow[2] += N1
         hrow[5] += N2
         # d[(nu . f) nu] = -[(e . f) nu + (nu . f) e] (nu^T da) / Ln
         wx, wy = ef_ * nx + nf * ex, ef_ * ny + nf * ey
-        H = np.zeros((6, 6))
+        H[:] = 0.0
         for b in range(6):
             H[0, b] = -rfx * hrow[b] - g * wx * va[b]
             H[1, b] = -rfy * hrow[b] - g * wy * va[b]

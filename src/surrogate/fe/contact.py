@@ -21,7 +21,7 @@ import numpy as np
 from ..geometry import Frame
 from ..objects import ContourDistance, Superquadric
 from ._contact_kernel import contact_kernel
-from ._hermite import axis_points
+from ._hermite import CUTOFF_WIDTHS, axis_points
 
 __all__ = ["RigidContact", "ContactState", "penalty_law"]
 
@@ -31,7 +31,7 @@ def penalty_law(gap: np.ndarray, k: float, g0: float) -> tuple[np.ndarray, np.nd
 
     It tends to k * (-gap) once the penetration exceeds a few g0 and to zero for gaps beyond a
     few g0, with no kink: Newton then converges quadratically instead of chattering on an active
-    set. Beyond 40 g0 the force is exactly zero.
+    set. Beyond CUTOFF_WIDTHS (30) g0 the force is exactly zero.
 
     Args:
         gap: (p,) signed gaps, mm.
@@ -43,7 +43,7 @@ def penalty_law(gap: np.ndarray, k: float, g0: float) -> tuple[np.ndarray, np.nd
     x = -gap / g0
     force = k * g0 * np.logaddexp(0.0, x)
     stiffness = k * 0.5 * (1.0 + np.tanh(0.5 * x))  # the logistic sigmoid, overflow-free
-    far = x < -40.0
+    far = x < -CUTOFF_WIDTHS
     force[far] = 0.0
     stiffness[far] = 0.0
     return force, stiffness
@@ -56,7 +56,7 @@ class ContactState:
     Attributes:
         point: (p, 2) contact points on the flank axis, finger frame, mm.
         gap: (p,) signed gaps of the flank surface, mm (negative = penetration); exact within
-            40 smoothing widths of contact, an upper bound beyond.
+            CUTOFF_WIDTHS smoothing widths of contact, an upper bound beyond.
         normal: (p, 2) outward object normals at the closest contour points.
         active: (p,) bool, points in contact: gap below 5 smoothing widths, where the smoothed
             law still carries a share of the force.
