@@ -16,7 +16,6 @@ from .._superellipse import closest_points
 from ._hermite import CUTOFF_WIDTHS, axis_points, penalty_loads
 
 
-
 @njit(cache=True)
 def contact_kernel(
     X: np.ndarray,
