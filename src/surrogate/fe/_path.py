@@ -147,12 +147,16 @@ class Trace:
         either end says. Between two states on one smooth branch the secant slope lies between
         their stiffnesses; well below the smaller one (0.8 of it), a dip (a fold) lies between them.
         """
-        if len(self.path) < 2:
+        rise_force = target - self.levels[-1]
+        if len(self.path) < 2 or rise_force <= 4.0 * self.solver.opts.min_fraction * target:
+            # Close to the smallest increment a dip is no fold worth resolving (a fold that low
+            # ends the trace anyway): contact points entering, or sliding past a pointed object's
+            # tip, make the stiffness jitter at that scale, and refusing would fail the trace.
             return True
         last = self.path[-1]
         rise = p.delta - last.delta
         stiffness = min(self.solver.closing_stiffness(last), self.solver.closing_stiffness(p))
-        return rise > 0 and (target - self.levels[-1]) / rise >= 0.8 * stiffness
+        return rise > 0 and rise_force / rise >= 0.8 * stiffness
 
     def _stroke_limit(self) -> tuple[str, str, float]:
         """The "unreachable" outcome once the last state has closed past the stroke limit."""
