@@ -189,3 +189,17 @@ def test_a_fold_whose_stiffness_is_noisy_near_collapse_is_a_limit_point_not_a_fa
     r = simulate_grasp(FinRayDesign(0.871, 12.875), Superquadric(31.04, 45.33, 1.388), 4.98)
     assert r.status == "overshot" and "limit point" in r.reason
     assert r.capacity_exact and 4.5 < r.capacity < 4.98
+
+
+def test_a_flank_that_snaps_through_near_its_limit_is_overshot_not_failed():
+    """A soft finger on a pointed object (a dataset case): with the real contact law the force
+    tops out near 1.74 N where the flank slides past the tip, and the trace must call the force
+    beyond it unreachable at that capacity, not a failure of Newton."""
+    design, obj = (
+        FinRayDesign(0.6350717574357987, 27.859899308532476),
+        Superquadric(48.11650444287807, 41.57884891144931, 1.488731525093317),
+    )
+    forces = [0.6604839037172496 + 0.5625 * k for k in range(8)]  # the case's eight forces
+    rows = simulate_forces(design, obj, forces, probe_force=7.5)
+    assert [r.status for r in rows] == ["ok", "ok"] + ["overshot"] * 6
+    assert all(r.capacity_exact and 1.5 < r.capacity < 1.7854839037172496 for r in rows)

@@ -61,6 +61,7 @@ class Trace:
     max_delta: float  # stroke limit after first touch, mm
     tol: float  # residual tolerance along the path, N
     resolution: float = 2e-3  # a limit point closer than this fraction of the goal ends the trace
+    dip: float = -math.inf  # N, the last level from which an increment converged across a fold
 
     def run(self, goal: float, cap: float) -> tuple[str, str, float]:
         """Raise the force from the last level to `goal`: (status, reason, limit force N).
@@ -90,7 +91,8 @@ class Trace:
     def _increment(self, target: float, cap: float) -> tuple[Point, bool, int, float | None]:
         """Newton for the force `target`, N, from the last equilibrium: (state, ok, iterations, peak).
 
-        `peak` is the limit point ahead (N) when the first try failed and one is in sight.
+        `peak` is the limit point ahead (N) when the first try failed and one is in sight (at
+        least the last level when the try converged across a fold).
         """
         solver, path, last, level = self.solver, self.path, self.path[-1], self.levels[-1]
         u, d = last.u.copy(), last.delta
@@ -106,8 +108,13 @@ class Trace:
         else:
             u, d = self._first_guess(target)  # from the start, where the force is nil, the tangent is no guide
         p, ok, it = newton(solver, solver.at(u, d, target, near=last), target, self.tol, cap)
-        ok = ok and self._continuous(p, target)
+        jumped = ok and not self._continuous(p, target)
+        ok = ok and not jumped
         peak = limit_estimate(solver, path, self.levels) if not ok else None
+        if jumped:
+            self.dip = level
+            if peak is None:
+                peak = level  # a fold lies inside the increment, its top not in sight: close in on it
         if not ok and len(path) > 1 and not (peak is not None and level <= peak < target):
             # Where the flank turns against a pointed object the predictor can land deep in it,
             # and a smaller increment, clipped by the same penetration cap, lands there again:
@@ -195,6 +202,10 @@ class Trace:
             return None
         if peak is not None and peak < goal:
             return "unreachable", f"limit point: the closing force peaks near {peak:.3g} N", max(peak, level)
+        if self.dip >= (1.0 - 0.05) * level:
+            # Newton fails on the smallest increment just past folds that it converged across:
+            # the flank snaps through (sliding past a pointed tip), the force tops out here.
+            return "unreachable", f"limit point: the flank snaps through near {level:.3g} N", level
         return "failed", f"Newton did not converge beyond F = {level:.3g} N", level
 
     def reach(self, goal: float, path_tol: float) -> tuple[str, str, float]:
