@@ -6,6 +6,7 @@ its banded assembler for repeated solves (the contact closing in `press` builds 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -86,7 +87,9 @@ class Structure:
             shear=frame.shear,
             strip=frame.strip,
         )
-        self.asm = BandedAssembler(len(frame.nodes), frame.elements, self.fixed)
+        elements = np.ascontiguousarray(frame.elements, dtype=np.int64)
+        self.asm = _assembler(len(frame.nodes), elements.tobytes(), self.fixed.astype(np.int64).tobytes())
+        self._size = float(max(np.ptp(frame.nodes[:, 0]), np.ptp(frame.nodes[:, 1])))  # mm
 
     @property
     def force_floor(self) -> float:
@@ -109,15 +112,24 @@ class Structure:
 
     def limit_step(self, du: np.ndarray, opts: NewtonOptions) -> float:
         """Scale factor <= 1 that keeps rotation and displacement changes moderate."""
-        rot = np.max(np.abs(du[2::DOF])) if du.size else 0.0
-        trans = np.max(np.abs(np.r_[du[0::DOF], du[1::DOF]])) if du.size else 0.0
-        size = max(np.ptp(self.frame.nodes[:, 0]), np.ptp(self.frame.nodes[:, 1]))
+        if not du.size:
+            return 1.0
+        steps = np.abs(du).reshape(-1, DOF).max(axis=0)  # (3,) largest change of ux, uy, rotation
+        rot, trans, size = float(steps[2]), float(max(steps[0], steps[1])), self._size
         scale = 1.0
         if rot > opts.max_rotation_step:
             scale = opts.max_rotation_step / rot
         if trans > 0.25 * size:
             scale = min(scale, 0.25 * size / trans)
         return scale
+
+
+@functools.lru_cache(maxsize=64)
+def _assembler(n_nodes: int, elements: bytes, fixed: bytes) -> BandedAssembler:
+    """The assembler of one frame topology, shared by its designs: a dataset meets each rib count many
+    times, and ordering the equations anew cost 0.35 ms a trace."""
+    pairs = np.frombuffer(elements, dtype=np.int64).reshape(-1, 2)
+    return BandedAssembler(n_nodes, pairs, np.frombuffer(fixed, dtype=np.int64))
 
 
 def solve_frame(
