@@ -15,6 +15,7 @@ from .data import load_dataset
 from .generate import generate
 from .jobs import path_of
 from .objects import Superquadric, load_library
+from .simulate import FE_REVISION
 
 
 def _lookup_store(cfg: dict) -> pd.DataFrame:
@@ -57,7 +58,7 @@ def _brute_force(obj: Superquadric, F: float, meta: dict, ev: dict, cache: Path)
 
 
 def _cache_file(obj: Superquadric, F: float, meta: dict, ev: dict, cache: Path) -> Path:
-    """The cache file of a query: named by a hash of the object, force, grid and physics."""
+    """The cache file of a query: named by a hash of the object, force, grid, physics and solver revision."""
     import hashlib
 
     key = json.dumps(
@@ -68,6 +69,7 @@ def _cache_file(obj: Superquadric, F: float, meta: dict, ev: dict, cache: Path) 
             "material": meta["material"],
             "geometry": meta["geometry"],
             "grasp": meta.get("grasp", {}),
+            "solver": FE_REVISION,
         },
         sort_keys=True,
     )

@@ -61,7 +61,7 @@ SCHEMA: tuple[Column, ...] = (
     Column("a2", _F64, "mm", "object half-size along the finger"),
     Column("e2", _F64, "", "object superellipse exponent"),
     Column("object", _STR, "", "name of a library object, empty when sampled"),
-    Column("physics_hash", _STR, "", "hash of material, geometry and grasp options"),
+    Column("physics_hash", _STR, "", "hash of material, geometry, grasp options and solver revision"),
     Column("status", _STR, "", "ok | overshot | failed"),
     Column("reason", _STR, "", "why not ok"),
     Column("contact_force", _F64, "N", "closing force reached"),

@@ -12,6 +12,7 @@ from ._checks import finite_number, whole_number
 from .geometry import FingerGeometry
 from .materials import Material
 from .objects import Superquadric
+from .simulate import FE_REVISION
 
 __all__ = ["PLANS", "SCHEDULERS", "Settings", "physics_from_config", "config_hash"]
 
@@ -180,7 +181,7 @@ class Settings:
 
 
 def physics_from_config(cfg: dict) -> tuple[Material, FingerGeometry, dict[str, Any], str]:
-    """Material, geometry, grasp options and their hash from the root config."""
+    """Material, geometry, grasp options and their hash (with the solver's revision) from the root config."""
     material = Material(**cfg["material"])
     geometry = FingerGeometry(**cfg["geometry"])
     grasp = dict(cfg.get("grasp") or {})
@@ -188,7 +189,9 @@ def physics_from_config(cfg: dict) -> tuple[Material, FingerGeometry, dict[str, 
         material,
         geometry,
         grasp,
-        config_hash({"material": asdict(material), "geometry": asdict(geometry), "grasp": grasp}),
+        config_hash(
+            {"material": asdict(material), "geometry": asdict(geometry), "grasp": grasp, "solver": FE_REVISION}
+        ),
     )
 
 

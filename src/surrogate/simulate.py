@@ -26,6 +26,12 @@ from .objects import Superquadric
 
 __all__ = ["GraspResult", "GraspOptions", "GraspState", "simulate_grasp", "simulate_forces", "resample_polyline"]
 
+# The revision of the solver's answers. It is part of the physics hash, so that a dataset (or a cached
+# FE optimum) made by an earlier solver is refused rather than mixed with this one's: raise it when
+# the answers change beyond the Newton tolerance (2: limit points closed in on to 0.2% and refused
+# jumps across folds, which move capacities near a fold by up to a few percent).
+FE_REVISION = 2
+
 # A target force this many times the highest force a failed trace reached is retraced towards
 # that multiple (see simulate_forces).
 FAR_BEYOND = 4.0
