@@ -29,8 +29,9 @@ __all__ = ["GraspResult", "GraspOptions", "GraspState", "simulate_grasp", "simul
 # The revision of the solver's answers. It is part of the physics hash, so that a dataset (or a cached
 # FE optimum) made by an earlier solver is refused rather than mixed with this one's: raise it when
 # the answers change beyond the Newton tolerance (2: limit points closed in on to 0.2% and refused
-# jumps across folds, which move capacities near a fold by up to a few percent).
-FE_REVISION = 2
+# jumps across folds, which move capacities near a fold by up to a few percent; 3: a real-law
+# retrace's limit below a force the trace reached no longer lowers the capacity).
+FE_REVISION = 3
 
 # A target force this many times the highest force a failed trace reached is retraced towards
 # that multiple (see simulate_forces).

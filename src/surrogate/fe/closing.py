@@ -144,6 +144,7 @@ def _settle(
     """
     evaluations = trace.solver.evaluations
     by_level: dict[float, PressResult] = {}
+    retraced: list[tuple[float, float]] = []  # (level N, the limit N a real-law retrace of it met)
     for level, (index, level_status, level_reason) in zip(levels, reached):
         final = trace.path[index]
         if level_status == "ok" and trace.solver.contact is not contact:
@@ -165,10 +166,8 @@ def _settle(
                 )
                 evaluations += again.iterations
                 by_level[float(level)] = again.results[0]
-                if again.capacity_exact and (not exact or again.capacity < capacity):
-                    # The smoother path passed a force that the real law cannot reach: the real
-                    # law's limit is the capacity.
-                    capacity, exact = again.capacity, True
+                if again.capacity_exact:
+                    retraced.append((float(level), again.capacity))
                 continue
         by_level[float(level)] = result_at(
             st,
@@ -181,4 +180,27 @@ def _settle(
             capacity,
             exact,
         )
+    capacity, exact = _real_limit(by_level, retraced, capacity, exact)
     return by_level, evaluations, capacity, exact
+
+
+def _real_limit(
+    by_level: dict[float, PressResult], retraced: list[tuple[float, float]], capacity: float, exact: bool
+) -> tuple[float, bool]:
+    """The capacity (N) and its exactness once the retraces of single forces are in, `by_level` mended in place.
+
+    A retrace with the real law that meets a limit below the trace's says the smoother path passed
+    a force the real law cannot reach, and its limit is the capacity. Unless the real law reached a
+    higher force from the path (re-converged there): the retrace, starting afresh from the open
+    finger, took another branch, and its limit says nothing. That force's state is then not known:
+    failed, not over-shot.
+    """
+    reached = [f for f, r in by_level.items() if r.status == "ok"]
+    for level, limit in retraced:
+        if reached and max(reached) > limit:
+            r = by_level[level]
+            reason = f"a real-law retrace met a limit at {limit:.3g} N that the trace passed ({max(reached):.3g} N ok)"
+            by_level[level] = replace(r, status="failed", reason=reason)
+        elif not exact or limit < capacity:
+            capacity, exact = limit, True
+    return capacity, exact

@@ -74,12 +74,27 @@ def _headline_rows(src: Sources) -> list[list[str]]:
         COMMANDS["fe"],
         lambda d: [("one FE case (one force), median", ms(next(iter(d["models"].values()))["median_ms"]))],
     )
+    _factory_rows(src, add)
+    return rows
+
+
+def _factory_rows(src: Sources, add: Callable) -> None:
+    """The data factory's rows: where a trace spends its time, and the dataset's rate."""
+    add(
+        src.bench("profile_fe"),
+        COMMANDS["profile_fe"],
+        lambda d: [
+            (
+                "where an FE trace spends its time (own time, top three)",
+                ", ".join(f"{t['function'].split(':')[-1]} {pct(t['share'])}" for t in d["top"][:3]),
+            )
+        ],
+    )
     add(
         src.bench("generate"),
         COMMANDS["generate"],
         lambda d: [(f"dataset rows per second, {d['jobs']} workers", f"{d['rows_per_s_n']:.0f}")],
     )
-    return rows
 
 
 def headline_table(src: Sources) -> str:
