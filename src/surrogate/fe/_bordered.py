@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import logging
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,7 +31,6 @@ class Point:
     c_res: float  # closing force minus its target, N
     band: np.ndarray
     coupling: np.ndarray  # (n_eq,) d(residual)/d(delta)
-    stiffness: float = math.nan  # dF/d(delta) once asked for (at equilibria), N/mm
     solved: tuple[np.ndarray, float] | None = None  # (K^-1 [-residual, coupling] (n_eq, 2), dF/d(delta))
 
     def converged(self, tol: float) -> bool:
@@ -65,15 +63,26 @@ class PressNewton:
         `target`, N, replaces the force p was evaluated for: at an equilibrium that step is the
         tangent towards the new force. The solve is kept on p, so asking again costs no solve.
         """
-        if p.solved is None:
-            y = self.st.asm.solve(p.band, np.column_stack([-p.residual, p.coupling]))
-            p.solved = (y, p.cs.total_slope - float(p.coupling @ y[:, 1]))  # dF/d(delta) with equilibrium kept
-        y, slope = p.solved
-        if not np.all(np.isfinite(y)) or not slope > 1e-12 * max(p.cs.total_slope, 1e-300):
+        found = self._solved(p)
+        if found is None:
             return None
+        y, slope = found
         c_res = p.c_res if target is None else p.cs.total - target
         d_delta = (-c_res - float(p.coupling @ y[:, 0])) / slope
         return self.st.asm.to_global(y[:, 0] - y[:, 1] * d_delta), d_delta, slope
+
+    def _solved(self, p: Point) -> tuple[np.ndarray, float] | None:
+        """(K^-1 [-residual, coupling] (n_eq, 2), dF/d(delta) with equilibrium kept) at p, solved once.
+
+        None when K is singular or the closing does not stiffen.
+        """
+        if p.solved is None:
+            y = self.st.asm.solve(p.band, np.column_stack([-p.residual, p.coupling]))
+            p.solved = (y, p.cs.total_slope - float(p.coupling @ y[:, 1]))
+        y, slope = p.solved
+        if not np.all(np.isfinite(y)) or not slope > 1e-12 * max(p.cs.total_slope, 1e-300):
+            return None
+        return y, slope
 
     def step(self, p: Point, target: float, penetration_cap: float) -> Point | None:
         """One damped Newton iteration from p.
@@ -108,11 +117,9 @@ class PressNewton:
         return q
 
     def closing_stiffness(self, p: Point) -> float:
-        """dF/d(delta) at an equilibrium p, N/mm (computed once per point)."""
-        if math.isnan(p.stiffness):
-            found = self.direction(p)
-            p.stiffness = found[2] if found is not None else 0.0
-        return p.stiffness
+        """dF/d(delta) at an equilibrium p, N/mm (0 where singular; the solve is p's own, done once)."""
+        found = self._solved(p)
+        return found[1] if found is not None else 0.0
 
 
 def newton(solver: PressNewton, p: Point, target: float, tol: float, cap: float) -> tuple[Point, bool, int]:
