@@ -150,3 +150,16 @@ def test_objects_are_found_by_name_or_alias_ignoring_case_spaces_and_hyphens(tmp
     assert find_object("Mug", str(own))[0] == "mug"
     with pytest.raises(ValueError, match="no such object library"):
         find_object("mug", str(tmp_path / "missing.csv"))
+
+
+@pytest.mark.parametrize("e2", [0.3, 1.0, 1.5, 1.8, 2.0])
+def test_the_distance_takes_the_side_of_the_implicit_function(e2):
+    """Inside is negative, outside positive, pointed axis points (e2 > 1) included: the point
+    (2 a1, a2) is closest to the diamond's corner, which once read as inside."""
+    sq = Superquadric(5.0, 5.0, e2) if e2 == 2.0 else Superquadric(20.0, 35.0, e2)
+    u, v = np.meshgrid(np.linspace(-2.0, 2.0, 41), np.linspace(-2.0, 2.0, 41))
+    p = np.column_stack([u.ravel() * sq.a1, v.ravel() * sq.a2])
+    d = sq.signed_distance(p).distance
+    side = np.where(sq.inside_outside(p) >= 1.0, 1.0, -1.0)
+    clear = np.abs(d) > 1e-9 * max(sq.a1, sq.a2)
+    assert np.array_equal(np.sign(d[clear]), side[clear])

@@ -230,12 +230,13 @@ def closest_points(
                     cx, cy, ex, ey, d, kappa = corners[j, 0], corners[j, 1], fx, fy, math.hypot(fx, fy), 1e12
         closest[i, 0], closest[i, 1] = cx, cy
         dist[i], curvature[i] = d, kappa
-        inside[i] = False
+        # The side from the implicit function: near the pointed axis points of e2 > 1.5 the
+        # contour's normal at the found angle is too rough to tell it (a sign wrong in 8% of
+        # random points at e2 = 2).
+        inside[i] = abs(p[i, 0] / a1) ** q + abs(p[i, 1] / a2) ** q < 1.0
         if d > 1e-9 * max(a1, a2):
-            # Off the contour, (p - c) / |p - c| is the exact normal (up to the side), corners
-            # included; the contour is convex (e2 <= 2), so p lies inside where p - c points in.
+            # Off the contour, (p - c) / |p - c| is the exact normal (up to the side), corners included.
             side = 1.0 if ex * nx + ey * ny >= 0.0 else -1.0
-            inside[i] = side < 0.0
             nx, ny = side * ex / d, side * ey / d
         normal[i, 0], normal[i, 1] = nx, ny
     return dist, closest, normal, curvature, phi, inside
