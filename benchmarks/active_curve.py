@@ -29,6 +29,7 @@ import argparse
 import json
 from pathlib import Path
 
+from _cases import stamped
 from _regrets import choice_regrets
 
 from surrogate.data import read_manifest
@@ -144,7 +145,7 @@ def main() -> None:
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
     figures = {"queries": len(queries), "recipe": recipe, "forces_per_case": forces, **curves, "final": final}
-    out.write_text(json.dumps(figures, indent=2))
+    out.write_text(json.dumps(stamped(figures), indent=2))
     plot(curves, forces, out.with_suffix(".png"))
     print(f"wrote {out} and {out.with_suffix('.png')}")
 

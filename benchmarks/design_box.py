@@ -16,6 +16,7 @@ import os
 from pathlib import Path
 
 import numpy as np
+from _cases import stamped
 
 from surrogate.baselines import fe_quality_map
 from surrogate.generate import physics_from_config
@@ -26,7 +27,7 @@ OLD_H_HIGH = 16.0  # mm, the box's upper bound on h before the physics-fidelity 
 
 def write_json(path: str, data: dict) -> None:
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps(data, indent=2))
+    Path(path).write_text(json.dumps(stamped(data), indent=2))
     print(f"figures written to {path}")
 
 

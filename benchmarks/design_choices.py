@@ -17,6 +17,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from _cases import stamped
 
 from surrogate.objects import load_library
 from surrogate.select import load_selector_model, predict_design
@@ -67,7 +68,9 @@ def main() -> None:
             )
     print("counts:", counts)
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.json).write_text(json.dumps({"model": args.model, "box": box, "rows": rows, "counts": counts}, indent=2))
+    Path(args.json).write_text(
+        json.dumps(stamped({"model": args.model, "box": box, "rows": rows, "counts": counts}), indent=2)
+    )
     print(f"figures written to {args.json}")
 
 

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from _cases import stamped
 
 from surrogate.baselines import select_fe
 from surrogate.select import NoFeasibleDesign, load_selector_model, predict_design
@@ -100,7 +101,7 @@ def main() -> None:
     print(f"speed-up (idle, one thread): {out['speedup']:.0f}x")
     path = Path(args.json)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(out, indent=2, default=float))
+    path.write_text(json.dumps(stamped(out), indent=2, default=float))
     print(f"wrote {path}")
 
 

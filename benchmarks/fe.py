@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _cases import sobol_cases
+from _cases import sobol_cases, stamped
 
 from surrogate import FingerGeometry, FinRayDesign, Frame, Material, Superquadric, simulate_grasp, solve_frame
 
@@ -98,7 +98,7 @@ def main() -> None:
     out = bench_grasp(args.n, args.seed)
     out["cantilever_median_ms"] = bench_cantilever()
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.json).write_text(json.dumps(out, indent=2))
+    Path(args.json).write_text(json.dumps(stamped(out), indent=2))
     print(f"figures written to {args.json}")
 
 

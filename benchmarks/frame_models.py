@@ -20,7 +20,7 @@ import os
 from pathlib import Path
 
 import numpy as np
-from _cases import BOX, PROBE, sobol_cases
+from _cases import BOX, PROBE, sobol_cases, stamped
 
 from surrogate import FingerGeometry, FinRayDesign, Superquadric, simulate_grasp
 from surrogate.baselines import fe_quality_map
@@ -132,7 +132,7 @@ def main() -> None:
         "optima": compare_optima(args.grid_a, args.grid_h, args.jobs),
     }
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.json).write_text(json.dumps(out, indent=2))
+    Path(args.json).write_text(json.dumps(stamped(out), indent=2))
     print(f"figures written to {args.json}")
 
 

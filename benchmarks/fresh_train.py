@@ -21,6 +21,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from _cases import stamped
+
 
 def timed(command: list[str], cwd: Path, log: Path) -> float:
     """Wall seconds of `command` run in `cwd`, its output appended to `log`; a failure ends the benchmark."""
@@ -55,7 +57,7 @@ def main() -> None:
     print(f"{'make train on a fresh clone':45s} {figures['total_s'] / 60:7.1f} min")
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(figures, indent=2))
+    out.write_text(json.dumps(stamped(figures), indent=2))
     print(f"wrote {out}")
     if args.keep:
         print(f"the clone: {clone}")

@@ -21,6 +21,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from _cases import stamped
+
 from surrogate.data import load_dataset
 from surrogate.generate import Settings, generate, probe_ceiling
 from surrogate.jobs import compose_config
@@ -94,7 +96,7 @@ def main() -> None:
         f"({exact.mean():.1%} of all cases); failed rows {failed:.2%}"
     )
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.json).write_text(json.dumps(out, indent=2))
+    Path(args.json).write_text(json.dumps(stamped(out), indent=2))
     print(f"figures written to {args.json}")
 
 

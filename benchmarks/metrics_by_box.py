@@ -16,6 +16,7 @@ from pathlib import Path
 
 import torch
 import yaml
+from _cases import stamped
 
 from surrogate.data import load_dataset
 from surrogate.model_files import load_model
@@ -49,7 +50,9 @@ def main() -> None:
         by_side[name] = {k: float(m[k]) for k in KEYS if k in m}
         print(f"test rows with {name}: " + ", ".join(f"{k} {m[k]:.4g}" for k in KEYS if k in m))
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.json).write_text(json.dumps({"experiment": args.experiment, "h": args.h, "parts": by_side}, indent=2))
+    Path(args.json).write_text(
+        json.dumps(stamped({"experiment": args.experiment, "h": args.h, "parts": by_side}), indent=2)
+    )
     print(f"figures written to {args.json}")
 
 

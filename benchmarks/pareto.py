@@ -25,6 +25,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from _cases import stamped
 from _pareto_truth import queries, truth
 
 from surrogate import FinRayDesign, simulate_forces
@@ -136,7 +137,7 @@ def main() -> None:
     print(json.dumps(summary, indent=2))
     path = Path(args.json)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"summary": summary, "queries": rows}, indent=2, default=float))
+    path.write_text(json.dumps(stamped({"summary": summary, "queries": rows}), indent=2, default=float))
     print(f"wrote {path}")
 
 

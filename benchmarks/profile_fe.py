@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _cases import BOX, PROBE, sobol_cases
+from _cases import BOX, PROBE, sobol_cases, stamped
 from omegaconf import OmegaConf
 
 from surrogate import FinRayDesign, Superquadric, simulate_forces, simulate_grasp
@@ -74,7 +74,9 @@ def main() -> None:
         print(f"  {r['share']:8.1%}  {r['calls']:7d}  {r['us_per_call']:8.1f}  {r['function']}")
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json).write_text(
-        json.dumps({"cases": args.cases, "forces_per_case": FORCES_PER_CASE, "evaluations": evaluations, "top": table})
+        json.dumps(
+            stamped({"cases": args.cases, "forces_per_case": FORCES_PER_CASE, "evaluations": evaluations, "top": table})
+        )
     )
     print(f"figures written to {args.json}")
 

@@ -17,6 +17,7 @@ import json
 import time
 from pathlib import Path
 
+from _cases import stamped
 from _regrets import choice_regrets
 
 
@@ -56,7 +57,7 @@ def main() -> None:
                 )
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"queries": str(path), "n_queries": len(queries), "results": rows}, indent=2))
+    out.write_text(json.dumps(stamped({"queries": str(path), "n_queries": len(queries), "results": rows}), indent=2))
     print(f"wrote {out} ({time.perf_counter() - start:.0f} s)")
 
 

@@ -5,6 +5,7 @@ import json
 import pytest
 
 from surrogate.report import BEGIN, END, Sources, headline_table, main, physics_page, results_page, with_headline
+from surrogate.simulate import FE_REVISION
 
 FE = {
     "n": 8,
@@ -79,8 +80,8 @@ def test_the_results_page_and_headline_come_from_the_reports(tmp_path):
     bench, experiment = tmp_path / "bench", tmp_path / "tpu95a"
     bench.mkdir()
     experiment.mkdir()
-    (bench / "fe.json").write_text(json.dumps(FE))
-    (experiment / "selection.json").write_text(json.dumps(_selection()))
+    (bench / "fe.json").write_text(json.dumps(FE))  # no FE revision recorded: stale
+    (experiment / "selection.json").write_text(json.dumps(_selection() | {"fe_revision": FE_REVISION}))
     src = Sources(bench, experiment, tmp_path / "no-dataset")
     page = results_page(src)
     assert "| the paper's lookup (Eq. 4 + Algorithm 1) | 3.00% | 100.00% | 39.00% | 2 |  |" in page
@@ -91,7 +92,14 @@ def test_the_results_page_and_headline_come_from_the_reports(tmp_path):
     assert "Not run yet: `python benchmarks/generate.py` writes" in page
     headline = headline_table(src)
     assert "| design regret, median / 95th pct (the paper's lookup) | 0.60% / 1.40% (3.00% / 100.00%) |" in headline
-    assert "| one FE case (one force), median | 27.2 ms | `python benchmarks/fe.py` |" in headline
+    stale = f"measured on an unrecorded earlier FE than this code's (revision {FE_REVISION})"
+    assert f"| one FE case (one force), median | 27.2 ms (stale: {stale}) | `python benchmarks/fe.py` |" in headline
+    assert f"**Stale:** {stale}; `python benchmarks/fe.py` measures them again." in page
+    assert page.count("**Stale:**") == 1  # the selection's figures stand
+    (bench / "fe.json").write_text(json.dumps(FE | {"fe_revision": FE_REVISION - 1}))
+    assert f"27.2 ms (stale: measured on revision {FE_REVISION - 1}, an earlier FE" in headline_table(src)
+    (bench / "fe.json").write_text(json.dumps(FE | {"fe_revision": FE_REVISION}))
+    assert "| one FE case (one force), median | 27.2 ms | `python benchmarks/fe.py` |" in headline_table(src)
     assert "(not run yet: `python benchmarks/design_selection.py`)" in headline
 
 
@@ -111,7 +119,7 @@ def test_the_active_curve_is_tabled_per_plan_and_budget(tmp_path):
 def test_main_redraws_the_pages_and_only_the_readme_block(tmp_path):
     bench = tmp_path / "bench"
     bench.mkdir()
-    (bench / "fe.json").write_text(json.dumps(FE))
+    (bench / "fe.json").write_text(json.dumps(FE | {"fe_revision": FE_REVISION}))
     readme = tmp_path / "README.md"
     readme.write_text(f"# title\n\nbefore\n\n{BEGIN}\nstale table\n{END}\n\nafter\n")
     args = ["--reports", str(bench), "--experiment", str(tmp_path / "x"), "--dataset", str(tmp_path / "y")]

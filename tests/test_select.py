@@ -249,3 +249,16 @@ def test_cli_design_says_when_the_choice_is_near_the_edge_of_collapse(model_dir,
         # the printed P(feasible) is rounded to 3 places, the odds from the unrounded one
         odds = re.search(r"about (\d+)% odds of over-shooting", out)
         assert odds and abs(int(odds.group(1)) - 100 * (1 - p)) <= 1
+
+
+def test_evaluate_refuses_a_model_whose_data_another_fe_revision_made(model_dir):
+    from surrogate._evaluate_truth import refuse_stale_model
+
+    _, meta = load_selector_model(model_dir)
+    refuse_stale_model(meta)  # trained on this solver's data: accepted
+    plan, _, trained = meta["data"]["manifest_hash"].rpartition("-")
+    stale = dict(meta, data=dict(meta["data"], manifest_hash=f"{plan}-0123456789abcdef"))
+    with pytest.raises(
+        ValueError, match=f"physics hash 0123456789abcdef, .* give {trained}: its data came from another"
+    ):
+        refuse_stale_model(stale)

@@ -23,6 +23,7 @@ from surrogate.model import INPUTS, Surrogate
 from surrogate.model_files import ModelFileError, load_model, save_model
 from surrogate.module import SurrogateModule
 from surrogate.progress import BestCapacityEpoch, FitProgress
+from surrogate.simulate import FE_REVISION
 from surrogate.training import (
     metrics,
     predict_surrogate,
@@ -38,7 +39,7 @@ pytestmark = pytest.mark.slow  # trains models
 def test_run_writes_metrics_model_and_reports(trained):
     cfg, results, tmp = trained
     on_disk = json.loads((tmp / "reports" / "metrics.json").read_text())
-    assert on_disk == results
+    assert on_disk == results | {"fe_revision": FE_REVISION}  # the FE the rows came from, for the pages
     for prefix in ("test", "knn", "gp"):
         for key in ("flank_rmse_mm", "flank_rmse_rel", "quality_mae", "feasible_acc", "feasible_brier"):
             assert np.isfinite(results[f"{prefix}/{key}"])

@@ -50,7 +50,7 @@ def fit_capacity_heads(
     # as K separate heads (AdamW is elementwise, the clip is over all of them alike), fewer calls.
     stack = [(w.requires_grad_(), b.requires_grad_()) for w, b in stack_layers(linears)]
     params = [p for layer in stack for p in layer]
-    opt = torch.optim.AdamW(params, lr=optim["lr"], weight_decay=optim["weight_decay"])
+    opt = torch.optim.AdamW(params, lr=optim["lr"], weight_decay=optim["weight_decay"], fused=True)
     n_batches = max(1, -(-len(rows) // batch_size))
     sched = one_cycle(opt, optim["lr"], epochs * n_batches)
     order = torch.Generator().manual_seed(seed)

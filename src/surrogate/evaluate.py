@@ -26,7 +26,7 @@ import pandas as pd
 
 from ._evaluate_plot import _pct as _pct
 from ._evaluate_plot import _plot_maps
-from ._evaluate_truth import _brute_force, _lookup_store
+from ._evaluate_truth import _brute_force, _lookup_store, refuse_stale_model
 from .baselines import select_knn, select_lookup
 from .data import load_dataset
 from .geometry import FingerGeometry, FinRayDesign
@@ -35,7 +35,7 @@ from .materials import Material
 from .objects import Superquadric
 from .queries import physics
 from .select import NoFeasibleDesign, load_selector_model, predict_design
-from .simulate import simulate_grasp
+from .simulate import FE_REVISION, simulate_grasp
 from .training import split, unseen_object_rows
 
 log = logging.getLogger(__name__)
@@ -92,6 +92,7 @@ def evaluate(cfg: dict) -> dict:
     """Run the comparison; returns the summary written to reports/NAME/selection.json."""
     model_dir = str(path_of(cfg, "models"))
     net, meta = load_selector_model(model_dir)
+    refuse_stale_model(meta)
     material, geometry, grasp = physics(meta)
     df = load_dataset(path_of(cfg, "dataset"))
     parts = split(df, cfg["data"], {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
@@ -179,7 +180,8 @@ def _write_report(cfg: dict, results: list[dict], net, summary: dict) -> None:
     report.mkdir(parents=True, exist_ok=True)
     public = [{k: v for k, v in e.items() if k != "maps"} for e in results]
     name = "selection" + _suffix(cfg, "_")
-    (report / f"{name}.json").write_text(json.dumps({"summary": summary, "queries": public}, indent=2))
+    figures = {"summary": summary, "queries": public, "fe_revision": FE_REVISION}
+    (report / f"{name}.json").write_text(json.dumps(figures, indent=2))
     plot = _plot_maps(results, net, report / f"{name}_maps.png", _split(cfg), summary)
     _log_mlflow(cfg, summary, [report / f"{name}.json", plot])
 

@@ -185,13 +185,14 @@ def physics_from_config(cfg: dict) -> tuple[Material, FingerGeometry, dict[str, 
     material = Material(**cfg["material"])
     geometry = FingerGeometry(**cfg["geometry"])
     grasp = dict(cfg.get("grasp") or {})
-    return (
-        material,
-        geometry,
-        grasp,
-        config_hash(
-            {"material": asdict(material), "geometry": asdict(geometry), "grasp": grasp, "solver": FE_REVISION}
-        ),
+    return material, geometry, grasp, physics_hash(material, geometry, grasp)
+
+
+def physics_hash(material: Material, geometry: FingerGeometry, grasp: dict[str, Any]) -> str:
+    """The identity of what an FE row depends on besides its case: material, geometry, grasp
+    options and the solver's revision (FE_REVISION)."""
+    return config_hash(
+        {"material": asdict(material), "geometry": asdict(geometry), "grasp": grasp, "solver": FE_REVISION}
     )
 
 

@@ -94,7 +94,9 @@ class SurrogateModule(L.LightningModule):
 
     def configure_optimizers(self):  # type: ignore[override]
         o = self.hparams.optim
-        opt = torch.optim.AdamW(self.parameters(), lr=o["lr"], weight_decay=o["weight_decay"])
+        # fused: one kernel over all tensors, where the default on the CPU loops over the 24 per
+        # member (a fifth of a step's time at width 256); the same update to round-off.
+        opt = torch.optim.AdamW(self.parameters(), lr=o["lr"], weight_decay=o["weight_decay"], fused=True)
         steps = self.trainer.estimated_stepping_batches
         sched = one_cycle(opt, o["lr"], int(steps))
         return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}

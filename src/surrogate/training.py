@@ -18,7 +18,7 @@ import lightning as L
 import numpy as np
 import pandas as pd
 import torch
-from torch.utils.data import DataLoader, TensorDataset
+from torch.utils.data import BatchSampler, DataLoader, RandomSampler, SequentialSampler, TensorDataset
 
 from .baseline_fits import fit_baselines, predict_baseline
 from .calibration import cross_validated_scale
@@ -198,15 +198,26 @@ def _module_and_loaders(cfg: dict, data: _Data) -> tuple[SurrogateModule, dict, 
     module = SurrogateModule(model_cfg, dict(t_cfg["optim"]), dict(t_cfg["loss_weights"]))
     module.net.fit_scalers(*data.subset["train"])
     loaders = {
-        k: DataLoader(
-            TensorDataset(*data.subset[k]),
-            batch_size=cfg["data"]["batch_size"],
-            shuffle=(k == "train"),
-            generator=torch.Generator().manual_seed(t_cfg["seed"]) if k == "train" else None,
-        )
+        k: batch_loader(data.subset[k], cfg["data"]["batch_size"], t_cfg["seed"] if k == "train" else None)
         for k in ("train", "val")
     }
     return module, model_cfg, loaders
+
+
+def batch_loader(tensors: TrainingData, batch_size: int, seed: int | None) -> DataLoader:
+    """Batches of rows of `tensors`, shuffled by `seed` each epoch (in order when None).
+
+    Each batch is one fancy index of the tensors, where a loader with batch_size collates it from
+    batch_size single rows (3 ms of a 50 ms step). The batches are the same rows in the same order
+    as DataLoader(TensorDataset(...), batch_size, shuffle=True, generator=seeded) gives: the
+    sampler draws its permutation from the loader's generator, after the loader's own draw.
+    """
+    dataset = TensorDataset(*tensors)
+    if seed is None:
+        return DataLoader(dataset, batch_size=None, sampler=BatchSampler(SequentialSampler(dataset), batch_size, False))
+    generator = torch.Generator().manual_seed(seed)
+    batches = BatchSampler(RandomSampler(dataset, generator=generator), batch_size, drop_last=False)
+    return DataLoader(dataset, batch_size=None, sampler=batches, generator=generator)
 
 
 @dataclass

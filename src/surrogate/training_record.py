@@ -17,6 +17,7 @@ from .generate import Settings, probe_ceiling, top_force
 from .jobs import path_of
 from .model import INPUTS, Surrogate
 from .model_files import predict_frame, save_model
+from .simulate import FE_REVISION
 from .targets import TrainingData
 from .tracking import (
     log_baseline_run,
@@ -111,7 +112,8 @@ def save_run(
     folder, df, parts = data
     report_dir = path_of(cfg, "reports")
     report_dir.mkdir(parents=True, exist_ok=True)
-    (report_dir / "metrics.json").write_text(json.dumps(results, indent=2))
+    # fe_revision: the FE the rows came from (generate refuses a dataset of another): see report.stale_note
+    (report_dir / "metrics.json").write_text(json.dumps(results | {"fe_revision": FE_REVISION}, indent=2))
     model_dir = path_of(cfg, "models")
     box = {"design": cfg["generate"]["design"], "force": cfg["generate"]["force"], "object": cfg["generate"]["object"]}
     plan = Settings.from_config(cfg["generate"])

@@ -7,7 +7,31 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["table", "pct", "ms", "section", "read", "METRICS"]
+from ..simulate import FE_REVISION
+
+__all__ = ["table", "pct", "ms", "section", "read", "stale_note", "METRICS"]
+
+# The files whose figures the press makes (simulate_grasp's loading, or a model trained on its
+# rows): each records the FE_REVISION it was measured on, and a page marks one from an earlier
+# revision. The continuum and strip checks do not press: a solver revision leaves them standing.
+PRESS_FIGURES = frozenset(
+    {
+        "fe",
+        "generate",
+        "profile_fe",
+        "fresh_train",
+        "frame_models",
+        "design_box",
+        "design_choices",
+        "design_selection",
+        "metrics_by_box",
+        "search_settings",
+        "pareto",
+        "active_curve",
+        "metrics",
+        "selection",
+    }
+)
 
 
 def table(header: list[str], rows: list[list[Any]]) -> str:
@@ -32,16 +56,28 @@ def read(path: Path) -> dict | None:
     return json.loads(path.read_text()) if path.exists() else None
 
 
+def stale_note(path: Path, data: dict) -> str | None:
+    """Why the figures of `path` (its JSON `data`) no longer stand, or None when they do: a press
+    figure (PRESS_FIGURES) measured on another FE_REVISION than this code's, or on one unrecorded."""
+    if path.stem not in PRESS_FIGURES or data.get("fe_revision") == FE_REVISION:
+        return None
+    was = "an unrecorded" if data.get("fe_revision") is None else f"revision {data['fe_revision']}, an"
+    return f"measured on {was} earlier FE than this code's (revision {FE_REVISION})"
+
+
 def section(title: str, command: str, path: Path, render: Callable[[dict], str]) -> str:
     """A page section: its title, the command that writes `path`, then `render` of the JSON there.
 
     A JSON not written yet gives a line naming the command that writes it, so a page never shows a
-    figure that no file on disk backs.
+    figure that no file on disk backs; one from an earlier FE says so above its figures.
     """
     head = f"## {title}\n\n`{command}`\n"
     data = read(path)
-    body = f"Not run yet: `{command}` writes {path}.\n" if data is None else render(data) + "\n"
-    return head + "\n" + body
+    if data is None:
+        return head + "\n" + f"Not run yet: `{command}` writes {path}.\n"
+    note = stale_note(path, data)
+    warning = "" if note is None else f"**Stale:** {note}; `{command}` measures them again.\n\n"
+    return head + "\n" + warning + render(data) + "\n"
 
 
 # The surrogate's test metrics (surrogate.training.metrics keys): label and format, for every page.

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from ._tables import ms, pct, read, table
+from ._tables import ms, pct, read, stale_note, table
 from .results import COMMANDS, EVALUATE, TRAIN, Sources
 
 __all__ = ["headline_table"]
@@ -27,7 +27,9 @@ def _headline_rows(src: Sources) -> list[list[str]]:
         if data is None:
             rows.append([f"(not run yet: `{command}`)", "", ""])
             return
-        rows.extend([name, value, f"`{command}`"] for name, value in figures(data))
+        note = stale_note(path, data)
+        mark = "" if note is None else f" (stale: {note})"
+        rows.extend([name, value + mark, f"`{command}`"] for name, value in figures(data))
 
     add(
         src.bench("fresh_train"),
