@@ -159,3 +159,12 @@ def test_a_band_choice_that_over_shoots_under_the_fe_is_named(tmp_path):
     page = results_page(Sources(tmp_path, tmp_path / "x", tmp_path / "y"))
     assert "| force band: the choice's FE worst-case w_G short of the grid's best | 1.00% | 100.00% |" in page
     assert "over-shoot at a force of their band under the FE: 1 (held-out 0 at (0.4, 10.3) mm)" in page
+
+
+def test_the_fit_steps_are_tabled_with_their_time_and_metrics(tmp_path):
+    row = {"steps": 2000, "epochs": 24, "fit_s": 131.6, "flank_rmse_rel": 0.0201, "quality_mae": 0.00204}
+    row |= {"feasible_acc": 0.9871, "capacity_rmse_rel": 0.0655}
+    data = {"experiment": "tpu95a", "rows": [row], "fe_revision": FE_REVISION}
+    (tmp_path / "fit_steps.json").write_text(json.dumps(data))
+    page = results_page(Sources(tmp_path, tmp_path / "x", tmp_path / "y"))
+    assert "| 2000 | 24 | 132 s | 2.01% | 0.0020 | 98.71% | 0.066 |" in page

@@ -20,6 +20,7 @@ PRESS_FIGURES = frozenset(
         "generate",
         "profile_fe",
         "fresh_train",
+        "fit_steps",
         "frame_models",
         "design_box",
         "design_choices",

@@ -30,6 +30,7 @@ COMMANDS = {
     "search_settings": "python benchmarks/search_settings.py",
     "pareto": "python benchmarks/pareto.py",
     "active_curve": "python benchmarks/active_curve.py",
+    "fit_steps": "python benchmarks/fit_steps.py",
 }
 
 
@@ -173,6 +174,21 @@ def _active_curve(d: dict) -> str:
     )
 
 
+def _fit_steps(d: dict) -> str:
+    rows = [
+        [r["steps"], r["epochs"], f"{r['fit_s']:.0f} s"] + [fmt(r[k]) for k, (_, fmt) in _FIT_METRICS.items()]
+        for r in d["rows"]
+    ]
+    header = ["steps", "epochs", "fit"] + [label for label, _ in _FIT_METRICS.values()]
+    return (
+        f"The `{d['experiment']}` surrogate trained for each number of optimiser steps (`train.steps`), "
+        "scored on the test split (unseen object cells and held-out designs):\n\n" + table(header, rows)
+    )
+
+
+_FIT_METRICS = {k: METRICS[k] for k in ("flank_rmse_rel", "quality_mae", "feasible_acc", "capacity_rmse_rel")}
+
+
 def _dataset(m: dict) -> str:
     counts = ", ".join(f"{k} {v}" for k, v in m["counts"].items())
     return f"{m['n_cases']} cases, {m['n_rows']} rows in {m['n_chunks']} chunks; rows by status: {counts}."
@@ -181,6 +197,7 @@ def _dataset(m: dict) -> str:
 SECTIONS: list[tuple[str, Callable[[Sources], tuple[str, Path]], Callable[[dict], str]]] = [
     ("`make train` on a fresh clone", lambda s: (COMMANDS["fresh_train"], s.bench("fresh_train")), _fresh_train),
     ("The surrogate's accuracy", lambda s: (TRAIN, s.experiment / "metrics.json"), _training),
+    ("What the fit's length buys", lambda s: (COMMANDS["fit_steps"], s.bench("fit_steps")), _fit_steps),
     ("Choosing a design: regret against the FE", lambda s: (EVALUATE, s.experiment / "selection.json"), _selection),
     ("The search's settings", lambda s: (COMMANDS["search_settings"], s.bench("search_settings")), _search_settings),
     ("Design latency", lambda s: (COMMANDS["design_selection"], s.bench("design_selection")), _latency),

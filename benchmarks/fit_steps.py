@@ -1,0 +1,67 @@
+"""What the fit's length buys: held-out accuracy and fit time against the optimiser steps.
+
+    python benchmarks/fit_steps.py [--experiment tpu95a] [--steps 1000 2000 3000 4500]
+
+`make train`'s fit is the largest part of the job once the dataset exists. For each step count the
+experiment's surrogate is trained as `python train.py +experiment=NAME train.steps=S` trains it, on
+its dataset (built first when missing), and scored on the test split; each run's model, reports and
+MLflow runs go to a temporary folder, so neither models/NAME nor mlflow.db changes. The capacity
+spread scale is not calibrated (train.capacity_cv.folds=0): no metric printed here depends on it
+(P(feasible) > 0.5 is the capacity's mean above F, whatever its spread). Runs one after the other,
+each on all cores: the fit times compare within one run of this script.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+from pathlib import Path
+
+from _cases import stamped
+
+from surrogate.jobs import compose_config
+from surrogate.training import run
+
+METRICS = ("flank_rmse_rel", "quality_mae", "feasible_acc", "capacity_rmse_rel")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--experiment", default="tpu95a")
+    parser.add_argument("--steps", type=int, nargs="+", default=[1000, 2000, 3000, 4500])
+    parser.add_argument("--json", default="reports/benchmarks/fit_steps.json")
+    args = parser.parse_args()
+    if any(s < 1 for s in args.steps):
+        parser.error(f"--steps: {args.steps} must all be at least 1")
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="fit_steps_") as tmp:
+        for steps in args.steps:
+            where = Path(tmp) / str(steps)
+            cfg = compose_config(
+                f"+experiment={args.experiment}",
+                f"train.steps={steps}",
+                "train.capacity_cv.folds=0",
+                "train.progress=false",
+                "mlflow.alias=null",
+                f"mlflow.tracking_uri=sqlite:///{where / 'mlflow.db'}",
+                f"paths.models={where / 'models'}",
+                f"paths.reports={where / 'reports'}",
+                f"paths.checkpoints={where / 'checkpoints'}",
+            )
+            results = run(cfg)
+            row = {"steps": steps, "epochs": results["fit/epochs"], "fit_s": results["time/fit_s"]}
+            row |= {k: results[f"test/{k}"] for k in METRICS}
+            rows.append(row)
+            print(
+                f"{steps:5d} steps ({row['epochs']} epochs): fit {row['fit_s']:.0f} s; "
+                + ", ".join(f"{k} {row[k]:.4f}" for k in METRICS),
+                flush=True,
+            )
+    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.json).write_text(json.dumps(stamped({"experiment": args.experiment, "rows": rows}), indent=2))
+    print(f"figures written to {args.json}")
+
+
+if __name__ == "__main__":
+    main()
