@@ -4,7 +4,8 @@
 
 Prints, per object and force, the surrogate's choice (a, h), its predicted w_G and P(feasible),
 whether the object lies inside the training ranges, and which bounds of the model's design box the
-choice sits on; then how many sit on each bound. benchmarks/design_box.py does the same with the FE
+choice sits on (or, where predict_design finds no design it can vouch for, why); then how many sit
+on each bound. benchmarks/design_box.py does the same with the FE
 brute force (the truth, far slower).
 """
 
@@ -20,7 +21,7 @@ import numpy as np
 from _cases import stamped
 
 from surrogate.objects import load_library
-from surrogate.select import load_selector_model, predict_design
+from surrogate.select import NoFeasibleDesign, load_selector_model, predict_design
 
 
 def main() -> None:
@@ -35,12 +36,19 @@ def main() -> None:
     print(
         f"{'object':18s} {'F N':>4s} {'a mm':>5s} {'h mm':>5s} {'w_G':>6s} {'P(feas)':>7s} {'in range':>8s}  bounds hit"
     )
-    rows, counts = [], {"a low": 0, "a high": 0, "h low": 0, "h high": 0, "total": 0}
+    rows, counts = [], {"a low": 0, "a high": 0, "h low": 0, "h high": 0, "no answer": 0, "total": 0}
     for name in load_library():
         for F in args.forces:
+            counts["total"] += 1
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", UserWarning)  # out-of-range objects are flagged in the result
-                c = predict_design(name, F, model=args.model)
+                try:
+                    c = predict_design(name, F, model=args.model)
+                except NoFeasibleDesign as refusal:
+                    counts["no answer"] += 1
+                    print(f"{name:18s} {F:4.1f}  no answer: {refusal}")
+                    rows.append({"object": name, "F": F, "no_answer": str(refusal)})
+                    continue
             hits = [
                 f"{key} {side}"
                 for key, value in (("a", c.a), ("h", c.h))
@@ -49,7 +57,6 @@ def main() -> None:
             ]
             for hit in hits:
                 counts[hit] += 1
-            counts["total"] += 1
             print(
                 f"{name:18s} {F:4.1f} {c.a:5.2f} {c.h:5.2f} {c.quality:6.3f} {c.feasible_prob:7.3f} "
                 f"{str(c.in_distribution):>8s}  {', '.join(hits)}"

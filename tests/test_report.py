@@ -168,3 +168,16 @@ def test_the_fit_steps_are_tabled_with_their_time_and_metrics(tmp_path):
     (tmp_path / "fit_steps.json").write_text(json.dumps(data))
     page = results_page(Sources(tmp_path, tmp_path / "x", tmp_path / "y"))
     assert "| 2000 | 24 | 132 s | 2.01% | 0.0020 | 98.71% | 0.066 |" in page
+
+
+def test_the_design_choices_table_says_where_predict_design_gave_no_answer(tmp_path):
+    choice = {"object": "chips_can", "F": 2.0, "a": 0.75, "h": 12.1, "quality": 0.91, "feasible_prob": 0.995}
+    choice |= {"in_distribution": True, "bounds": []}
+    refusal = {"object": "cracker_box", "F": 1.0, "no_answer": "no design in the box reaches P(feasible) >= 0.9"}
+    counts = {"a low": 0, "a high": 0, "h low": 0, "h high": 0, "no answer": 1, "total": 2}
+    data = {"model": "models/tpu95a", "box": {"a": [0.4, 1.6], "h": [4, 30]}, "rows": [choice, refusal]}
+    (tmp_path / "design_choices.json").write_text(json.dumps(data | {"counts": counts, "fe_revision": FE_REVISION}))
+    page = physics_page(tmp_path)
+    assert "| chips_can | 2 | 0.75 | 12.10 | 0.910 | 0.995 | yes |  |" in page
+    assert "| cracker_box | 1 | no answer |" in page
+    assert "- cracker_box at 1 N: no design in the box reaches P(feasible) >= 0.9" in page

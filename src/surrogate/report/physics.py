@@ -122,7 +122,9 @@ def _design_box(data: dict) -> str:
 
 def _design_choices(data: dict) -> str:
     rows = [
-        [
+        [r["object"], f"{r['F']:g}", "no answer", "", "", "", "", ""]
+        if "no_answer" in r
+        else [
             r["object"],
             f"{r['F']:g}",
             f"{r['a']:.2f}",
@@ -134,6 +136,7 @@ def _design_choices(data: dict) -> str:
         ]
         for r in data["rows"]
     ]
+    refusals = [f"{r['object']} at {r['F']:g} N: {r['no_answer']}" for r in data["rows"] if "no_answer" in r]
     counts = ", ".join(f"{k} {v}" for k, v in data["counts"].items())
     return "\n".join(
         [
@@ -144,6 +147,11 @@ def _design_choices(data: dict) -> str:
             _table(["object", "F N", "a mm", "h mm", "w_G", "P(feasible)", "in range", "on the bound"], rows),
             "",
             f"Counts: {counts}.",
+            *(
+                ["", "Where `predict_design` gave no answer, it said:", ""] + [f"- {r}" for r in refusals]
+                if refusals
+                else []
+            ),
         ]
     )
 
