@@ -1,6 +1,6 @@
 """What the fit's length buys: held-out accuracy and fit time against the optimiser steps.
 
-    python benchmarks/fit_steps.py [--experiment tpu95a] [--steps 1000 2000 3000 4500]
+    python benchmarks/fit_steps.py [--experiment tpu95a] [--steps 1000 2000 3000 4000]
 
 `make train`'s fit is the largest part of the job once the dataset exists. For each step count the
 experiment's surrogate is trained as `python train.py +experiment=NAME train.steps=S` trains it, on
@@ -29,7 +29,7 @@ METRICS = ("flank_rmse_rel", "quality_mae", "feasible_acc", "capacity_rmse_rel")
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--experiment", default="tpu95a")
-    parser.add_argument("--steps", type=int, nargs="+", default=[1000, 2000, 3000, 4500])
+    parser.add_argument("--steps", type=int, nargs="+", default=[1000, 2000, 3000, 4000])
     parser.add_argument("--json", default="reports/benchmarks/fit_steps.json")
     args = parser.parse_args()
     if any(s < 1 for s in args.steps):
@@ -58,8 +58,9 @@ def main() -> None:
                 + ", ".join(f"{k} {row[k]:.4f}" for k in METRICS),
                 flush=True,
             )
-    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.json).write_text(json.dumps(stamped({"experiment": args.experiment, "rows": rows}), indent=2))
+            # after each run, so that a long sweep cut short keeps what it measured
+            Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+            Path(args.json).write_text(json.dumps(stamped({"experiment": args.experiment, "rows": rows}), indent=2))
     print(f"figures written to {args.json}")
 
 

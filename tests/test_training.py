@@ -456,3 +456,21 @@ def test_a_training_killed_outright_is_marked_killed_and_registers_nothing(small
     versions = client.search_model_versions("name = 'finray-surrogate'")
     assert [v.run_id for v in versions] != [killed.info.run_id] and len(versions) == 1
     assert (tmp_path / "models" / "surrogate.pt").exists()
+
+
+def test_the_quality_and_capacity_heads_can_be_narrower_than_the_flank_head():
+    torch.manual_seed(0)
+    net = Surrogate(width=32, head_width=8, ensemble=2).eval()
+    member = net.members[0]
+    assert member.flank.net[0].out_features == 32
+    assert member.scalars[0].out_features == 8 and member.capacity[0].out_features == 8
+    x = torch.tensor([[0.8, 10.0, 2.0, 30.0, 30.0, 1.0], [1.2, 20.0, 4.0, 20.0, 40.0, 0.5]])
+    with torch.no_grad():
+        scalars, (mean, spread) = net.search_heads(x)  # the two narrow heads as one stack
+        assert torch.allclose(scalars, net.quality_head(x), atol=1e-6)
+        assert torch.allclose(mean, net.log_capacity(x)[0], atol=1e-6)
+        again = Surrogate(**net.config)  # what loading a saved model builds
+        again.load_state_dict(net.state_dict())
+        assert torch.equal(again.eval()(x).flank, net(x).flank)
+    with pytest.raises(ValueError, match="model.head_width = 0"):
+        Surrogate(head_width=0)

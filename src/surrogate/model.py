@@ -83,6 +83,7 @@ class Surrogate(nn.Module):
     Args:
         kind: "mlp" or "neural_field" (the deformation head).
         width, depth: hidden layer width and count of every head.
+        head_width: the quality and capacity heads' width instead (None: width).
         ensemble: number of members K >= 1.
         n_stations: flank stations; finger_length: L, mm (the straight flank is y = s L).
         n_frequencies: Fourier features of s (neural_field only).
@@ -97,10 +98,13 @@ class Surrogate(nn.Module):
         n_stations: int = 64,
         finger_length: float = 100.0,
         n_frequencies: int = 6,
+        head_width: int | None = None,
     ) -> None:
         super().__init__()
         if ensemble < 1:
             raise ValueError(f"model.ensemble = {ensemble}: need at least one member")
+        if head_width is not None and not (isinstance(head_width, int) and head_width >= 1):
+            raise ValueError(f"model.head_width = {head_width!r}: a whole number of units >= 1, or null for width")
         self.config = dict(
             kind=kind,
             width=width,
@@ -109,8 +113,11 @@ class Surrogate(nn.Module):
             n_stations=n_stations,
             finger_length=finger_length,
             n_frequencies=n_frequencies,
+            head_width=head_width,
         )
-        self.members = nn.ModuleList(Member(kind, width, depth, n_stations, n_frequencies) for _ in range(ensemble))
+        self.members = nn.ModuleList(
+            Member(kind, width, depth, n_stations, n_frequencies, head_width) for _ in range(ensemble)
+        )
         s = torch.linspace(0.0, 1.0, n_stations)
         self.register_buffer("straight", torch.stack([torch.zeros_like(s), s * finger_length], dim=1))
         for name, size in (("x", len(INPUTS)), ("d", 2), ("s", len(SCALARS))):  # inputs, flank, quality head

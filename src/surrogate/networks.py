@@ -101,9 +101,14 @@ class FlankField(nn.Module):
 
 
 class Member(nn.Module):
-    """One ensemble member: a deformation head, a quality head and a capacity head."""
+    """One ensemble member: a deformation head, a quality head and a capacity head.
 
-    def __init__(self, kind: str, width: int, depth: int, n_stations: int, n_frequencies: int) -> None:
+    width is the deformation head's; head_width (width when None) the quality and capacity
+    heads' (alike: the design search runs them as one stack)."""
+
+    def __init__(
+        self, kind: str, width: int, depth: int, n_stations: int, n_frequencies: int, head_width: int | None = None
+    ) -> None:
         super().__init__()
         if kind == "mlp":
             self.flank = FlankMLP(width, depth, n_stations)
@@ -111,8 +116,9 @@ class Member(nn.Module):
             self.flank = FlankField(width, depth, n_stations, n_frequencies)
         else:
             raise ValueError(f"model.kind = {kind!r}: must be mlp or neural_field")
-        self.scalars = _mlp(len(INPUTS), width, depth, len(SCALARS))
-        self.capacity = _mlp(len(CAPACITY_INPUTS), width, depth, 2)  # mean and raw spread of the log
+        head_width = width if head_width is None else head_width
+        self.scalars = _mlp(len(INPUTS), head_width, depth, len(SCALARS))
+        self.capacity = _mlp(len(CAPACITY_INPUTS), head_width, depth, 2)  # mean and raw spread of the log
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         return self.flank(x), self.scalars(x), self.capacity(x[:, CAPACITY_COLUMNS])

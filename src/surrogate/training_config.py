@@ -45,6 +45,7 @@ def check_config(cfg: dict) -> None:
         ("model.width", model.get("width"), 1),
         ("model.depth", model.get("depth"), 1),
         ("model.ensemble", model.get("ensemble"), 1),
+        *([("model.head_width", model["head_width"], 1)] if model.get("head_width") is not None else []),
         ("data.batch_size", cfg["data"].get("batch_size"), 1),
     ]
     for key, value, least in checks:

@@ -23,11 +23,11 @@ grasp:
 train:
   seed: 0
   progress: true       # a bar over the whole fit on a terminal, log lines with the losses elsewhere
-  # Optimiser steps of the fit, when trainer.max_epochs is null (epochs follow the data). 3000 rather than
-  # 2000 on tpu95a: held-out flank error 0.0185 -> 0.0161, quality 0.0022 -> 0.0020, selection regret
-  # median 0.58% -> 0.53% (the search before its local screens), for half as much fit time again (a
-  # heavier quality loss instead cost collapses).
-  steps: 3000
+  # Optimiser steps of the fit, when trainer.max_epochs is null (epochs follow the data). On tpu95a
+  # (benchmarks/fit_steps.py) the held-out flank error falls 0.0264, 0.0215, 0.0191 at 1000, 2000, 3000
+  # steps; 4000 against 3000: flank 0.0175, quality 0.0018 (0.0019), capacity 0.057 (0.063), and
+  # selection regret median 0.39% (0.43%), 95th pct 1.10% (1.24%), no collapse in 24 queries (one).
+  steps: 4000
   optim:
     lr: 3.0e-3
     weight_decay: 1.0e-5

@@ -68,36 +68,25 @@ class BandedAssembler:
 
         edofs = (DOF * elements[:, :, None] + np.arange(DOF)).reshape(len(elements), 2 * DOF)
         self.element_dofs = edofs
-        rows = self.eq[edofs][:, :, None].repeat(2 * DOF, axis=2)
-        cols = self.eq[edofs][:, None, :].repeat(2 * DOF, axis=1)
-        keep = (rows >= 0) & (cols >= 0)
-        self.bw = int(np.max(np.abs(rows - cols)[keep])) if keep.any() else 0
-        # The matrices are symmetric: the band keeps the diagonal and the entries above it.
-        self._element_keep = (keep & (rows <= cols)).reshape(-1)
         self._element_eqs = np.ascontiguousarray(self.eq[edofs])  # (m, 6) equation of each element dof, -1 fixed
-        self._element_index = self._band_index(
-            rows.reshape(-1)[self._element_keep], cols.reshape(-1)[self._element_keep]
-        )
-
-    def _band_index(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-        # LAPACK pbsv layout, upper triangle, column-major: A[i, j] (i <= j) at row bw + i - j of column j.
-        return cols * (self.bw + 1) + self.bw + rows - cols
-
-    @property
-    def band_shape(self) -> tuple[int, int]:
-        return (self.bw + 1, self.n_eq)
+        eqs = self._element_eqs
+        spans = eqs.max(axis=1) - np.where(eqs >= 0, eqs, self.n_eq).min(axis=1)  # < 0: no free dof
+        self.bw = max(int(spans.max(initial=0)), 0)  # the widest spread of one element's free equations
 
     def matrix(self, ke: np.ndarray) -> np.ndarray:
         """Band storage of the sum of (m, 6, 6) symmetric element matrices over the free dofs.
 
         Returns:
-            (bw + 1, n_eq) Fortran-ordered array in LAPACK's pbsv layout (the upper triangle),
-            for `solve`.
+            (bw + 1, n_eq) Fortran-ordered array in LAPACK's pbsv layout (the upper triangle:
+            A[i, j], i <= j, at row bw + i - j of column j), for `solve`.
         """
-        size = self.band_shape[0] * self.n_eq
-        values = ke.reshape(-1)[self._element_keep]
-        summed = np.bincount(self._element_index, weights=values, minlength=size)
-        return summed.reshape(self.n_eq, self.bw + 1).T
+        return self.system(ke, np.zeros(ke.shape[:2]), _NO_IDS, _NO_LOADS)[1]
+
+    def internal(self, ke: np.ndarray, fe: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The (n_eq,) sum of (m, 6) element forces and the band of their (m, 6, 6) tangents, in one
+        pass (`system` with no extra loads)."""
+        residual, band, _ = self.system(ke, fe, _NO_IDS, _NO_LOADS)
+        return residual, band
 
     def system(
         self, ke: np.ndarray, fe: np.ndarray, ids: np.ndarray, extra: tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -155,6 +144,10 @@ class BandedAssembler:
         out = np.zeros(DOF * self.n_nodes)
         out[self.free_dofs] = eq_vector
         return out
+
+
+_NO_IDS = np.zeros(0, dtype=np.int64)
+_NO_LOADS = (np.zeros((0, 6, 6)), np.zeros((0, 6)), np.zeros((0, 6)))
 
 
 @njit(cache=True)

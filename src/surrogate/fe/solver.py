@@ -191,12 +191,13 @@ def _increments(
         ok = False
         for it in range(opts.max_iter):
             es = st.elements_at(trial.reshape(n, DOF))
-            residual = asm.to_equations(st.internal_force(es)) - target * f_ext
+            internal, band = asm.internal(es.stiffness, es.force)
+            residual = internal - target * f_ext
             iterations += 1
             if np.linalg.norm(residual) <= tolerance:
                 ok = True
                 break
-            du = asm.solve(asm.matrix(es.stiffness), -residual)
+            du = asm.solve(band, -residual)
             if not np.all(np.isfinite(du)):
                 break
             du_global = asm.to_global(du)

@@ -3,4 +3,6 @@ kind: neural_field
 width: 128
 depth: 4
 ensemble: 5
+# The quality and capacity heads' width; null: width (see mlp.yaml).
+head_width: null
 n_frequencies: 6
