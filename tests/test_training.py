@@ -24,7 +24,9 @@ from surrogate.model_files import ModelFileError, load_model, save_model
 from surrogate.module import SurrogateModule
 from surrogate.progress import BestCapacityEpoch, FitProgress
 from surrogate.simulate import FE_REVISION
+from surrogate.targets import TrainingData
 from surrogate.training import (
+    batch_loader,
     metrics,
     predict_surrogate,
     split,
@@ -474,3 +476,20 @@ def test_the_quality_and_capacity_heads_can_be_narrower_than_the_flank_head():
         assert torch.equal(again.eval()(x).flank, net(x).flank)
     with pytest.raises(ValueError, match="model.head_width = 0"):
         Surrogate(head_width=0)
+
+
+def test_the_batch_loader_gives_the_batches_a_shuffling_loader_collates_in_their_order():
+    rows = TrainingData(
+        torch.arange(70.0)[:, None].repeat(1, 6),
+        torch.zeros(70, 3, 2),
+        torch.zeros(70, 4),
+        torch.ones(70, 4),
+        torch.zeros(70, 2),
+    )
+    fast = batch_loader(rows, 16, seed=3)
+    collated = DataLoader(TensorDataset(*rows), batch_size=16, shuffle=True, generator=torch.Generator().manual_seed(3))
+    for _ in range(3):  # epoch after epoch, the same permutations
+        for ours, theirs in zip(fast, collated, strict=True):
+            assert all(torch.equal(a, b) for a, b in zip(ours, theirs, strict=True))
+    in_order = [b[0][:, 0] for b in batch_loader(rows, 16, seed=None)]
+    assert torch.equal(torch.cat(in_order), torch.arange(70.0)) and len(in_order) == 5
