@@ -18,6 +18,7 @@ from surrogate.baselines import fe_objective_maps
 from surrogate.objects import Superquadric
 from surrogate.queries import physics
 from surrogate.select import load_selector_model
+from surrogate.simulate import FE_REVISION
 
 CACHE = Path("data/fe/tpu95a_pareto")
 GRID = 41
@@ -45,7 +46,7 @@ def truth(q: dict, meta: dict, n_jobs: int = 2) -> dict[str, np.ndarray]:
     probe = float(meta["capacity_ceiling"])
     key = json.dumps({"q": [q["a1"], q["a2"], q["e2"]], "forces": forces, "grid": GRID, "probe": probe,
                       "box": box, "material": meta["material"], "geometry": meta["geometry"],
-                      "grasp": meta.get("grasp", {})}, sort_keys=True)  # fmt: skip
+                      "grasp": meta.get("grasp", {}), "solver": FE_REVISION}, sort_keys=True)  # fmt: skip
     file = CACHE / f"{hashlib.sha256(key.encode()).hexdigest()[:16]}.npz"
     if not file.exists():
         obj = Superquadric(q["a1"], q["a2"], q["e2"])
