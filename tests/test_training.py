@@ -285,6 +285,22 @@ def test_progress_off_a_terminal_is_log_lines_with_the_epoch_and_losses(small_da
     assert all("train/loss" in line and "val/loss" in line and "left)" in line for line in lines)
 
 
+def test_the_logged_epoch_losses_are_the_row_weighted_means_of_the_batches(small_dataset):
+    module = _tiny_fit(small_dataset, 1, [])
+    tensors = to_tensors(load_dataset(small_dataset), 100.0)
+    batches = [tensors.subset(slice(i, i + 32)) for i in range(0, tensors.x.shape[0], 32)]  # the val loader's
+    with torch.no_grad():
+        per_batch = [(module.losses(b), b.x.shape[0]) for b in batches]
+    logged = module.trainer.callback_metrics
+    for key in ("total", "flank", "capacity"):
+        want = sum(float(losses[key]) * rows for losses, rows in per_batch) / tensors.x.shape[0]
+        assert float(logged["val/loss" if key == "total" else f"val/loss_{key}"]) == pytest.approx(want, rel=1e-5)
+    w = module.hparams.loss_weights["capacity"]
+    heads = sum(float(ls["total"] - w * ls["capacity"]) * rows for ls, rows in per_batch) / tensors.x.shape[0]
+    assert float(logged["val/loss_heads"]) == pytest.approx(heads, rel=1e-5)
+    assert {"train/loss", "train/loss_heads", "train/loss_quality"} <= set(logged)
+
+
 def test_the_capacity_heads_keep_their_best_epoch_and_the_others_their_last(small_dataset):
     best = BestCapacityEpoch()
     seen: list[float] = []

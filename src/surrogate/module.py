@@ -42,6 +42,7 @@ class SurrogateModule(L.LightningModule):
         # Kept in the checkpoint, not logged: training.run logs the whole config once.
         self.save_hyperparameters(logger=False)
         self.net = Surrogate(**model)
+        self._epoch_sums: dict[str, dict] = {}  # per stage: the epoch's loss sums so far, and its rows
 
     def losses(self, batch: TrainingData | tuple[torch.Tensor, ...]) -> dict[str, torch.Tensor]:
         """Each head's masked loss, averaged over the members, and their weighted `total`; batch:
@@ -68,29 +69,39 @@ class SurrogateModule(L.LightningModule):
         losses["total"] = sum(w.get(k, 1.0) * v for k, v in losses.items())
         return losses
 
-    def _loss(self, batch: tuple[torch.Tensor, ...], stage: str) -> torch.Tensor:
+    def _loss(self, batch: tuple[torch.Tensor, ...], batch_idx: int, stage: str) -> torch.Tensor:
+        """The step's total loss; the epoch's means are logged once, at its last batch.
+
+        Each `self.log` call walks all of the epoch's logged results (a millisecond at our nine
+        keys), so logging every key at every step cost an eighth of a fit step. The mean over the
+        batches weighted by their rows is what Lightning's own on_epoch reduction gives."""
         losses = self.losses(batch)
-        batch_size = batch[0].shape[0]
-        self.log(
-            f"{stage}/loss",
-            losses["total"],
-            on_epoch=True,
-            on_step=False,
-            prog_bar=stage == "val",
-            batch_size=batch_size,
-        )
-        heads = losses["total"] - self.hparams.loss_weights.get("capacity", 1.0) * losses["capacity"]
-        self.log(f"{stage}/loss_heads", heads, on_epoch=True, on_step=False, batch_size=batch_size)
+        losses["heads"] = losses["total"] - self.hparams.loss_weights.get("capacity", 1.0) * losses["capacity"]
+        rows = batch[0].shape[0]
+        if batch_idx == 0:
+            self._epoch_sums[stage] = {k: torch.zeros(()) for k in losses} | {"rows": 0}
+        sums = self._epoch_sums[stage]
         for k, v in losses.items():
-            if k != "total":
-                self.log(f"{stage}/loss_{k}", v, on_epoch=True, on_step=False, batch_size=batch_size)
+            sums[k] = sums[k] + v.detach() * rows
+        sums["rows"] += rows
+        if batch_idx + 1 == self._batches(stage):
+            n = sums.pop("rows")
+            means = {f"{stage}/loss" if k == "total" else f"{stage}/loss_{k}": v / n for k, v in sums.items()}
+            self.log_dict(means, on_epoch=True, on_step=False, batch_size=n)
         return losses["total"]
 
+    def _batches(self, stage: str) -> int:
+        """Batches in this epoch of `stage` (limit_*_batches and the sanity check counted)."""
+        trainer = self.trainer
+        if stage == "train":
+            return int(trainer.num_training_batches)
+        return int((trainer.num_sanity_val_batches if trainer.sanity_checking else trainer.num_val_batches)[0])
+
     def training_step(self, batch: tuple[torch.Tensor, ...], batch_idx: int) -> torch.Tensor:
-        return self._loss(batch, "train")
+        return self._loss(batch, batch_idx, "train")
 
     def validation_step(self, batch: tuple[torch.Tensor, ...], batch_idx: int) -> None:
-        self._loss(batch, "val")
+        self._loss(batch, batch_idx, "val")
 
     def configure_optimizers(self):  # type: ignore[override]
         o = self.hparams.optim
