@@ -10,8 +10,7 @@ env: $(STAMP)
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python tools/venv_install.py $(BIN)/python -e '.[dev]'  # uv where it installs (seconds), else pip
 	touch $(STAMP)
 
 # The main job: the FE dataset (built first when missing), then the surrogate, tracked in MLflow
