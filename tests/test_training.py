@@ -509,3 +509,21 @@ def test_the_batch_loader_gives_the_batches_a_shuffling_loader_collates_in_their
             assert all(torch.equal(a, b) for a, b in zip(ours, theirs, strict=True))
     in_order = [b[0][:, 0] for b in batch_loader(rows, 16, seed=None)]
     assert torch.equal(torch.cat(in_order), torch.arange(70.0)) and len(in_order) == 5
+
+
+def test_a_gp_kernel_for_many_outputs_is_learned_on_their_leading_principal_components():
+    from surrogate.baseline_fits import kernel_targets
+
+    rng = np.random.default_rng(0)
+    modes = rng.standard_normal((3, 128)) * np.array([[10.0], [3.0], [1.0]])  # three shapes of the flank
+    y = 5.0 + rng.standard_normal((300, 3)) @ modes + 1e-3 * rng.standard_normal((300, 128))
+    pcs = kernel_targets(y, 8)
+    assert pcs.shape == (300, 8)
+    variance = pcs.var(axis=0)
+    assert np.all(np.diff(variance) <= 0) and variance[:3].sum() > 0.999 * variance.sum()
+    # the components span the centred outputs: projecting back loses only the noise
+    back = np.linalg.lstsq(pcs, y - y.mean(axis=0), rcond=None)[0]
+    assert np.abs(pcs @ back - (y - y.mean(axis=0))).max() < 0.02
+    few = rng.standard_normal((300, 4))
+    column = few[:, 0]
+    assert kernel_targets(few, 8) is few and kernel_targets(column, 8) is column

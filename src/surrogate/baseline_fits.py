@@ -10,7 +10,7 @@ import torch
 
 from .targets import TrainingData
 
-__all__ = ["fit_baselines", "predict_baseline"]
+__all__ = ["fit_baselines", "kernel_targets", "predict_baseline"]
 
 
 def fit_baselines(train: TrainingData, cfg: dict, seed: int) -> dict[str, Any]:
@@ -47,7 +47,8 @@ def fit_baselines(train: TrainingData, cfg: dict, seed: int) -> dict[str, Any]:
         ) + WhiteKernel(1e-3, noise_level_bounds=(1e-10, 1.0))
         with warnings.catch_warnings():  # a hyperparameter at its bound is fine for a baseline
             warnings.simplefilter("ignore", ConvergenceWarning)
-            learned = GaussianProcessRegressor(kernel, normalize_y=True, random_state=seed).fit(z[fit_idx], y[fit_idx])
+            learner = GaussianProcessRegressor(kernel, normalize_y=True, random_state=seed)
+            learned = learner.fit(z[fit_idx], kernel_targets(y[fit_idx], int(cfg["gp_kernel_outputs"])))
         return GaussianProcessRegressor(learned.kernel_, normalize_y=True, optimizer=None).fit(z[all_idx], y[all_idx])
 
     gps = {
@@ -58,6 +59,18 @@ def fit_baselines(train: TrainingData, cfg: dict, seed: int) -> dict[str, Any]:
         "contact_force": gp(mv, t.contact_force),
     }
     return {"scaler": scaler, "knn": knn, "gp": gps}
+
+
+def kernel_targets(y: np.ndarray, n_outputs: int) -> np.ndarray:
+    """What a GP's kernel is learned on: y (n,) or (n, m) itself, or for more than n_outputs
+    outputs (the flank's 128) their n_outputs leading principal components. The likelihood's
+    gradient costs a pass over every output: on the flank it was 10 s of a 15 s baseline fit,
+    and the leading components carry the shape that the kernel's length scales must fit."""
+    if y.ndim == 1 or y.shape[1] <= n_outputs:
+        return y
+    centred = y - y.mean(axis=0)
+    _, _, directions = np.linalg.svd(centred, full_matrices=False)
+    return centred @ directions[:n_outputs].T
 
 
 def predict_baseline(models: dict, scaler: Any, x: torch.Tensor, n_stations: int, kind: str) -> dict[str, np.ndarray]:

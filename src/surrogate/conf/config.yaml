@@ -41,6 +41,7 @@ baselines:
   knn_k: 5
   gp_kernel_points: 300  # an exact GP is cubic in the points: learn its kernel on a subsample ...
   gp_max_points: 2000    # ... then condition on this many training rows
+  gp_kernel_outputs: 8   # a kernel for many outputs (the flank) is learned on this many principal components
 
 mlflow:
   tracking_uri: sqlite:///mlflow.db  # relative to the working directory (the repository root)
