@@ -217,3 +217,27 @@ def test_a_retrace_that_meets_a_limit_the_trace_passed_leaves_that_force_failed_
     assert [r.status for r in rows] == ["ok"] * 5 + ["failed"] + ["ok"] * 2
     assert "retrace met a limit" in rows[5].reason
     assert all(r.capacity == 7.5 and not r.capacity_exact for r in rows)
+
+
+def test_a_failed_increment_is_never_tried_again_unchanged(monkeypatch):
+    """A dataset case whose probe fails from 4.96 N straight to the 7.5 N ceiling: the increment,
+    clipped to land on the ceiling, spans less than the trace's increment, and halving that alone
+    tried the same increment (the same start, the same target, so the same failure) twice more."""
+    from surrogate.fe._path import Trace
+
+    tried: list[tuple[float, float, bool]] = []
+    increment = Trace._increment
+
+    def watched(self, target, cap):
+        out = increment(self, target, cap)
+        tried.append((self.levels[-1], target, out[1]))
+        return out
+
+    monkeypatch.setattr(Trace, "_increment", watched)
+    design, obj = FinRayDesign(1.0427184354513885, 9.855568815022707), Superquadric(44.50206, 23.72643, 1.391846)
+    rows = simulate_forces(design, obj, [2.7076 + 0.5625 * k for k in range(-3, 5)], probe_force=7.5)
+    assert all(r.status == "ok" for r in rows)
+    failed = [(level, target) for level, target, ok in tried if not ok]
+    assert failed, "the probe no longer fails an increment here: pick another case"
+    repeats = [a for a, b in zip(tried, tried[1:]) if not a[2] and a[:2] == b[:2]]
+    assert not repeats

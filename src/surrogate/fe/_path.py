@@ -185,7 +185,10 @@ class Trace:
 
     def _cut_back(self, level: float, target: float, goal: float, peak: float | None) -> tuple[str, str, float] | None:
         """Shrink the increment after a failed one from `level` to `target`, N; the outcome when the trace ends."""
-        self.dlevel /= 2.0
+        # Half the span that failed: an increment clipped to land on the goal spans less than
+        # dlevel, and halving dlevel alone would try the same increment again (and fail again:
+        # the same start, the same target), which was 7% of a trace's evaluations.
+        self.dlevel = min(self.dlevel, target - level) / 2.0
         if peak is not None and level <= peak < target:
             # A fold lies inside the failed increment: close in on it by halves of what is left
             # rather than by blind halvings, and stop once an increment within the resolution
