@@ -72,14 +72,15 @@ class SurrogateModule(L.LightningModule):
     def _loss(self, batch: tuple[torch.Tensor, ...], batch_idx: int, stage: str) -> torch.Tensor:
         """The step's total loss; the epoch's means are logged once, at its last batch.
 
-        Each `self.log` call walks all of the epoch's logged results (a millisecond at our nine
-        keys), so logging every key at every step cost an eighth of a fit step. The mean over the
-        batches weighted by their rows is what Lightning's own on_epoch reduction gives."""
+        Each `self.log` call walks all of the epoch's logged results, and nine keys at every step
+        were a few percent of a fit step (in alternated fits, old against new: 41.2 / 44.3 ms and
+        43.0 / 39.6 ms medians, so within this machine's noise). The mean over the batches weighted
+        by their rows is what Lightning's own on_epoch reduction gives: the logged values are the same."""
         losses = self.losses(batch)
         losses["heads"] = losses["total"] - self.hparams.loss_weights.get("capacity", 1.0) * losses["capacity"]
         rows = batch[0].shape[0]
         if batch_idx == 0:
-            self._epoch_sums[stage] = {k: torch.zeros(()) for k in losses} | {"rows": 0}
+            self._epoch_sums[stage] = {k: 0.0 for k in losses} | {"rows": 0}
         sums = self._epoch_sums[stage]
         for k, v in losses.items():
             sums[k] = sums[k] + v.detach() * rows
