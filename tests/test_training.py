@@ -527,3 +527,16 @@ def test_a_gp_kernel_for_many_outputs_is_learned_on_their_leading_principal_comp
     few = rng.standard_normal((300, 4))
     column = few[:, 0]
     assert kernel_targets(few, 8) is few and kernel_targets(column, 8) is column
+
+
+def test_a_trainer_logs_its_devices_but_not_lightnings_advertisement(caplog):
+    from surrogate.progress import without_lightning_tips
+
+    without_lightning_tips()
+    without_lightning_tips()  # once is enough: no second filter
+    with caplog.at_level(logging.INFO):
+        L.Trainer(logger=False, enable_progress_bar=False, enable_model_summary=False, accelerator="cpu")
+    messages = [r.getMessage() for r in caplog.records]
+    assert any("GPU available" in m for m in messages)
+    assert not any("Tip" in m or "litlogger" in m for m in messages)
+    assert len(logging.getLogger("lightning.pytorch.utilities.rank_zero").filters) == 1

@@ -17,9 +17,21 @@ from typing import Any
 import lightning as L
 from tqdm.auto import tqdm
 
-__all__ = ["FitProgress", "BestCapacityEpoch"]
+__all__ = ["FitProgress", "BestCapacityEpoch", "without_lightning_tips"]
 
 log = logging.getLogger(__name__)
+
+
+def _not_a_tip(record: logging.LogRecord) -> bool:
+    return not str(record.msg).startswith("💡 Tip")
+
+
+def without_lightning_tips() -> None:
+    """Drop the advertisement Lightning logs at every Trainer it makes without its own cloud logger
+    ("💡 Tip: For seamless cloud logging ..."); its other lines (devices, why a fit stopped) stay."""
+    rank_zero = logging.getLogger("lightning.pytorch.utilities.rank_zero")
+    if _not_a_tip not in rank_zero.filters:
+        rank_zero.addFilter(_not_a_tip)
 
 
 class FitProgress(L.Callback):

@@ -27,7 +27,7 @@ from .generate import generate
 from .jobs import path_of
 from .model import Surrogate
 from .module import SurrogateModule
-from .progress import BestCapacityEpoch, FitProgress
+from .progress import BestCapacityEpoch, FitProgress, without_lightning_tips
 from .scores import metrics, predict_surrogate
 from .targets import TrainingData
 from .tracking import champion_alias, hydra_job
@@ -253,6 +253,7 @@ def _fit(cfg: dict, module: SurrogateModule, loaders: dict[str, DataLoader], log
     best_capacity = BestCapacityEpoch()
     epochs = training_epochs(cfg, n_train)
     log.info("fit: %d epochs of %d training rows (batch %d)", epochs, n_train, cfg["data"]["batch_size"])
+    without_lightning_tips()
     trainer = L.Trainer(
         logger=logger,
         callbacks=[checkpoint, best_capacity, FitProgress(t_cfg["progress"])],
