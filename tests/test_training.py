@@ -540,3 +540,24 @@ def test_a_trainer_logs_its_devices_but_not_lightnings_advertisement(caplog):
     assert any("GPU available" in m for m in messages)
     assert not any("Tip" in m or "litlogger" in m for m in messages)
     assert len(logging.getLogger("lightning.pytorch.utilities.rank_zero").filters) == 1
+
+
+def test_logging_a_dataset_with_integer_columns_warns_of_nothing(tmp_path, recwarn):
+    import warnings
+
+    from surrogate.tracking import log_dataset
+
+    previous = mlflow.get_tracking_uri()
+    mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    try:
+        with mlflow.start_run() as run:
+            pass
+        df = pd.DataFrame({"case_id": [0, 0, 1], "F": [1.0, 2.0, 1.5], "flank": [None, None, None]})
+        warnings.simplefilter("always")
+        log_dataset(run.info.run_id, df, str(tmp_path), "0123456789abcdef", "tiny")
+        said = [str(w.message) for w in recwarn]
+        assert not [m for m in said if "Inferred schema" in m or "interpreted in multiple ways" in m]
+        inputs = mlflow.get_run(run.info.run_id).inputs.dataset_inputs
+        assert [d.dataset.name for d in inputs] == ["tiny"]
+    finally:
+        mlflow.set_tracking_uri(previous)

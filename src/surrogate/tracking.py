@@ -125,9 +125,12 @@ def log_dataset(run_id: str, df: pd.DataFrame, source: str, digest: str, name: s
     with warnings.catch_warnings():
         # MLflow registers its local-file source class twice and then warns that a path could be either.
         warnings.filterwarnings("ignore", "The specified dataset source can be interpreted in multiple ways")
+        # The case id and the counts are integers, and no row lacks them: MLflow's hint about
+        # integer columns that cannot hold a missing value is about serving inputs, not this record.
+        warnings.filterwarnings("ignore", "Hint: Inferred schema contains integer column")
         dataset = mlflow.data.from_pandas(df[scalar], source=str(Path(source).resolve()), name=name, digest=digest[:36])
-    with mlflow.start_run(run_id=run_id):
-        mlflow.log_input(dataset, context="training")
+        with mlflow.start_run(run_id=run_id):
+            mlflow.log_input(dataset, context="training")  # where MLflow infers the schema
     # Leaving the block ended the run (FINISHED): it is not until it is registered.
     mlflow.MlflowClient().update_run(run_id, status="RUNNING")
     return dataset
