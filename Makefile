@@ -10,7 +10,7 @@ env: $(STAMP)
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python tools/venv_install.py $(BIN)/python -e '.[dev]'  # uv where it installs (seconds), else pip
+	$(BIN)/python tools/venv_install.py $(BIN)/python -e '.[dev]'  # uv where it installs (30 s), else pip (2 min)
 	touch $(STAMP)
 
 # The main job: the FE dataset (built first when missing), then the surrogate, tracked in MLflow

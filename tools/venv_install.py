@@ -2,8 +2,8 @@
 
     python tools/venv_install.py VENV_PYTHON REQUIREMENT...   (what `make env` runs)
 
-pip unpacks the 180 wheels of this project's environment one after another: 70 s on 2 cores, a
-third of a new user's first `make train`. uv installs the same packages, compiled, in about 35 s. uv does not
+pip unpacks the 180 wheels of this project's environment one after another: 110 s on 2 cores, a
+sixth of a new user's first `make train`. uv installs the same packages, compiled, in about 35 s. uv does not
 read pip's configuration, so what pip is configured with (pip.conf and the PIP_* variables: the
 index, the extra indexes, find-links, constraints, the certificate) is handed to it, and it picks
 versions as pip does, the best match over all the indexes. Where uv cannot be installed, or fails,

@@ -31,8 +31,9 @@ __all__ = ["GraspResult", "GraspOptions", "GraspState", "simulate_grasp", "simul
 # the answers change beyond the Newton tolerance (2: limit points closed in on to 0.2% and refused
 # jumps across folds, which move capacities near a fold by up to a few percent; 3: a real-law
 # retrace's limit below a force the trace reached no longer lowers the capacity; 4: a failed increment
-# is halved from its own span, not retried as it was, which changes the path near a fold and with it
-# one capacity in 128 by up to 3%).
+# is halved from its own span, not retried as it was, which changes the path near a fold: over the 4096
+# tpu95a cases 56 capacities move by more than 1%, the largest by 16%, and 9 exact ones become bounds
+# while 11 bounds become exact).
 FE_REVISION = 4
 
 # A target force this many times the highest force a failed trace reached is retraced towards

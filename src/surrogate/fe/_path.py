@@ -187,7 +187,7 @@ class Trace:
         """Shrink the increment after a failed one from `level` to `target`, N; the outcome when the trace ends."""
         # Half the span that failed: an increment clipped to land on the goal spans less than
         # dlevel, and halving dlevel alone would try the same increment again (and fail again:
-        # the same start, the same target), which was 7% of a trace's evaluations.
+        # the same start, the same target): 6.6% of the evaluations over 64 dataset cases.
         self.dlevel = min(self.dlevel, target - level) / 2.0
         if peak is not None and level <= peak < target:
             # A fold lies inside the failed increment: close in on it by halves of what is left
