@@ -21,7 +21,7 @@ from torch.utils.data import DataLoader, TensorDataset
 from surrogate.data import load_dataset
 from surrogate.model import INPUTS, Surrogate
 from surrogate.model_files import ModelFileError, load_model, save_model
-from surrogate.module import SurrogateModule
+from surrogate.module import SurrogateModule, denormals_flushed
 from surrogate.progress import BestCapacityEpoch, FitProgress
 from surrogate.simulate import FE_REVISION
 from surrogate.targets import TrainingData
@@ -244,6 +244,21 @@ def test_both_heads_learn_on_small_data(small_dataset, kind):
         fast, (fast_mean, _) = module.net.search_heads(tensors.x[:16], torch.bfloat16)
         assert fast.dtype == torch.float32 and fast_mean.dtype == torch.float32
         assert torch.allclose(fast[..., 0], scalars[..., 0], atol=0.03) and torch.allclose(fast_mean, mean, atol=0.03)
+
+
+def test_denormals_are_flushed_to_zero_inside_the_block_only():
+    tiny = torch.tensor(1e-40, dtype=torch.float32)  # below float32's smallest normal, 1.2e-38
+    assert float(tiny * 1.0) == pytest.approx(1e-40, rel=1e-3)
+    with denormals_flushed():
+        assert float(tiny * 1.0) == 0.0
+        with denormals_flushed():
+            pass
+        assert float(tiny * 1.0) == 0.0  # a nested block leaves it on
+    assert float(tiny * 1.0) == pytest.approx(1e-40, rel=1e-3)
+    with pytest.raises(RuntimeError, match="inside"):
+        with denormals_flushed():
+            raise RuntimeError("inside")
+    assert float(tiny * 1.0) == pytest.approx(1e-40, rel=1e-3)
 
 
 def test_the_epochs_follow_the_data_unless_fixed():

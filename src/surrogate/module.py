@@ -6,6 +6,9 @@ served model, never imports Lightning.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 import lightning as L
 import torch
 from torch import nn
@@ -13,7 +16,31 @@ from torch import nn
 from .model import SCALARS, Surrogate
 from .targets import TrainingData
 
-__all__ = ["SurrogateModule", "one_cycle"]
+__all__ = ["SurrogateModule", "one_cycle", "denormals_flushed"]
+
+
+@contextmanager
+def denormals_flushed() -> Iterator[None]:
+    """Inside the block, floats below the smallest normal (1.2e-38 in float32) are flushed to zero
+    on the CPU (`torch.set_flush_denormal`); the state found is put back at the end.
+
+    Training drives some of the heads' activations and gradients that small, and the CPU computes
+    with them through slow microcode. From the tpu95a weights a fit step took 40.2 ms with them and
+    31.8 ms flushed (medians of 3), and a calibration fold's capacity heads trained in 44 s against
+    24 s (`python benchmarks/fit_denormals.py`). What is lost is below 1.2e-38: nothing a loss sees.
+    The flag is the calling thread's; threads that torch starts inside the block inherit it.
+    """
+    was = _flushing()
+    torch.set_flush_denormal(True)
+    try:
+        yield
+    finally:
+        torch.set_flush_denormal(was)
+
+
+def _flushing() -> bool:
+    """Whether this thread flushes denormals now: one times a denormal is then zero."""
+    return float(torch.tensor(1e-40, dtype=torch.float32).mul(1.0)) == 0.0
 
 
 def one_cycle(opt: torch.optim.Optimizer, lr: float, total_steps: int) -> torch.optim.lr_scheduler.OneCycleLR:

@@ -26,7 +26,7 @@ from .data import is_rounds_dataset, load_dataset
 from .generate import generate
 from .jobs import path_of
 from .model import Surrogate
-from .module import SurrogateModule
+from .module import SurrogateModule, denormals_flushed
 from .progress import BestCapacityEpoch, FitProgress, without_lightning_tips
 from .scores import metrics, predict_surrogate
 from .targets import TrainingData
@@ -262,7 +262,8 @@ def _fit(cfg: dict, module: SurrogateModule, loaders: dict[str, DataLoader], log
         **(cfg["trainer"] | {"max_epochs": epochs}),
     )
     fit_start = time.perf_counter()
-    trainer.fit(module, loaders["train"], loaders["val"])
+    with denormals_flushed():  # a fifth of a step otherwise; predictions are made as users make them
+        trainer.fit(module, loaders["train"], loaders["val"])
     # Lightning marks the run FINISHED when the fit ends; it is not until it is registered.
     logger.experiment.update_run(logger.run_id, status="RUNNING")
     fit_time = time.perf_counter() - fit_start
