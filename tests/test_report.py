@@ -181,3 +181,41 @@ def test_the_design_choices_table_says_where_predict_design_gave_no_answer(tmp_p
     assert "| chips_can | 2 | 0.75 | 12.10 | 0.910 | 0.995 | yes |  |" in page
     assert "| cracker_box | 1 | no answer |" in page
     assert "- cracker_box at 1 N: no design in the box reaches P(feasible) >= 0.9" in page
+
+
+def test_a_section_whose_json_is_gone_keeps_its_last_drawing_and_says_whether_it_stands(tmp_path):
+    (tmp_path / "fe.json").write_text(json.dumps(FE | {"fe_revision": FE_REVISION}))
+    drawn = physics_page(tmp_path)
+    assert f"<!-- drawn from {(tmp_path / 'fe.json').as_posix()}, FE revision {FE_REVISION} -->" in drawn
+    (tmp_path / "fe.json").unlink()
+    kept = physics_page(tmp_path, drawn)
+    assert "| refined | 27.2 | 60.0 | 41 | 75.00% | 25.00% | 0.00% |" in kept
+    assert f"**Kept from the last drawing:** {tmp_path / 'fe.json'} is not on this machine; its figures stand" in kept
+    assert physics_page(tmp_path, kept) == kept  # kept again: one note, the same figures
+    # drawn from an earlier FE: kept, and said to be stale
+    older = drawn.replace(f"FE revision {FE_REVISION} -->", f"FE revision {FE_REVISION - 1} -->")
+    assert f"measured on revision {FE_REVISION - 1}, an earlier FE than this code's" in physics_page(tmp_path, older)
+    # a drawing that did not record its revision (the pages before the hidden lines)
+    unmarked = physics_page(tmp_path, "\n".join(ln for ln in drawn.splitlines() if not ln.startswith("<!--")))
+    assert "that drawing did not record the FE revision of its figures; `python benchmarks/fe.py`" in unmarked
+    # nothing to keep: the command that writes it
+    assert "Not run yet: `python benchmarks/fe.py` writes" in physics_page(tmp_path, "")
+    assert "Not run yet: `python benchmarks/fe.py` writes" in physics_page(tmp_path, physics_page(tmp_path, ""))
+
+
+def test_main_keeps_the_readme_rows_of_a_file_that_is_gone(tmp_path):
+    bench = tmp_path / "bench"
+    bench.mkdir()
+    (bench / "fe.json").write_text(json.dumps(FE | {"fe_revision": FE_REVISION}))
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# title\n\n{BEGIN}\n{END}\n")
+    args = ["--reports", str(bench), "--experiment", str(tmp_path / "x"), "--dataset", str(tmp_path / "y")]
+    args += ["--docs", str(tmp_path / "docs"), "--readme", str(readme)]
+    assert main(args) == 0
+    (bench / "fe.json").unlink()
+    assert main(args) == 0
+    row = f"| one FE case (one force), median | 27.2 ms (kept from the last drawing: {bench / 'fe.json'} is not here) |"
+    assert row in readme.read_text()
+    assert "| refined | 27.2 ms | 12.0-300 | 60.0 ms | 41 | 0.00% |" in (tmp_path / "docs" / "results.md").read_text()
+    first = readme.read_text()
+    assert main(args) == 0 and readme.read_text() == first  # kept again: the same

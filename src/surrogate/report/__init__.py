@@ -2,7 +2,9 @@
 docs/results.md and the README's headline table from reports/ and the benchmarks' JSON.
 
 No figure on those pages is typed by hand: each comes from a file that the command named beside it
-wrote, and a file not written yet leaves a line saying which command writes it.
+wrote. Where that file is not on disk, the page's earlier drawing of those figures stays, under a
+note saying so and whether they still stand (a checkout has only the benchmarks run on it); where
+there is none, a line says which command writes the file.
 """
 
 from __future__ import annotations
@@ -34,6 +36,16 @@ def with_headline(readme: str, headline: str) -> str:
     return pattern.sub(lambda _: f"{BEGIN}\n{headline}\n{END}", readme, count=1)
 
 
+def drawn_headline(readme: str) -> str:
+    """The headline table as the README holds it now ("" without the markers)."""
+    found = re.search(re.escape(BEGIN) + r"(.*?)" + re.escape(END), readme, re.DOTALL)
+    return found[1] if found else ""
+
+
+def _text(path: Path) -> str:
+    return path.read_text() if path.exists() else ""
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m surrogate.report", description=__doc__.splitlines()[0])
     parser.add_argument("--reports", default="reports/benchmarks", help="folder of the benchmarks' JSON figures")
@@ -45,9 +57,14 @@ def main(argv: list[str] | None = None) -> int:
     src = Sources(Path(args.reports), Path(args.experiment), Path(args.dataset))
     docs, readme = Path(args.docs), Path(args.readme)
     docs.mkdir(parents=True, exist_ok=True)
-    pages = {docs / "physics.md": physics_page(src.benchmarks), docs / "results.md": results_page(src)}
+    drawn = {name: _text(docs / name) for name in ("physics.md", "results.md")}
+    pages = {
+        docs / "physics.md": physics_page(src.benchmarks, drawn["physics.md"]),
+        docs / "results.md": results_page(src, drawn["results.md"]),
+    }
     if readme.exists():
-        pages[readme] = with_headline(readme.read_text(), headline_table(src))
+        text = readme.read_text()
+        pages[readme] = with_headline(text, headline_table(src, drawn_headline(text)))
     for path, text in pages.items():
         atomic_write_text(path, text)
         print(f"wrote {path}")

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from ..simulate import FE_REVISION
 
-__all__ = ["table", "pct", "ms", "section", "read", "stale_note", "METRICS"]
+__all__ = ["table", "pct", "ms", "section", "read", "stale_note", "drawn_sections", "kept_note", "METRICS"]
 
 # The files whose figures the press makes (simulate_grasp's loading, or a model trained on its
 # rows): each records the FE_REVISION it was measured on, and a page marks one from an earlier
@@ -66,19 +67,63 @@ def stale_note(path: Path, data: dict) -> str | None:
     return f"measured on {was} earlier FE than this code's (revision {FE_REVISION})"
 
 
-def section(title: str, command: str, path: Path, render: Callable[[dict], str]) -> str:
+def section(
+    title: str, command: str, path: Path, render: Callable[[dict], str], earlier: dict[str, str] | None = None
+) -> str:
     """A page section: its title, the command that writes `path`, then `render` of the JSON there.
 
-    A JSON not written yet gives a line naming the command that writes it, so a page never shows a
-    figure that no file on disk backs; one from an earlier FE says so above its figures.
+    The figures carry a hidden line naming their file and its FE revision. A JSON not on disk keeps
+    the section of the page's earlier drawing (`earlier`, from `drawn_sections`) under a note that
+    says so, and whether its figures still stand; with none to keep, a line names the command that
+    writes the file. One from an earlier FE says so above its figures.
     """
     head = f"## {title}\n\n`{command}`\n"
     data = read(path)
     if data is None:
+        kept = _figures_of((earlier or {}).get(title, ""))
+        if kept:
+            return head + "\n" + kept_note(kept, command, path) + "\n\n" + kept + "\n"
         return head + "\n" + f"Not run yet: `{command}` writes {path}.\n"
+    mark = f"<!-- drawn from {path.as_posix()}, FE revision {data.get('fe_revision', 'unrecorded')} -->"
     note = stale_note(path, data)
     warning = "" if note is None else f"**Stale:** {note}; `{command}` measures them again.\n\n"
-    return head + "\n" + warning + render(data) + "\n"
+    return head + "\n" + mark + "\n" + warning + render(data) + "\n"
+
+
+_MARK = re.compile(r"<!-- drawn from \S+, FE revision (?P<revision>\d+|unrecorded) -->")
+_KEPT = "**Kept from the last drawing:**"
+
+
+def drawn_sections(page: str) -> dict[str, str]:
+    """An earlier drawing of a page, by section: each `## title` -> the text under its heading."""
+    parts = re.split(r"^## (.+)$", page, flags=re.MULTILINE)
+    return {parts[i].strip(): parts[i + 1] for i in range(1, len(parts), 2)}
+
+
+def _figures_of(body: str) -> str:
+    """A drawn section's figures: its text without the command line, the notes above the figures
+    (they are recomputed) and a line saying it was not run; "" where nothing is left."""
+    lines = body.strip().splitlines()
+    if lines and lines[0].startswith("`") and lines[0].endswith("`"):
+        lines = lines[1:]
+    lines = [ln for ln in lines if not ln.startswith((_KEPT, "**Stale:**", "Not run yet:"))]
+    return "\n".join(lines).strip()
+
+
+def kept_note(figures: str, command: str, path: Path) -> str:
+    """The note over figures kept from a page's earlier drawing because `path` is not on disk:
+    whether they still stand, from the FE revision their hidden line records."""
+    mark = _MARK.search(figures)
+    where = f"{_KEPT} {path} is not on this machine"
+    again = f"`{command}` measures them again"
+    if mark is None:
+        return f"{where}, and that drawing did not record the FE revision of its figures; {again}."
+    revision = mark["revision"]
+    if path.stem in PRESS_FIGURES and revision != str(FE_REVISION):
+        was = "an unrecorded" if revision == "unrecorded" else f"revision {revision}, an"
+        now = f"this code's (revision {FE_REVISION})"
+        return f"{where}; its figures were measured on {was} earlier FE than {now}; {again}."
+    return f"{where}; its figures stand (FE revision {revision})."
 
 
 # The surrogate's test metrics (surrogate.training.metrics keys): label and format, for every page.

@@ -19,13 +19,25 @@ def _active(d: dict) -> list[tuple[str, str]]:
     return [(name, f"{pair(act)} ({pair(sob)})")]
 
 
-def _headline_rows(src: Sources) -> list[list[str]]:
+def _drawn_rows(table_text: str) -> list[list[str]]:
+    """The rows of an earlier drawing of the table: [figure, value, measured by] each."""
+    cells = [[c.strip() for c in line.strip().strip("|").split("|")] for line in table_text.splitlines()]
+    return [c for c in cells[2:] if len(c) == 3]
+
+
+def _headline_rows(src: Sources, earlier: str) -> list[list[str]]:
     rows: list[list[str]] = []
+    drawn = _drawn_rows(earlier)
 
     def add(path: Path, command: str, figures: Callable[[dict], list[tuple[str, str]]]) -> None:
         data = read(path)
         if data is None:
-            rows.append([f"(not run yet: `{command}`)", "", ""])
+            # its rows of the earlier drawing stay (a stale mark with them), marked as kept
+            kept = [r for r in drawn if r[2] == f"`{command}`" and r[1]]
+            mark = f" (kept from the last drawing: {path} is not here)"
+            rows.extend([name, value.split(" (kept from")[0] + mark, by] for name, value, by in kept)
+            if not kept:
+                rows.append([f"(not run yet: `{command}`)", "", ""])
             return
         note = stale_note(path, data)
         mark = "" if note is None else f" (stale: {note})"
@@ -99,6 +111,7 @@ def _factory_rows(src: Sources, add: Callable) -> None:
     )
 
 
-def headline_table(src: Sources) -> str:
-    """The README's table of headline figures, each with the command that measured it."""
-    return table(["figure", "value", "measured by"], _headline_rows(src))
+def headline_table(src: Sources, earlier: str = "") -> str:
+    """The README's table of headline figures, each with the command that measured it; the rows of
+    a file that is missing are kept from `earlier`, the table as last drawn, and marked so."""
+    return table(["figure", "value", "measured by"], _headline_rows(src, earlier))

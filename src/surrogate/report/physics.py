@@ -10,7 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ._continuum import continuum as _continuum
-from ._tables import METRICS, section
+from ._tables import METRICS, drawn_sections, section
 from ._tables import pct as _pct
 from ._tables import table as _table
 
@@ -234,9 +234,10 @@ it is named with it, and `python -m surrogate.report` rewrites this page from th
 """
 
 
-def physics_page(reports: Path) -> str:
-    """The page's Markdown from the JSON figures in `reports` (reports/benchmarks)."""
-    parts = [INTRO]
+def physics_page(reports: Path, earlier: str = "") -> str:
+    """The page's Markdown from the JSON figures in `reports` (reports/benchmarks); a section whose
+    JSON is missing is kept from `earlier`, the page as last drawn (see `section`)."""
+    parts, drawn = [INTRO], drawn_sections(earlier)
     for key, title, render in SECTIONS:
-        parts.append(section(title, SOURCES[key], reports / f"{key}.json", render))
+        parts.append(section(title, SOURCES[key], reports / f"{key}.json", render, drawn))
     return "\n".join(parts)

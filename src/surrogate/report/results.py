@@ -15,7 +15,7 @@ from ._choosing import latency as _latency
 from ._choosing import pareto as _pareto
 from ._choosing import search_settings as _search_settings
 from ._choosing import selection as _selection
-from ._tables import METRICS, ms, pct, section, table
+from ._tables import METRICS, drawn_sections, ms, pct, section, table
 from .physics import SOURCES
 
 __all__ = ["Sources", "results_page", "COMMANDS", "TRAIN", "EVALUATE"]
@@ -225,10 +225,11 @@ headline table from them. The machine: 2 shared cores, no GPU; timings are media
 """
 
 
-def results_page(src: Sources) -> str:
-    """docs/results.md's Markdown from the files `src` points at."""
-    parts = [INTRO]
+def results_page(src: Sources, earlier: str = "") -> str:
+    """docs/results.md's Markdown from the files `src` points at; a section whose file is missing
+    is kept from `earlier`, the page as last drawn (see `section`)."""
+    parts, drawn = [INTRO], drawn_sections(earlier)
     for title, where, render in SECTIONS:
         command, path = where(src)
-        parts.append(section(title, command, path, render))
+        parts.append(section(title, command, path, render, drawn))
     return "\n".join(parts)
