@@ -116,14 +116,20 @@ def test_the_active_curve_is_tabled_per_plan_and_budget(tmp_path):
     assert "each with its rows at 16 forces" in page
 
 
-def test_main_redraws_the_pages_and_only_the_readme_block(tmp_path):
+def _main_args(tmp_path, readme_text: str) -> tuple[list[str], object, object]:
+    """main's arguments for a folder with fe.json (this FE revision) and a README of readme_text:
+    (the arguments, the benchmarks' folder, the README)."""
     bench = tmp_path / "bench"
     bench.mkdir()
     (bench / "fe.json").write_text(json.dumps(FE | {"fe_revision": FE_REVISION}))
     readme = tmp_path / "README.md"
-    readme.write_text(f"# title\n\nbefore\n\n{BEGIN}\nstale table\n{END}\n\nafter\n")
+    readme.write_text(readme_text)
     args = ["--reports", str(bench), "--experiment", str(tmp_path / "x"), "--dataset", str(tmp_path / "y")]
-    args += ["--docs", str(tmp_path / "docs"), "--readme", str(readme)]
+    return args + ["--docs", str(tmp_path / "docs"), "--readme", str(readme)], bench, readme
+
+
+def test_main_redraws_the_pages_and_only_the_readme_block(tmp_path):
+    args, bench, readme = _main_args(tmp_path, f"# title\n\nbefore\n\n{BEGIN}\nstale table\n{END}\n\nafter\n")
     assert main(args) == 0
     text = readme.read_text()
     assert "stale table" not in text and text.startswith("# title\n\nbefore\n\n") and text.endswith("\n\nafter\n")
@@ -204,13 +210,7 @@ def test_a_section_whose_json_is_gone_keeps_its_last_drawing_and_says_whether_it
 
 
 def test_main_keeps_the_readme_rows_of_a_file_that_is_gone(tmp_path):
-    bench = tmp_path / "bench"
-    bench.mkdir()
-    (bench / "fe.json").write_text(json.dumps(FE | {"fe_revision": FE_REVISION}))
-    readme = tmp_path / "README.md"
-    readme.write_text(f"# title\n\n{BEGIN}\n{END}\n")
-    args = ["--reports", str(bench), "--experiment", str(tmp_path / "x"), "--dataset", str(tmp_path / "y")]
-    args += ["--docs", str(tmp_path / "docs"), "--readme", str(readme)]
+    args, bench, readme = _main_args(tmp_path, f"# title\n\n{BEGIN}\n{END}\n")
     assert main(args) == 0
     (bench / "fe.json").unlink()
     assert main(args) == 0
