@@ -49,6 +49,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/feasibility.py
 	$(BIN)/python benchmarks/capacity_data.py
 	$(BIN)/python benchmarks/fit_steps.py
+	$(BIN)/python benchmarks/fit_denormals.py
 	$(MAKE) docs
 
 # The physics checks behind docs/physics.md (the 3D strip takes most of the time; design_choices.py and

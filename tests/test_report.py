@@ -176,6 +176,15 @@ def test_the_fit_steps_are_tabled_with_their_time_and_metrics(tmp_path):
     assert "| 2000 | 24 | 132 s | 2.01% | 0.0020 | 98.71% | 0.066 |" in page
 
 
+def test_the_denormals_figures_are_tabled_kept_against_flushed(tmp_path):
+    data = {"experiment": "tpu95a", "fit_step_ms": {"kept": 40.16, "flushed": 31.83}, "fold_epochs": 25}
+    data |= {"fold_s": {"kept": 44.21, "flushed": 23.77}, "fe_revision": FE_REVISION}
+    (tmp_path / "fit_denormals.json").write_text(json.dumps(data))
+    page = results_page(Sources(tmp_path, tmp_path / "x", tmp_path / "y"))
+    assert "| fit step, from the trained weights (median of runs) | 40.2 ms | 31.8 ms |" in page
+    assert "| one calibration fold, 25 epochs, one thread | 44.2 s | 23.8 s |" in page
+
+
 def test_the_design_choices_table_says_where_predict_design_gave_no_answer(tmp_path):
     choice = {"object": "chips_can", "F": 2.0, "a": 0.75, "h": 12.1, "quality": 0.91, "feasible_prob": 0.995}
     choice |= {"in_distribution": True, "bounds": []}

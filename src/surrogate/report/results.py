@@ -31,6 +31,7 @@ COMMANDS = {
     "pareto": "python benchmarks/pareto.py",
     "active_curve": "python benchmarks/active_curve.py",
     "fit_steps": "python benchmarks/fit_steps.py",
+    "fit_denormals": "python benchmarks/fit_denormals.py",
 }
 
 
@@ -186,6 +187,26 @@ def _fit_steps(d: dict) -> str:
     )
 
 
+def _fit_denormals(d: dict) -> str:
+    step, fold = d["fit_step_ms"], d["fold_s"]
+    rows = [
+        ["fit step, from the trained weights (median of runs)", ms(step["kept"]), ms(step["flushed"])],
+        [
+            f"one calibration fold, {d['fold_epochs']} epochs, one thread",
+            f"{fold['kept']:.1f} s",
+            f"{fold['flushed']:.1f} s",
+        ],
+    ]
+    return "\n".join(
+        [
+            f"Training on the `{d['experiment']}` data with float denormals kept, and flushed to zero as the "
+            "job trains (`surrogate.module.denormals_flushed`), each in a fresh process:",
+            "",
+            table(["", "denormals kept", "flushed"], rows),
+        ]
+    )
+
+
 _FIT_METRICS = {k: METRICS[k] for k in ("flank_rmse_rel", "quality_mae", "feasible_acc", "capacity_rmse_rel")}
 
 
@@ -198,6 +219,11 @@ SECTIONS: list[tuple[str, Callable[[Sources], tuple[str, Path]], Callable[[dict]
     ("`make train` on a fresh clone", lambda s: (COMMANDS["fresh_train"], s.bench("fresh_train")), _fresh_train),
     ("The surrogate's accuracy", lambda s: (TRAIN, s.experiment / "metrics.json"), _training),
     ("What the fit's length buys", lambda s: (COMMANDS["fit_steps"], s.bench("fit_steps")), _fit_steps),
+    (
+        "Training with denormals flushed",
+        lambda s: (COMMANDS["fit_denormals"], s.bench("fit_denormals")),
+        _fit_denormals,
+    ),
     ("Choosing a design: regret against the FE", lambda s: (EVALUATE, s.experiment / "selection.json"), _selection),
     ("The search's settings", lambda s: (COMMANDS["search_settings"], s.bench("search_settings")), _search_settings),
     ("Design latency", lambda s: (COMMANDS["design_selection"], s.bench("design_selection")), _latency),
