@@ -39,6 +39,12 @@ def main() -> None:
     path = Path(args.queries)
     if not path.exists():
         raise SystemExit(f"{path} is missing: run python -m surrogate.evaluate +experiment=tpu95a evaluate.split=val")
+    missing = [m for m in args.models if not (Path(m) / "surrogate.pt").exists()]
+    if missing:  # before any work: a model missing half-way would lose the others' figures
+        raise SystemExit(
+            f"--models: no model file in {', '.join(missing)} (models/tpu95a: make train; models/tpu95a_active: "
+            "python -m surrogate.active +experiment=tpu95a_active); name the models there are with --models"
+        )
     queries = json.loads(path.read_text())["queries"]
     print(f"{len(queries)} queries from {path}")
     head = ("grid", "refine", "median", "p95", "mean", "collapse", "ms")

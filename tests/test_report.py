@@ -91,15 +91,18 @@ def test_the_results_page_and_headline_come_from_the_reports(tmp_path):
     assert "Not run yet: `python train.py +experiment=tpu95a` writes" in page
     assert "Not run yet: `python benchmarks/generate.py` writes" in page
     headline = headline_table(src)
-    assert "| design regret, median / 95th pct (the paper's lookup) | 0.60% / 1.40% (3.00% / 100.00%) |" in headline
+    regret = f"0.60% / 1.40% (3.00% / 100.00%) <!-- FE revision {FE_REVISION} -->"
+    assert f"| design regret, median / 95th pct (the paper's lookup) | {regret} |" in headline
     stale = f"measured on an unrecorded earlier FE than this code's (revision {FE_REVISION})"
-    assert f"| one FE case (one force), median | 27.2 ms (stale: {stale}) | `python benchmarks/fe.py` |" in headline
+    row = f"| one FE case (one force), median | 27.2 ms (stale: {stale}) <!-- FE revision unrecorded --> |"
+    assert row in headline
     assert f"**Stale:** {stale}; `python benchmarks/fe.py` measures them again." in page
     assert page.count("**Stale:**") == 1  # the selection's figures stand
     (bench / "fe.json").write_text(json.dumps(FE | {"fe_revision": FE_REVISION - 1}))
     assert f"27.2 ms (stale: measured on revision {FE_REVISION - 1}, an earlier FE" in headline_table(src)
     (bench / "fe.json").write_text(json.dumps(FE | {"fe_revision": FE_REVISION}))
-    assert "| one FE case (one force), median | 27.2 ms | `python benchmarks/fe.py` |" in headline_table(src)
+    row = f"| one FE case (one force), median | 27.2 ms <!-- FE revision {FE_REVISION} --> | `python benchmarks/fe.py`"
+    assert row in headline_table(src)
     assert "(not run yet: `python benchmarks/design_selection.py`)" in headline
 
 
@@ -133,7 +136,7 @@ def test_main_redraws_the_pages_and_only_the_readme_block(tmp_path):
     assert main(args) == 0
     text = readme.read_text()
     assert "stale table" not in text and text.startswith("# title\n\nbefore\n\n") and text.endswith("\n\nafter\n")
-    assert "| one FE case (one force), median | 27.2 ms |" in text
+    assert f"| one FE case (one force), median | 27.2 ms <!-- FE revision {FE_REVISION} --> |" in text
     assert (tmp_path / "docs" / "physics.md").read_text() == physics_page(bench)
     first = text
     assert main(args) == 0 and readme.read_text() == first  # redrawing changes nothing
@@ -223,8 +226,23 @@ def test_main_keeps_the_readme_rows_of_a_file_that_is_gone(tmp_path):
     assert main(args) == 0
     (bench / "fe.json").unlink()
     assert main(args) == 0
-    row = f"| one FE case (one force), median | 27.2 ms (kept from the last drawing: {bench / 'fe.json'} is not here) |"
-    assert row in readme.read_text()
+    kept = f"27.2 ms (kept: {bench / 'fe.json'} is not here) <!-- FE revision {FE_REVISION} -->"
+    assert f"| one FE case (one force), median | {kept} |" in readme.read_text()
     assert "| refined | 27.2 ms | 12.0-300 | 60.0 ms | 41 | 0.00% |" in (tmp_path / "docs" / "results.md").read_text()
     first = readme.read_text()
     assert main(args) == 0 and readme.read_text() == first  # kept again: the same
+    # a row drawn on an earlier FE is kept as stale; one whose revision was not recorded says so
+    readme.write_text(first.replace(f"<!-- FE revision {FE_REVISION} -->", f"<!-- FE revision {FE_REVISION - 1} -->"))
+    assert main(args) == 0
+    assert f"27.2 ms (stale, kept: measured on FE revision {FE_REVISION - 1}, {bench / 'fe.json'}" in readme.read_text()
+    readme.write_text(first.replace(f" <!-- FE revision {FE_REVISION} -->", ""))
+    assert main(args) == 0
+    assert "27.2 ms (kept: " in readme.read_text() and "and its FE revision was not recorded)" in readme.read_text()
+
+
+def test_kept_figures_that_do_not_come_from_the_press_stand_whatever_the_revision(tmp_path):
+    title = "## The frame against a plane-stress continuum of the finger"
+    continuum = f"{title}\n\n`python benchmarks/continuum.py`\n\n| worst | 1.30% |\n"
+    page = physics_page(tmp_path, continuum)
+    assert "continuum.json is not on this machine; its figures do not come from the press, and stand" in page
+    assert "| worst | 1.30% |" in page

@@ -80,9 +80,11 @@ def section(
     head = f"## {title}\n\n`{command}`\n"
     data = read(path)
     if data is None:
-        kept = _figures_of((earlier or {}).get(title, ""))
+        body = (earlier or {}).get(title, "")
+        kept = _figures_of(body)
         if kept:
-            return head + "\n" + kept_note(kept, command, path) + "\n\n" + kept + "\n"
+            note = kept_note(kept, command, path, was_stale=_marked_stale(body))
+            return head + "\n" + note + "\n\n" + kept + "\n"
         return head + "\n" + f"Not run yet: `{command}` writes {path}.\n"
     mark = f"<!-- drawn from {path.as_posix()}, FE revision {data.get('fe_revision', 'unrecorded')} -->"
     note = stale_note(path, data)
@@ -110,12 +112,23 @@ def _figures_of(body: str) -> str:
     return "\n".join(lines).strip()
 
 
-def kept_note(figures: str, command: str, path: Path) -> str:
+def _marked_stale(body: str) -> bool:
+    """Whether a drawn section's notes said its figures came from an earlier FE."""
+    notes = [ln for ln in body.splitlines() if ln.startswith(("**Stale:**", _KEPT))]
+    return any("earlier FE" in ln for ln in notes)
+
+
+def kept_note(figures: str, command: str, path: Path, was_stale: bool = False) -> str:
     """The note over figures kept from a page's earlier drawing because `path` is not on disk:
-    whether they still stand, from the FE revision their hidden line records."""
+    whether they still stand, from the FE revision their hidden line records (`was_stale`: that
+    drawing marked them as measured on an earlier FE, where it recorded no revision)."""
     mark = _MARK.search(figures)
     where = f"{_KEPT} {path} is not on this machine"
     again = f"`{command}` measures them again"
+    if path.stem not in PRESS_FIGURES:
+        return f"{where}; its figures do not come from the press, and stand whatever the FE revision."
+    if mark is None and was_stale:
+        return f"{where}; that drawing marked its figures as measured on an earlier FE than its own; {again}."
     if mark is None:
         return f"{where}, and that drawing did not record the FE revision of its figures; {again}."
     revision = mark["revision"]

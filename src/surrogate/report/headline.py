@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from pathlib import Path
 
-from ._tables import ms, pct, read, stale_note, table
+from ..simulate import FE_REVISION
+from ._tables import PRESS_FIGURES, ms, pct, read, stale_note, table
 from .results import COMMANDS, EVALUATE, TRAIN, Sources
 
 __all__ = ["headline_table"]
@@ -25,6 +27,26 @@ def _drawn_rows(table_text: str) -> list[list[str]]:
     return [c for c in cells[2:] if len(c) == 3]
 
 
+_REVISION = re.compile(r" ?<!-- FE revision (\d+|unrecorded) -->")
+
+
+def _kept_value(cell: str, path: Path) -> str:
+    """A value of the earlier table, kept because `path` is not on disk: its figure, and a mark
+    saying so and whether it stands (from the FE revision the cell records)."""
+    found = _REVISION.search(cell)
+    figure = _REVISION.sub("", cell).split(" (stale: ")[0].split(" (kept")[0].split(" (stale, kept")[0]
+    if path.stem not in PRESS_FIGURES:
+        return f"{figure} (kept: {path} is not here)" + ("" if found is None else f" <!-- FE revision {found[1]} -->")
+    if found is None and " (stale" in cell:
+        return f"{figure} (stale, kept: {path} is not here; that drawing marked it stale)"
+    if found is None:
+        return f"{figure} (kept: {path} is not here, and its FE revision was not recorded)"
+    revision = found[1]
+    stale = path.stem in PRESS_FIGURES and revision != str(FE_REVISION)
+    what = f"stale, kept: measured on FE revision {revision}," if stale else "kept:"
+    return f"{figure} ({what} {path} is not here) <!-- FE revision {revision} -->"
+
+
 def _headline_rows(src: Sources, earlier: str) -> list[list[str]]:
     rows: list[list[str]] = []
     drawn = _drawn_rows(earlier)
@@ -32,15 +54,15 @@ def _headline_rows(src: Sources, earlier: str) -> list[list[str]]:
     def add(path: Path, command: str, figures: Callable[[dict], list[tuple[str, str]]]) -> None:
         data = read(path)
         if data is None:
-            # its rows of the earlier drawing stay (a stale mark with them), marked as kept
+            # its rows of the earlier drawing stay, marked as kept
             kept = [r for r in drawn if r[2] == f"`{command}`" and r[1]]
-            mark = f" (kept from the last drawing: {path} is not here)"
-            rows.extend([name, value.split(" (kept from")[0] + mark, by] for name, value, by in kept)
+            rows.extend([name, _kept_value(value, path), by] for name, value, by in kept)
             if not kept:
                 rows.append([f"(not run yet: `{command}`)", "", ""])
             return
         note = stale_note(path, data)
         mark = "" if note is None else f" (stale: {note})"
+        mark += f" <!-- FE revision {data.get('fe_revision', 'unrecorded')} -->"  # read when the row is kept
         rows.extend([name, value + mark, f"`{command}`"] for name, value in figures(data))
 
     add(
