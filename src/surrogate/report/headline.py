@@ -47,23 +47,27 @@ def _kept_value(cell: str, path: Path) -> str:
     return f"{figure} ({what} {path} is not here) <!-- FE revision {revision} -->"
 
 
+def _rows_of(
+    path: Path, command: str, figures: Callable[[dict], list[tuple[str, str]]], drawn: list[list[str]]
+) -> list[list[str]]:
+    """The table's rows for the figures of `path`: drawn from it, or where it is not on disk, the
+    rows of the earlier drawing (`drawn`) that `command` measured, marked as kept."""
+    data = read(path)
+    if data is None:
+        kept = [[name, _kept_value(value, path), by] for name, value, by in drawn if by == f"`{command}`" and value]
+        return kept or [[f"(not run yet: `{command}`)", "", ""]]
+    note = stale_note(path, data)
+    mark = "" if note is None else f" (stale: {note})"
+    mark += f" <!-- FE revision {data.get('fe_revision', 'unrecorded')} -->"  # read when the row is kept
+    return [[name, value + mark, f"`{command}`"] for name, value in figures(data)]
+
+
 def _headline_rows(src: Sources, earlier: str) -> list[list[str]]:
     rows: list[list[str]] = []
     drawn = _drawn_rows(earlier)
 
     def add(path: Path, command: str, figures: Callable[[dict], list[tuple[str, str]]]) -> None:
-        data = read(path)
-        if data is None:
-            # its rows of the earlier drawing stay, marked as kept
-            kept = [r for r in drawn if r[2] == f"`{command}`" and r[1]]
-            rows.extend([name, _kept_value(value, path), by] for name, value, by in kept)
-            if not kept:
-                rows.append([f"(not run yet: `{command}`)", "", ""])
-            return
-        note = stale_note(path, data)
-        mark = "" if note is None else f" (stale: {note})"
-        mark += f" <!-- FE revision {data.get('fe_revision', 'unrecorded')} -->"  # read when the row is kept
-        rows.extend([name, value + mark, f"`{command}`"] for name, value in figures(data))
+        rows.extend(_rows_of(path, command, figures, drawn))
 
     add(
         src.bench("fresh_train"),
