@@ -132,7 +132,7 @@ def kept_note(figures: str, command: str, path: Path, was_stale: bool = False) -
     if mark is None:
         return f"{where}, and that drawing did not record the FE revision of its figures; {again}."
     revision = mark["revision"]
-    if path.stem in PRESS_FIGURES and revision != str(FE_REVISION):
+    if revision != str(FE_REVISION):
         was = "an unrecorded" if revision == "unrecorded" else f"revision {revision}, an"
         now = f"this code's (revision {FE_REVISION})"
         return f"{where}; its figures were measured on {was} earlier FE than {now}; {again}."

@@ -42,8 +42,7 @@ def _kept_value(cell: str, path: Path) -> str:
     if found is None:
         return f"{figure} (kept: {path} is not here, and its FE revision was not recorded)"
     revision = found[1]
-    stale = path.stem in PRESS_FIGURES and revision != str(FE_REVISION)
-    what = f"stale, kept: measured on FE revision {revision}," if stale else "kept:"
+    what = f"stale, kept: measured on FE revision {revision}," if revision != str(FE_REVISION) else "kept:"
     return f"{figure} ({what} {path} is not here) <!-- FE revision {revision} -->"
 
 
