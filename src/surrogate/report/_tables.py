@@ -10,7 +10,7 @@ from typing import Any
 
 from ..simulate import FE_REVISION
 
-__all__ = ["table", "pct", "ms", "section", "read", "stale_note", "drawn_sections", "kept_note", "METRICS"]
+__all__ = ["table", "pct", "ms", "section", "read", "stale_note", "drawn_sections", "kept_standing", "METRICS"]
 
 # The files whose figures the press makes (simulate_grasp's loading, or a model trained on its
 # rows): each records the FE_REVISION it was measured on, and a page marks one from an earlier
@@ -118,21 +118,34 @@ def _marked_stale(body: str) -> bool:
     return any("earlier FE" in ln for ln in notes)
 
 
+def kept_standing(path: Path, revision: str | None, marked_stale: bool) -> str:
+    """Whether figures kept from an earlier drawing of `path` still stand, for the page's notes and
+    the README's marks alike: "not pressed" (not a press figure: they stand), "stands" (drawn on
+    this FE revision), "stale" (on another, or on an unrecorded one), and where that drawing
+    recorded no revision (`revision` None), "marked stale" (it said they were stale) or "unrecorded"."""
+    if path.stem not in PRESS_FIGURES:
+        return "not pressed"
+    if revision is None:
+        return "marked stale" if marked_stale else "unrecorded"
+    return "stands" if revision == str(FE_REVISION) else "stale"
+
+
 def kept_note(figures: str, command: str, path: Path, was_stale: bool = False) -> str:
     """The note over figures kept from a page's earlier drawing because `path` is not on disk:
-    whether they still stand, from the FE revision their hidden line records (`was_stale`: that
-    drawing marked them as measured on an earlier FE, where it recorded no revision)."""
+    whether they still stand (`kept_standing`, from the FE revision their hidden line records;
+    `was_stale`: that drawing marked them as measured on an earlier FE)."""
     mark = _MARK.search(figures)
+    revision = None if mark is None else mark["revision"]
     where = f"{_KEPT} {path} is not on this machine"
     again = f"`{command}` measures them again"
-    if path.stem not in PRESS_FIGURES:
+    standing = kept_standing(path, revision, was_stale)
+    if standing == "not pressed":
         return f"{where}; its figures do not come from the press, and stand whatever the FE revision."
-    if mark is None and was_stale:
+    if standing == "marked stale":
         return f"{where}; that drawing marked its figures as measured on an earlier FE than its own; {again}."
-    if mark is None:
+    if standing == "unrecorded":
         return f"{where}, and that drawing did not record the FE revision of its figures; {again}."
-    revision = mark["revision"]
-    if revision != str(FE_REVISION):
+    if standing == "stale":
         was = "an unrecorded" if revision == "unrecorded" else f"revision {revision}, an"
         now = f"this code's (revision {FE_REVISION})"
         return f"{where}; its figures were measured on {was} earlier FE than {now}; {again}."

@@ -6,8 +6,7 @@ import re
 from collections.abc import Callable
 from pathlib import Path
 
-from ..simulate import FE_REVISION
-from ._tables import PRESS_FIGURES, ms, pct, read, stale_note, table
+from ._tables import kept_standing, ms, pct, read, stale_note, table
 from .results import COMMANDS, EVALUATE, TRAIN, Sources
 
 __all__ = ["headline_table"]
@@ -28,22 +27,24 @@ def _drawn_rows(table_text: str) -> list[list[str]]:
 
 
 _REVISION = re.compile(r" ?<!-- FE revision (\d+|unrecorded) -->")
+_OLD_MARK = re.compile(r" \((?:stale|kept)\b")  # where an earlier drawing's mark on a figure begins
 
 
 def _kept_value(cell: str, path: Path) -> str:
     """A value of the earlier table, kept because `path` is not on disk: its figure, and a mark
-    saying so and whether it stands (from the FE revision the cell records)."""
+    saying so and whether it stands (`kept_standing`, from the FE revision the cell records)."""
     found = _REVISION.search(cell)
-    figure = _REVISION.sub("", cell).split(" (stale: ")[0].split(" (kept")[0].split(" (stale, kept")[0]
-    if path.stem not in PRESS_FIGURES:
-        return f"{figure} (kept: {path} is not here)" + ("" if found is None else f" <!-- FE revision {found[1]} -->")
-    if found is None and " (stale" in cell:
+    revision = None if found is None else found[1]
+    figure = _OLD_MARK.split(_REVISION.sub("", cell))[0]
+    hidden = "" if revision is None else f" <!-- FE revision {revision} -->"
+    standing = kept_standing(path, revision, marked_stale=" (stale" in cell)
+    if standing == "marked stale":
         return f"{figure} (stale, kept: {path} is not here; that drawing marked it stale)"
-    if found is None:
+    if standing == "unrecorded":
         return f"{figure} (kept: {path} is not here, and its FE revision was not recorded)"
-    revision = found[1]
-    what = f"stale, kept: measured on FE revision {revision}," if revision != str(FE_REVISION) else "kept:"
-    return f"{figure} ({what} {path} is not here) <!-- FE revision {revision} -->"
+    if standing == "stale":
+        return f"{figure} (stale, kept: measured on FE revision {revision}, {path} is not here){hidden}"
+    return f"{figure} (kept: {path} is not here){hidden}"
 
 
 def _rows_of(
