@@ -13,7 +13,7 @@ Run `python -m surrogate.active +experiment=tpu95a_active` and `python -m surrog
   trained on those N cases of that dataset with the same model and recipe.
 - Active: the job's models of each round (models/tpu95a_active/rounds/round_RR: the same recipe,
   trained on rounds 0..R), at the FE cases spent by then.
-- Final: models/tpu95a (4096 Sobol cases of 8 forces) and models/tpu95a_active (the active plan),
+- Final: models/tpu95a (3072 Sobol cases of 8 forces) and models/tpu95a_active (the active plan),
   both trained as `train` says (the cross-validated calibration, the full steps).
 
 Every model answers the held-out queries of `surrogate.evaluate` (reports/tpu95a/selection.json:
