@@ -61,6 +61,13 @@ def test_grid_plan_is_the_papers_regular_grid():
     assert (df.groupby("case_id")["F"].apply(list) == [list(s.grid["F"])] * df.case_id.nunique()).all()
     assert set(df.object) == {"pringles", "box"}
     assert sorted(set(df.a)) == list(s.grid["a"]) and sorted(set(df.F)) == list(s.grid["F"])
+    # The Sobol plan's size, forces per case and seed do not make its rows: the stored grid stands.
+    other = Settings.from_config(
+        gen | {"plan": "grid", "objects": objects, "n_cases": 7, "forces_per_case": 3, "seed": 9}
+    )
+    assert other.plan_hash() == s.plan_hash()
+    assert Settings.from_config(gen | {"plan": "grid", "objects": objects[:1]}).plan_hash() != s.plan_hash()
+    assert Settings.from_config(gen | {"n_cases": 7}).plan_hash() != Settings.from_config(gen).plan_hash()
 
 
 def test_small_dataset_schema_and_manifest(small_dataset):

@@ -176,6 +176,10 @@ class Settings:
     def plan_hash(self) -> str:
         """Hash of everything that decides the rows (not where or how fast they are made)."""
         skip = ("n_jobs", "scheduler", "address") + (() if self.cases else ("cases",))  # older plans' hashes hold
+        if self.plan == "grid":
+            # The grid's rows are its axes and objects alone: a change to the Sobol plan's size
+            # (the lookup store is made from the experiment's generate settings) keeps it.
+            skip += ("n_cases", "forces_per_case", "seed")
         keep = {k: v for k, v in asdict(self).items() if k not in skip}
         return config_hash(keep)
 
