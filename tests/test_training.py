@@ -246,30 +246,6 @@ def test_both_heads_learn_on_small_data(small_dataset, kind):
         assert torch.allclose(fast[..., 0], scalars[..., 0], atol=0.03) and torch.allclose(fast_mean, mean, atol=0.03)
 
 
-def test_the_capacity_heads_gradients_are_clipped_apart_from_the_other_heads():
-    module = SurrogateModule({"width": 8, "depth": 1, "ensemble": 2, "n_stations": 4}, {"lr": 1e-3}, {})
-    capacity = [p for m in module.net.members for p in m.capacity.parameters()]
-    others = [p for p in module.parameters() if all(p is not c for c in capacity)]
-
-    def norm(group):
-        return float(torch.linalg.vector_norm(torch.stack([torch.linalg.vector_norm(p.grad) for p in group])))
-
-    for p in capacity:
-        p.grad = torch.full_like(p, 10.0)  # far over the clip
-    for p in others:
-        p.grad = torch.full_like(p, 1e-3)  # well under it
-    small = [p.grad.clone() for p in others]
-    module.configure_gradient_clipping(None, gradient_clip_val=1.0)
-    assert norm(capacity) == pytest.approx(1.0, rel=1e-4)
-    assert all(torch.equal(p.grad, g) for p, g in zip(others, small, strict=True))  # not scaled by the capacity's norm
-    for p in others:
-        p.grad = torch.full_like(p, 10.0)
-    module.configure_gradient_clipping(None, gradient_clip_val=1.0)
-    assert norm(others) == pytest.approx(1.0, rel=1e-4)
-    module.configure_gradient_clipping(None, gradient_clip_val=0.5, gradient_clip_algorithm="value")
-    assert max(float(p.grad.abs().max()) for p in capacity + others) <= 0.5
-
-
 def test_denormals_are_flushed_to_zero_inside_the_block_only():
     tiny = torch.tensor(1e-40, dtype=torch.float32)  # below float32's smallest normal, 1.2e-38
     assert float(tiny * 1.0) == pytest.approx(1e-40, rel=1e-3)

@@ -131,27 +131,6 @@ class SurrogateModule(L.LightningModule):
     def validation_step(self, batch: tuple[torch.Tensor, ...], batch_idx: int) -> None:
         self._loss(batch, batch_idx, "val")
 
-    def configure_gradient_clipping(self, optimizer, gradient_clip_val=None, gradient_clip_algorithm=None) -> None:  # type: ignore[override]
-        """Clip the capacity heads' gradients by their own norm, and the other heads' by theirs.
-
-        The capacity heads share nothing with the others, and their censored likelihood's gradients
-        grow as they fit: on tpu95a their norm went from 1.4 to 5-7 over the fit while the other
-        heads' fell from 1 to 0.05. Clipped together at 1.0, the flank and quality heads' steps were
-        cut 2-7 times, by a factor that jumped from step to step. Clipped apart, the held-out flank
-        error fell from 0.0174 to 0.0154 and w_G's from 0.0017 to 0.0016 (3072 cases, one seed).
-        The capacity heads are then clipped as `surrogate.calibration` clips the heads it trains.
-        """
-        if not gradient_clip_val:
-            return
-        capacity = [p for m in self.net.members for p in m.capacity.parameters()]
-        ids = {id(p) for p in capacity}
-        others = [p for p in self.parameters() if id(p) not in ids]
-        for group in (capacity, others):
-            if gradient_clip_algorithm == "value":
-                nn.utils.clip_grad_value_(group, gradient_clip_val)
-            else:
-                nn.utils.clip_grad_norm_(group, gradient_clip_val)
-
     def configure_optimizers(self):  # type: ignore[override]
         o = self.hparams.optim
         # fused: one kernel over all tensors, where the default on the CPU loops over the 24 per
