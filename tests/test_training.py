@@ -2,6 +2,7 @@
 
 import json
 import logging
+import math
 import pickle
 import re
 import shutil
@@ -335,6 +336,28 @@ def test_the_capacity_heads_keep_their_best_epoch_and_the_others_their_last(smal
             assert torch.equal(v, best._state[k])
         else:
             assert torch.equal(v, last[k])  # the flank and quality heads stay as the fit left them
+
+
+def test_the_capacity_heads_stop_training_once_their_best_epoch_is_patience_epochs_old(small_dataset):
+    best = BestCapacityEpoch(patience=2)
+    best.best_loss = -math.inf  # a best that no epoch of the fit beats: frozen after epoch 2
+    states: list[dict] = []
+
+    class Record(L.Callback):
+        def on_train_epoch_end(self, trainer, pl_module):  # after the epoch's validation
+            states.append({k: v.clone() for k, v in pl_module.state_dict().items()})
+
+    module = _tiny_fit(small_dataset, 4, [best, Record()])
+    assert best.frozen_epoch == 2 and best.best_epoch == 0
+    capacity = [k for k in states[0] if ".capacity." in k]
+    others = [k for k in states[0] if ".capacity." not in k and states[0][k].is_floating_point()]
+    assert not all(torch.equal(states[0][k], states[1][k]) for k in capacity)  # trained up to epoch 2
+    assert all(torch.equal(states[1][k], states[3][k]) for k in capacity)  # then not moved at all
+    assert not all(torch.equal(states[1][k], states[3][k]) for k in others)  # while the others train on
+    best.restore(module)
+    assert all(p.requires_grad for p in module.parameters())
+    with pytest.raises(ValueError, match="capacity_patience = 0"):
+        BestCapacityEpoch(patience=0)
 
 
 def test_only_a_run_of_the_experiment_as_configured_moves_the_champion_alias():

@@ -229,6 +229,7 @@ class _Fit:
     best_epoch: int  # of the checkpoint the flank and quality heads come from
     best_score: float | None  # its val/loss_heads, None without a checkpoint
     capacity_epoch: int  # of the capacity heads: their best on validation
+    capacity_frozen: int  # the epoch after which the capacity heads were frozen, 0 if never
     seconds: float  # of trainer.fit
 
     def results(self) -> dict[str, float]:
@@ -237,6 +238,7 @@ class _Fit:
         if self.best_score is not None:
             out["fit/best_val_loss_heads"] = self.best_score
         out["fit/capacity_epoch"] = self.capacity_epoch
+        out["fit/capacity_frozen_epoch"] = self.capacity_frozen
         return out
 
 
@@ -250,7 +252,7 @@ def _fit(cfg: dict, module: SurrogateModule, loaders: dict[str, DataLoader], log
     checkpoint = ModelCheckpoint(
         dirpath=path_of(cfg, "checkpoints"), filename="best", monitor="val/loss_heads", mode="min", save_top_k=1
     )
-    best_capacity = BestCapacityEpoch()
+    best_capacity = BestCapacityEpoch(patience=t_cfg.get("capacity_patience"))
     epochs = training_epochs(cfg, n_train)
     log.info("fit: %d epochs of %d training rows (batch %d)", epochs, n_train, cfg["data"]["batch_size"])
     without_lightning_tips()
@@ -275,7 +277,8 @@ def _fit(cfg: dict, module: SurrogateModule, loaders: dict[str, DataLoader], log
     best_capacity.restore(module)
     log.info("capacity heads from epoch %d of %d (their best on validation)", best_capacity.best_epoch, epochs)
     score = None if checkpoint.best_model_score is None else float(checkpoint.best_model_score)
-    return _Fit(module.net.eval(), epochs, best_epoch, score, best_capacity.best_epoch, fit_time)
+    frozen = best_capacity.frozen_epoch
+    return _Fit(module.net.eval(), epochs, best_epoch, score, best_capacity.best_epoch, frozen, fit_time)
 
 
 def _test(cfg: dict, net: Surrogate, data: _Data, results: dict[str, float]) -> dict[str, np.ndarray]:

@@ -58,6 +58,9 @@ def check_config(cfg: dict) -> None:
     ):
         if not (finite_number(value) and ok(value)):
             raise ValueError(f"{key} = {value!r}: must be a finite number {allowed}")
+    patience = cfg["train"].get("capacity_patience")
+    if patience is not None and not (whole_number(patience) and patience >= 1):
+        raise ValueError(f"train.capacity_patience = {patience!r}: must be an integer >= 1, or null (never stop)")
     training_epochs(cfg, 1)  # trainer.max_epochs or train.steps
 
 

@@ -29,6 +29,10 @@ train:
   # 4000 against 3000 steps gave selection regret median 0.39% (0.43%), 95th pct 1.10% (1.24%), no
   # collapse in 24 queries (one).
   steps: 4000
+  # The capacity heads over-fit first (a case's K rows share one capacity): they are kept from their
+  # best validation epoch, and frozen once it is this many epochs old (null: trained to the end).
+  # On tpu95a's runs of 63 epochs their best came at 24-31, and no later epoch beat it after 8.
+  capacity_patience: 10
   optim:
     lr: 3.0e-3
     weight_decay: 1.0e-5
