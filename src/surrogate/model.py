@@ -156,15 +156,19 @@ class Surrogate(nn.Module):
             if len(c) > 1:
                 self.c_mean[0], self.c_std[0] = c.mean(), c.std().clamp_min(1e-8)
 
-    def normalised(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    def normalised(
+        self, x: torch.Tensor, with_capacity: bool = True
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
         """Member outputs in normalised units: (K, B, S, 2) displacements, (K, B, 4) scalars and
-        (K, B, 2) log capacities (mean, raw spread: see `capacity_spread`)."""
+        (K, B, 2) log capacities (mean, raw spread: see `capacity_spread`; None unless with_capacity)."""
         z = (x - self.x_mean) / self.x_std
         if self.training or self.config["kind"] != "mlp":
-            outs = [m(z) for m in self.members]
-            return tuple(torch.stack([o[i] for o in outs]) for i in range(3))  # type: ignore[return-value]
+            outs = [m(z, with_capacity) for m in self.members]
+            flank, scalars = (torch.stack([o[i] for o in outs]) for i in range(2))
+            return flank, scalars, torch.stack([o[2] for o in outs]) if with_capacity else None
         flank = self._head("flank", z).view(len(self.members), -1, self.config["n_stations"], 2)
-        return flank, self._head("scalars", z), self._head("capacity", z[:, CAPACITY_COLUMNS])
+        capacity = self._head("capacity", z[:, CAPACITY_COLUMNS]) if with_capacity else None
+        return flank, self._head("scalars", z), capacity
 
     def members_physical(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
         """Per-member outputs in physical units: flank (K, B, S, 2) mm, scalars (K, B, 4) and the

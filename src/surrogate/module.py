@@ -73,9 +73,12 @@ class SurrogateModule(L.LightningModule):
 
     def losses(self, batch: TrainingData | tuple[torch.Tensor, ...]) -> dict[str, torch.Tensor]:
         """Each head's masked loss, averaged over the members, and their weighted `total`; batch:
-        a TrainingData, or its five fields in order (what the loaders yield)."""
+        a TrainingData, or its five fields in order (what the loaders yield). In training with the
+        capacity heads frozen, there is no "capacity" entry and the total leaves it out."""
         data = TrainingData(*batch)
-        d_pred, s_pred, c_pred = self.net.normalised(data.x)  # (K, B, S, 2), (K, B, 4), (K, B)
+        # Frozen capacity heads (BestCapacityEpoch) are not run in training: their loss would not move.
+        with_capacity = not self.training or self.net.members[0].capacity[0].weight.requires_grad
+        d_pred, s_pred, c_pred = self.net.normalised(data.x, with_capacity)  # (K, B, S, 2), (K, B, 4), (K, B, 2)
         d_true = (data.disp - self.net.d_mean) / self.net.d_std
         s_true = (data.scalars - self.net.s_mean) / self.net.s_std
         m_flank = data.force_reached
@@ -89,9 +92,10 @@ class SurrogateModule(L.LightningModule):
             else:
                 per = (s_pred[..., j] - s_true[:, j]) ** 2
             losses[name] = ((per * m).sum(1) / m.sum().clamp_min(1)).mean()
-        per = self.net.capacity_nll(c_pred, data.capacity)  # censored: a bound where only F was reached
-        m = data.not_failed
-        losses["capacity"] = ((per * m).sum(1) / m.sum().clamp_min(1)).mean()
+        if c_pred is not None:
+            per = self.net.capacity_nll(c_pred, data.capacity)  # censored: a bound where only F was reached
+            m = data.not_failed
+            losses["capacity"] = ((per * m).sum(1) / m.sum().clamp_min(1)).mean()
         w = self.hparams.loss_weights
         losses["total"] = sum(w.get(k, 1.0) * v for k, v in losses.items())
         return losses
@@ -104,7 +108,10 @@ class SurrogateModule(L.LightningModule):
         43.0 / 39.6 ms medians, so within this machine's noise). The mean over the batches weighted
         by their rows is what Lightning's own on_epoch reduction gives: the logged values are the same."""
         losses = self.losses(batch)
-        losses["heads"] = losses["total"] - self.hparams.loss_weights.get("capacity", 1.0) * losses["capacity"]
+        if "capacity" in losses:
+            losses["heads"] = losses["total"] - self.hparams.loss_weights.get("capacity", 1.0) * losses["capacity"]
+        else:
+            losses["heads"] = losses["total"]
         rows = batch[0].shape[0]
         if batch_idx == 0:
             self._epoch_sums[stage] = {k: 0.0 for k in losses} | {"rows": 0}

@@ -120,8 +120,11 @@ class Member(nn.Module):
         self.scalars = _mlp(len(INPUTS), head_width, depth, len(SCALARS))
         self.capacity = _mlp(len(CAPACITY_INPUTS), head_width, depth, 2)  # mean and raw spread of the log
 
-    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        return self.flank(x), self.scalars(x), self.capacity(x[:, CAPACITY_COLUMNS])
+    def forward(
+        self, x: torch.Tensor, with_capacity: bool = True
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
+        capacity = self.capacity(x[:, CAPACITY_COLUMNS]) if with_capacity else None
+        return self.flank(x), self.scalars(x), capacity
 
 
 def fuse_search_layers(

@@ -94,7 +94,8 @@ class BestCapacityEpoch(L.Callback):
     The checkpoint follows the other heads (`val/loss_heads`); this callback copies the capacity
     heads' weights at their own best epoch and puts them back when the fit ends. Past the
     patience their weights are frozen (no gradients: their backward pass is spared, and the
-    gradient clip's one norm covers the other heads alone); their loss is still logged.
+    gradient clip's one norm covers the other heads alone); the training losses leave them out
+    from then on (`train/loss` drops their term), the validation losses keep them.
 
     Attributes:
         best_epoch: 1-based epoch whose capacity heads were kept (0 before any validation).
