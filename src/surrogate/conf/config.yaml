@@ -32,7 +32,7 @@ train:
   steps: 4000
   # The capacity heads over-fit first (a case's K rows share one capacity): they are kept from their
   # best validation epoch, and frozen once it is this many epochs old (null: trained to the end).
-  # On tpu95a's runs of 63 epochs their best came at 24-31, and no later epoch beat it after 8.
+  # In tpu95a's runs (48-96 epochs) their best came at 24-36, and no later epoch beat it after 8.
   capacity_patience: 10
   optim:
     lr: 3.0e-3
