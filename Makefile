@@ -6,11 +6,16 @@ STAMP := $(VENV)/.installed
 
 .PHONY: env train test test-fast demo data repro bench bench-physics docs clean
 
+# Python keeps the bytecode of each module it imports (where PYTHONDONTWRITEBYTECODE is set, as on
+# this project's machines, every process would compile torch, MLflow and Lightning again, 12 s a
+# start): the environment is installed uncompiled, and a module is compiled the first time it is used.
+unexport PYTHONDONTWRITEBYTECODE
+
 env: $(STAMP)
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python tools/venv_install.py $(BIN)/python -e '.[dev]'  # uv where it installs (30 s), else pip (2 min)
+	$(BIN)/python tools/venv_install.py $(BIN)/python -e '.[dev]'  # uv where it installs (10 s), else pip (2 min)
 	touch $(STAMP)
 
 # The main job: the FE dataset (built first when missing), then the surrogate, tracked in MLflow

@@ -3,7 +3,7 @@
     python tools/venv_install.py VENV_PYTHON REQUIREMENT...   (what `make env` runs)
 
 pip unpacks the 180 wheels of this project's environment one after another: 110 s on 2 cores, a
-sixth of a new user's first `make train`. uv installs the same packages, compiled, in about 35 s. uv does not
+sixth of a new user's first `make train`. uv installs the same packages in a few seconds (not compiled: see `install`). uv does not
 read pip's configuration, so what pip is configured with (pip.conf and the PIP_* variables: the
 index, the extra indexes, find-links, constraints, the certificate) is handed to it, and it picks
 versions as pip does, the best match over all the indexes. Where uv cannot be installed, or fails,
@@ -63,10 +63,10 @@ def install(python: str, requirements: list[str]) -> int:
     if _pip(python, "install", "--quiet", "uv").returncode == 0:
         uv = Path(python).with_name("uv")
         args, env = uv_arguments(pip_settings(_pip(python, "config", "list").stdout))
-        # Compiled at install, as pip does: with PYTHONDONTWRITEBYTECODE set (as on this project's
-        # machines) nothing compiled on import is kept, and every process would compile torch,
-        # MLflow and Lightning again (12 s a start; compiling them once here takes 30 s).
-        command = [str(uv), "pip", "install", "--quiet", "--compile-bytecode", "--python", python, *args, *requirements]
+        # Not compiled here: the Makefile lets Python write the bytecode of what it imports, once
+        # (unexport PYTHONDONTWRITEBYTECODE). The job imports 4553 of the environment's 20384
+        # modules; compiling all of them took 65 s of this install, against 5.5 s without.
+        command = [str(uv), "pip", "install", "--quiet", "--python", python, *args, *requirements]
         if subprocess.run(command, env=os.environ | env).returncode == 0:
             return 0
         print("uv could not install the environment; pip installs it instead (a minute or two)", file=sys.stderr)
