@@ -3,11 +3,12 @@
     python tools/venv_install.py VENV_PYTHON REQUIREMENT...   (what `make env` runs)
 
 pip unpacks the 180 wheels of this project's environment one after another: 110 s on 2 cores, a
-sixth of a new user's first `make train`. uv installs the same packages in a few seconds (not compiled: see `install`). uv does not
-read pip's configuration, so what pip is configured with (pip.conf and the PIP_* variables: the
-index, the extra indexes, find-links, constraints, the certificate) is handed to it, and it picks
-versions as pip does, the best match over all the indexes. Where uv cannot be installed, or fails,
-pip installs the project as before. Only the standard library: it runs before anything else is there.
+sixth of a new user's first `make train`. uv installs the same packages in a few seconds (not
+compiled: see `install`). uv does not read pip's configuration, so what pip is configured with
+(pip.conf and the PIP_* variables: the index, the extra indexes, find-links, constraints, the
+certificate) is handed to it, and it picks versions as pip does, the best match over all the
+indexes. Where uv cannot be installed, or fails, pip installs the project as before. Only the
+standard library: it runs before anything else is there.
 """
 
 from __future__ import annotations
