@@ -108,10 +108,8 @@ class SurrogateModule(L.LightningModule):
         43.0 / 39.6 ms medians, so within this machine's noise). The mean over the batches weighted
         by their rows is what Lightning's own on_epoch reduction gives: the logged values are the same."""
         losses = self.losses(batch)
-        if "capacity" in losses:
-            losses["heads"] = losses["total"] - self.hparams.loss_weights.get("capacity", 1.0) * losses["capacity"]
-        else:
-            losses["heads"] = losses["total"]
+        w_capacity = self.hparams.loss_weights.get("capacity", 1.0)
+        losses["heads"] = losses["total"] - w_capacity * losses.get("capacity", 0.0)  # none while frozen
         rows = batch[0].shape[0]
         if batch_idx == 0:
             self._epoch_sums[stage] = {k: 0.0 for k in losses} | {"rows": 0}

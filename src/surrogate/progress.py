@@ -19,7 +19,7 @@ from tqdm.auto import tqdm
 
 from ._checks import whole_number
 
-__all__ = ["FitProgress", "BestCapacityEpoch", "without_lightning_tips"]
+__all__ = ["FitProgress", "BestCapacityEpoch", "check_capacity_patience", "without_lightning_tips"]
 
 log = logging.getLogger(__name__)
 
@@ -84,6 +84,12 @@ class FitProgress(L.Callback):
             self._bar = None
 
 
+def check_capacity_patience(patience: object) -> None:
+    """Refuse a train.capacity_patience that is not an integer >= 1 or None (ValueError)."""
+    if patience is not None and not (whole_number(patience) and patience >= 1):
+        raise ValueError(f"train.capacity_patience = {patience!r}: must be an integer >= 1, or null (never stop)")
+
+
 class BestCapacityEpoch(L.Callback):
     """Keep the capacity heads of the epoch where their validation loss was lowest, and stop
     training them once it has not fallen for `patience` epochs.
@@ -104,8 +110,7 @@ class BestCapacityEpoch(L.Callback):
     """
 
     def __init__(self, monitor: str = "val/loss_capacity", patience: int | None = None) -> None:
-        if patience is not None and not (whole_number(patience) and patience >= 1):
-            raise ValueError(f"train.capacity_patience = {patience!r}: must be an integer >= 1, or null (never stop)")
+        check_capacity_patience(patience)
         self.monitor = monitor
         self.patience = patience
         self.best_epoch = 0

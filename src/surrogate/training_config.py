@@ -10,6 +10,7 @@ from typing import Any
 
 from ._checks import finite_number, whole_number
 from .jobs import PATHS, path_of
+from .progress import check_capacity_patience
 
 __all__ = ["NAME", "check_config", "training_epochs", "sweep_folders", "flatten_config"]
 
@@ -58,9 +59,7 @@ def check_config(cfg: dict) -> None:
     ):
         if not (finite_number(value) and ok(value)):
             raise ValueError(f"{key} = {value!r}: must be a finite number {allowed}")
-    patience = cfg["train"].get("capacity_patience")
-    if patience is not None and not (whole_number(patience) and patience >= 1):
-        raise ValueError(f"train.capacity_patience = {patience!r}: must be an integer >= 1, or null (never stop)")
+    check_capacity_patience(cfg["train"].get("capacity_patience"))
     training_epochs(cfg, 1)  # trainer.max_epochs or train.steps
 
 
