@@ -67,6 +67,7 @@ bench-physics: $(STAMP)
 	$(BIN)/python benchmarks/design_box.py
 	$(BIN)/python benchmarks/design_choices.py
 	$(BIN)/python benchmarks/metrics_by_box.py
+	$(BIN)/python benchmarks/fold_search.py
 	$(BIN)/python benchmarks/fe.py
 	$(MAKE) docs
 

@@ -48,7 +48,7 @@ def test_contact_tangent_and_coupling_are_the_derivatives_of_the_loads(can, e2, 
 
 
 def test_contact_points_are_fine_only_where_the_object_is_sharp():
-    from surrogate.simulate import contact_spacings
+    from surrogate.contact_points import contact_spacings
 
     g = FingerGeometry()
     frame = build_frame(FinRayDesign(0.8, 10.0), g)

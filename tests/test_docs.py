@@ -35,6 +35,6 @@ def test_the_grasp_examples_print_what_the_pages_say():
     assert (r.status, round(r.quality, 3), round(r.max_stress, 2), r.flank.shape) == ("ok", 0.739, 3.07, (64, 2))
     rows = simulate_forces(FinRayDesign(a=0.8, h=10.0), Superquadric(37.5, 37.5, 1.0), [1.0, 2.5, 4.0], probe_force=7.5)
     assert [(r.status, round(r.quality, 3)) for r in rows] == [("ok", 0.654), ("ok", 0.726), ("ok", 0.757)]
-    assert rows[0].capacity_exact and f"{rows[0].capacity:.2f}" == "4.51"
+    assert rows[0].capacity_exact and f"{rows[0].capacity:.2f}" == "4.50"
     for page in ("README.md", "docs/getting-started.md"):
         assert "('ok', 0.739, 3.07, (64, 2))" in (ROOT / page).read_text()

@@ -206,16 +206,16 @@ def test_a_flank_that_snaps_through_near_its_limit_is_overshot_not_failed():
 
 
 def test_a_retrace_that_meets_a_limit_the_trace_passed_leaves_that_force_failed_and_the_capacity():
-    """A dataset case: one force's state does not re-converge with the real law, and its retrace
-    from the open finger meets a limit at 1.84 N while the trace reaches 4.9 N with the real law.
-    The retrace took another branch: that force is failed (its state unknown), not over-shot,
-    and the capacity stays the trace's (the probe reached)."""
+    """A dataset case on a pointed object: the top three forces' states do not re-converge with
+    the real law, and their retraces from the open finger meet limits at 2.6-3.0 N while the trace
+    reaches 3.2 N with the real law. The retraces took another branch: those forces are failed
+    (their states unknown), not over-shot, and the capacity stays the trace's (the probe reached)."""
     design = FinRayDesign(0.7519986294209957, 23.59464984945953)
     obj = Superquadric(41.496941703371704, 49.76822267752141, 1.4334917774423956)
     forces = [0.9684708253480494 + 0.5625 * k for k in range(8)]
     rows = simulate_forces(design, obj, forces, probe_force=7.5)
-    assert [r.status for r in rows] == ["ok"] * 5 + ["failed"] + ["ok"] * 2
-    assert "retrace met a limit" in rows[5].reason
+    assert [r.status for r in rows] == ["ok"] * 5 + ["failed"] * 3
+    assert all("retrace met a limit" in r.reason for r in rows[5:])
     assert all(r.capacity == 7.5 and not r.capacity_exact for r in rows)
 
 

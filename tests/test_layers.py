@@ -31,8 +31,9 @@ LAYERS: list[list[str]] = [
     ],
     ["objects", "fe.beam", "fe._contact_kernel"],
     ["fe.contact", "fe.solver"],
-    ["fe.touch", "fe._bordered", "fe.press_result", "fe._reconverge", "fe._path", "fe.closing", "fe"],
-    ["contact_points", "grasp_types", "grasp_score", "simulate"],  # the physics ends here: numpy, scipy and numba only
+    ["fe.touch", "fe._bordered", "fe.press_result", "fe._reconverge", "fe._fold", "fe._path", "fe.closing", "fe"],
+    # the physics ends here: numpy, scipy and numba only
+    ["contact_points", "grasp_types", "grasp_score", "placement", "simulate"],
     [
         "fitting",
         "export",

@@ -4,27 +4,31 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from ._checks import finite_number
 from .contact_points import contact_spacing as contact_spacing
-from .contact_points import contact_spacings
+from .fe._bordered import PressNewton
 from .fe.assembly import one_blas_thread
-from .fe.closing import press_forces
-from .fe.contact import RigidContact
 from .fe.press_result import PressResult
-from .fe.solver import NewtonOptions, Structure
-from .frame import Frame
 from .geometry import FingerGeometry, FinRayDesign, build_frame
 from .grasp_score import failed, resample_polyline, score
 from .grasp_types import STATUSES as STATUSES
 from .grasp_types import GraspOptions, GraspResult, GraspState
 from .materials import TPU95A, Material
 from .objects import Superquadric
+from .placement import Closing, grasp_height
 
-__all__ = ["GraspResult", "GraspOptions", "GraspState", "simulate_grasp", "simulate_forces", "resample_polyline"]
+__all__ = [
+    "GraspResult",
+    "GraspOptions",
+    "GraspState",
+    "closing_newton",
+    "simulate_grasp",
+    "simulate_forces",
+    "resample_polyline",
+]
 
 # The revision of the solver's answers. It is part of the physics hash, so that a dataset (or a cached
 # FE optimum) made by an earlier solver is refused rather than mixed with this one's: raise it when
@@ -33,8 +37,12 @@ __all__ = ["GraspResult", "GraspOptions", "GraspState", "simulate_grasp", "simul
 # retrace's limit below a force the trace reached no longer lowers the capacity; 4: a failed increment
 # is halved from its own span, not retried as it was, which changes the path near a fold: over the 4096
 # tpu95a cases 56 capacities move by more than 1%, the largest by 16%, and 9 exact ones become bounds
-# while 11 bounds become exact).
-FE_REVISION = 4
+# while 11 bounds become exact; 5: the top of the closing curve is found with the closing held, and a
+# failed increment is retried from the last equilibrium only where that does not repeat its first
+# step: over 128 sampled dataset cases the median capacity moves by 2e-5, 3 by more than 0.5% (the
+# largest by 4%, lower: the old path stepped over a shallow top), and one failed trace now meets its
+# top; benchmarks/fold_search.py).
+FE_REVISION = 5
 
 # A target force this many times the highest force a failed trace reached is retraced towards
 # that multiple (see simulate_forces).
@@ -121,20 +129,9 @@ def simulate_forces(
     targets, opts = _checked(design, obj, forces, probe_force, options)
     g = geometry or FingerGeometry()
     frame = build_frame(design, g)
-    height = g.L / 2 if opts.grasp_height is None else opts.grasp_height
-    if height >= g.L:
-        raise ValueError(f"grasp_height = {height} mm: must be below the finger length L = {g.L} mm")
-    centre = np.array([g.t / 2 + opts.gap + obj.a1, height])
-    max_delta = obj.a1 + opts.gap if opts.max_delta is None else opts.max_delta
-    spacing = (
-        contact_spacings(obj, frame, height, g.t, opts.contact_reach)
-        if opts.contact_spacing is None
-        else opts.contact_spacing * g.t
-    )
+    height = grasp_height(g, opts)
     try:
-        st = Structure(frame, material)
-        newton = NewtonOptions(tol=opts.tol, max_iter=opts.max_iter)
-        closing = _Closing(st, obj, centre, spacing, g.t, max_delta, newton, opts, probe_force)
+        closing = Closing.placed(frame, material, obj, g, opts, height, probe_force)
         with one_blas_thread():
             results, penetrations = _retraced_far_beyond(closing, targets, *closing.trace(targets))
     except (ArithmeticError, np.linalg.LinAlgError, ValueError) as err:
@@ -142,7 +139,7 @@ def simulate_forces(
 
     elapsed = time.perf_counter() - start
     return [
-        score(frame, material, r, f, centre, opts, p, elapsed, keep_state)
+        score(frame, material, r, f, closing.centre, opts, p, elapsed, keep_state)
         for r, f, p in zip(results, targets, penetrations)
     ]
 
@@ -170,54 +167,33 @@ def _checked(
     return targets, GraspOptions(**options)  # type: ignore[arg-type]
 
 
-@dataclass(frozen=True)
-class _Closing:
-    """One finger and one placed object: everything a trace of the closing needs but its forces."""
+def closing_newton(
+    design: FinRayDesign,
+    obj: Superquadric,
+    force: float,
+    *,
+    material: Material = TPU95A,
+    geometry: FingerGeometry | None = None,
+    path_law: bool = False,
+    **options: object,
+) -> PressNewton:
+    """The Newton that simulate_forces closes with when `force`, N, is its highest force.
 
-    st: Structure
-    obj: Superquadric
-    centre: np.ndarray  # (2,) object centre before closing, finger frame, mm
-    spacing: float | np.ndarray  # contact-point spacing, mm: one, or (k,) per front-flank element
-    t: float  # flank thickness, mm
-    max_delta: float  # stroke limit after first touch, mm
-    newton: NewtonOptions
-    opts: GraspOptions
-    probe_force: float | None
-
-    @property
-    def frame(self) -> Frame:
-        return self.st.frame
-
-    def trace(self, forces: list[float]) -> tuple[list[PressResult], list[float]]:
-        """One press through `forces`, N: a PressResult and the deepest penetration (mm) per force."""
-        opts = self.opts
-        # The penalty that keeps the penetration in bounds at the highest force, stiffened
-        # tenfold while a reached state penetrates further.
-        penalty = opts.penalty * max(forces) / self.t
-        for _ in range(4):
-            contact = RigidContact.on_flank(
-                self.frame, self.obj, self.centre, penalty, opts.smoothing * self.t, self.spacing
-            )
-            trace = press_forces(
-                self.st,
-                contact,
-                forces,
-                steps=opts.steps,
-                max_delta=self.max_delta,
-                options=self.newton,
-                path_smoothing=opts.path_smoothing,
-                probe=self.probe_force,
-            )
-            penetrations = [max(0.0, -float(np.min(r.contact.gap))) for r in trace.results]
-            reached = [p for p, r in zip(penetrations, trace.results) if r.status == "ok"]
-            if not reached or max(reached) <= opts.max_penetration * self.t:
-                break
-            penalty *= 10.0
-        return trace.results, penetrations
+    The finger, the object placed and its contact law: the real one, or the loading path's
+    (`path_smoothing` times smoother, on which the capacity is measured) where `path_law`. For
+    checking a trace against its closing curve (`surrogate.fe._fold.closing_curve`); the penalty
+    is the first one tried (simulate_forces stiffens it where a state penetrates too far).
+    """
+    targets, opts = _checked(design, obj, [force], None, options)
+    g = geometry or FingerGeometry()
+    frame = build_frame(design, g)
+    closing = Closing.placed(frame, material, obj, g, opts, grasp_height(g, opts), None)
+    law = closing.contact(opts.penalty * targets[0] / g.t, opts.path_smoothing if path_law else 1.0)
+    return PressNewton(closing.st, law, closing.newton)
 
 
 def _retraced_far_beyond(
-    closing: _Closing, targets: list[float], results: list[PressResult], penetrations: list[float]
+    closing: Closing, targets: list[float], results: list[PressResult], penetrations: list[float]
 ) -> tuple[list[PressResult], list[float]]:
     """The results, with failed forces far beyond the finger's reach replaced by a retrace towards FAR_BEYOND times it.
 

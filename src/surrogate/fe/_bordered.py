@@ -45,28 +45,43 @@ class PressNewton:
         self.evaluations = 0
 
     def at(
-        self, u: np.ndarray, delta: float, target: float, near: Point | None = None, seed: ContourDistance | None = None
+        self,
+        u: np.ndarray,
+        delta: float,
+        target: float | None,
+        near: Point | None = None,
+        seed: ContourDistance | None = None,
     ) -> Point:
-        """The state at (u (3 n,), delta mm) for the closing force `target`, N; `near` (a nearby
-        state) or `seed` (closest contour points of nearby contact points) warm-starts the contact."""
+        """The state at (u (3 n,), delta mm) for the closing force `target`, N, or with delta held
+        where `target` is None (c_res 0); `near` (a nearby state) or `seed` (closest contour points
+        of nearby contact points) warm-starts the contact."""
         st, n = self.st, self.st.n_nodes
         self.evaluations += 1
         es = st.elements_at(u.reshape(n, DOF))
         cs = self.contact.state(st.frame.nodes, u.reshape(n, DOF), delta, None if near is None else near.cs, seed)
         extra = (cs.element_stiffness, cs.element_force, cs.element_coupling)
         residual, band, coupling = st.asm.system(es.stiffness, es.force, self.contact.element_ids, extra)
-        return Point(u, delta, es, cs, residual, cs.total - target, band, coupling)
+        c_res = 0.0 if target is None else cs.total - target
+        return Point(u, delta, es, cs, residual, c_res, band, coupling)
 
-    def direction(self, p: Point, target: float | None = None) -> tuple[np.ndarray, float, float] | None:
+    def direction(
+        self, p: Point, target: float | None = None, held: bool = False
+    ) -> tuple[np.ndarray, float, float] | None:
         """Newton step (du (3 n,), d_delta) and dF/d(delta) at p, or None when singular.
 
         `target`, N, replaces the force p was evaluated for: at an equilibrium that step is the
-        tangent towards the new force. The solve is kept on p, so asking again costs no solve.
+        tangent towards the new force. `held`: the step with delta held (d_delta 0), which needs
+        K regular only, not the closing to stiffen. The solve is kept on p, so asking again costs
+        no solve.
         """
         found = self._solved(p)
         if found is None:
             return None
         y, slope = found
+        if held:
+            return self.st.asm.to_global(y[:, 0]), 0.0, slope
+        if not self._stiffens(p, slope):
+            return None
         c_res = p.c_res if target is None else p.cs.total - target
         d_delta = (-c_res - float(p.coupling @ y[:, 0])) / slope
         return self.st.asm.to_global(y[:, 0] - y[:, 1] * d_delta), d_delta, slope
@@ -74,24 +89,27 @@ class PressNewton:
     def _solved(self, p: Point) -> tuple[np.ndarray, float] | None:
         """(K^-1 [-residual, coupling] (n_eq, 2), dF/d(delta) with equilibrium kept) at p, solved once.
 
-        None when K is singular or the closing does not stiffen.
+        None when K is singular.
         """
         if p.solved is None:
             y = self.st.asm.solve(p.band, np.column_stack([-p.residual, p.coupling]))
             p.solved = (y, p.cs.total_slope - float(p.coupling @ y[:, 1]))
         y, slope = p.solved
-        if not np.all(np.isfinite(y)) or not slope > 1e-12 * max(p.cs.total_slope, 1e-300):
-            return None
-        return y, slope
+        return (y, slope) if np.all(np.isfinite(y)) and np.isfinite(slope) else None
 
-    def step(self, p: Point, target: float, penetration_cap: float) -> Point | None:
-        """One damped Newton iteration from p.
+    @staticmethod
+    def _stiffens(p: Point, slope: float) -> bool:
+        """Whether the closing force rises with delta at p (slope dF/d(delta), N/mm) beyond round-off."""
+        return slope > 1e-12 * max(p.cs.total_slope, 1e-300)
+
+    def step(self, p: Point, target: float | None, penetration_cap: float) -> Point | None:
+        """One damped Newton iteration from p (delta held where `target` is None).
 
         The system is the Hessian of the potential U_int + U_contact - target * delta, so the
         directional derivative of that potential along the step, d . [residual, c_res], must
         fall towards zero: when the full step overshoots, a few secant steps on it pull back.
         """
-        found = self.direction(p)
+        found = self.direction(p, held=target is None)
         if found is None:
             return None
         du, dd, _ = found
@@ -117,17 +135,31 @@ class PressNewton:
         return q
 
     def closing_stiffness(self, p: Point) -> float:
-        """dF/d(delta) at an equilibrium p, N/mm (0 where singular; the solve is p's own, done once)."""
+        """dF/d(delta) at an equilibrium p, N/mm (0 where singular or where the closing softens; the
+        solve is p's own, done once)."""
         found = self._solved(p)
-        return found[1] if found is not None else 0.0
+        return found[1] if found is not None and self._stiffens(p, found[1]) else 0.0
+
+    def closing_tangent(self, p: Point) -> np.ndarray | None:
+        """du/d(delta) (3 n,) along the equilibria through p (-K^-1 coupling); None where K is singular."""
+        found = self._solved(p)
+        return None if found is None else -self.st.asm.to_global(found[0][:, 1])
+
+    def closing_slope(self, p: Point) -> float | None:
+        """dF/d(delta) at an equilibrium p, N/mm, of either sign (negative past a top); None where K is singular."""
+        found = self._solved(p)
+        return None if found is None else found[1]
 
 
-def newton(solver: PressNewton, p: Point, target: float, tol: float, cap: float) -> tuple[Point, bool, int]:
-    """Newton iterations from p until converged, stalled or out of iterations: (point, ok, its)."""
+def newton(solver: PressNewton, p: Point, target: float | None, tol: float, cap: float) -> tuple[Point, bool, int]:
+    """Newton iterations from p until converged, stalled or out of iterations: (point, ok, its).
+
+    `target` None holds delta (p's own).
+    """
     opts = solver.opts
     norms: list[float] = []
     for it in range(opts.max_iter):
-        log.debug("F=%.4g it=%d |R|=%.3e C=%.3e delta=%.5g", target, it, np.linalg.norm(p.residual), p.c_res, p.delta)
+        log.debug("F=%s it=%d |R|=%.3e C=%.3e delta=%.5g", target, it, np.linalg.norm(p.residual), p.c_res, p.delta)
         if p.converged(tol):
             return p, True, it
         norms.append(float(np.linalg.norm(p.residual)) + abs(p.c_res))

@@ -8,12 +8,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._bordered import Point, PressNewton, newton
+from ._fold import closing_peak, limit_estimate
 from .assembly import DOF
 from .contact import ContactState, RigidContact
 from .touch import penetration_step, touching
 
-__all__ = ["Trace", "limit_estimate", "start_trace"]
+__all__ = ["Trace", "start_trace"]
 
+NEAR_TOP, MAX_SEARCHES = 0.1, 3  # the curve's top is sought with delta held from within 10% of it
 LINEAR_SHARE = 0.3  # of the linear point-load response that starts the first increment (Trace._first_guess)
 
 
@@ -62,6 +64,30 @@ class Trace:
     tol: float  # residual tolerance along the path, N
     resolution: float = 2e-3  # a limit point closer than this fraction of the goal ends the trace
     dip: float = -math.inf  # N, the last level from which an increment converged across a fold
+    top: tuple[float, str] | None = None  # the closing curve's top ahead (N, why), once found with delta held
+    searches: int = 0  # searches for the top with delta held so far (one a trace)
+
+    def _near_top(self, level: float, peak: float) -> bool:
+        """Whether to search for the curve's top with delta held, from `level` with the top estimated at `peak`, N."""
+        return self.top is None and self.searches < MAX_SEARCHES and peak - level <= NEAR_TOP * level
+
+    def _seek_top(self, peak: float, goal: float, cap: float) -> tuple[str, str, float] | None:
+        """Seek the curve's top, estimated at `peak` N, with delta held: the outcome when it lies below `goal`, N."""
+        self.searches += 1
+        self.top, rising = closing_peak(
+            self.solver, self.path[-1], peak, self.resolution * min(goal, peak), self.tol, cap,
+            self.touch + self.max_delta,
+        )  # fmt: skip
+        if self.top is not None and goal > self.top[0]:
+            return "unreachable", self.top[1], self.top[0]
+        # No top, but the curve rose smoothly with delta held: go on from the states it passed
+        # below the goal (a wavy stretch where increments under force control keep failing).
+        for p in rising:
+            if not self.levels[-1] < float(p.cs.total) < goal:
+                break
+            self.path.append(p)
+            self.levels.append(float(p.cs.total))
+        return None
 
     def run(self, goal: float, cap: float) -> tuple[str, str, float]:
         """Raise the force from the last level to `goal`: (status, reason, limit force N).
@@ -70,10 +96,19 @@ class Trace:
         there) or "failed"; `cap` bounds the penetration of a predicted step, mm.
         """
         path, levels = self.path, self.levels
+        if self.top is not None and goal > self.top[0]:
+            return "unreachable", self.top[1], self.top[0]
         while levels[-1] < goal * (1 - 1e-12):
             level = levels[-1]
             # Land on the goal itself, not a round-off short of it (the loop's test allows 1e-12).
             target = goal if level + self.dlevel >= goal * (1 - 1e-12) else level + self.dlevel
+            ahead = limit_estimate(self.solver, path, levels)
+            if ahead is not None and level <= ahead < target and self._near_top(level, ahead):
+                # The path's own stiffness puts the top inside this increment, close by: an
+                # increment into it would fail (11-15 evaluations), so seek it with delta held.
+                ended = self._seek_top(ahead, goal, cap)
+                if ended is not None:
+                    return ended
             p, ok, it, peak = self._increment(target, cap)
             if ok:
                 path.append(p)
@@ -83,6 +118,12 @@ class Trace:
                 if it <= 5:
                     self.dlevel *= 1.5
                 continue
+            if peak is not None and level <= peak < target and self._near_top(level, peak):
+                ended = self._seek_top(peak, goal, cap)
+                if ended is not None:
+                    return ended
+            if self.top is not None and self.top[0] >= target:
+                peak = None  # the curve's top lies past this increment: it failed on its own
             ended = self._cut_back(level, target, goal, peak)
             if ended is not None:
                 return ended
@@ -96,6 +137,7 @@ class Trace:
         """
         solver, path, last, level = self.solver, self.path, self.path[-1], self.levels[-1]
         u, d = last.u.copy(), last.delta
+        repeats = True  # whether a Newton from the last equilibrium would take the predictor's first step
         if len(path) > 1:
             # Tangent predictor: the Newton step of the last equilibrium towards the new target
             # (one solve, no evaluation). Over the dataset's box it saves 7% of the evaluations of
@@ -105,6 +147,7 @@ class Trace:
                 du, dd, _ = found
                 s = penetration_step(last.cs, solver.contact, du, dd, cap)
                 u, d = u + s * du, d + s * dd
+                repeats = solver.st.limit_step(du, solver.opts) >= s
         else:
             u, d = self._first_guess(target)  # from the start, where the force is nil, the tangent is no guide
         p, ok, it = newton(solver, solver.at(u, d, target, near=last), target, self.tol, cap)
@@ -115,11 +158,14 @@ class Trace:
             self.dip = level
             if peak is None:
                 peak = level  # a fold lies inside the increment, its top not in sight: close in on it
-        if not ok and len(path) > 1 and not (peak is not None and level <= peak < target):
+        if not ok and len(path) > 1 and not repeats and not (peak is not None and level <= peak < target):
             # Where the flank turns against a pointed object the predictor can land deep in it,
             # and a smaller increment, clipped by the same penetration cap, lands there again:
             # start from the last equilibrium instead before cutting the increment (unless a
-            # fold inside the increment explains the failure).
+            # fold inside the increment explains the failure). Only where Newton's own first
+            # step from there is shorter than the predictor's (the rotation limit): else it
+            # would step onto the same state and fail again (10% of a trace's evaluations went on
+            # such repeats, over 32 dataset cases).
             p, ok, it = newton(solver, solver.at(last.u.copy(), last.delta, target, near=last), target, self.tol, cap)
             ok = ok and self._continuous(p, target)
         return p, ok, it, peak
@@ -244,29 +290,3 @@ class Trace:
             p_status, _, p_limit = self.reach(probe, path_tol)
             return (p_limit, True) if p_status == "unreachable" else (self.levels[-1], False)
         return self.levels[-1], False
-
-
-def limit_estimate(solver: PressNewton, path: list[Point], levels: list[float]) -> float | None:
-    """Force at the limit point ahead, from the closing stiffness of the last equilibria.
-
-    Near a fold the stiffness k = dF/d(delta) vanishes like sqrt(F_max - F), so k^2 is linear in
-    F: the last two states give F_max when k falls between them. The contact zone grows by whole
-    points, which makes k jitter close to the fold; when the last two do not fall, a least-squares
-    line through the last four does, or, failing that, k below half its peak along the path says
-    the closing curve has flattened into the fold at the last level. None when k is not falling.
-    """
-    if len(path) < 3:
-        return None
-    stiffness = np.array([solver.closing_stiffness(p) for p in path[1:]])
-    force = np.asarray(levels[1:], dtype=float)
-    (f1, f2), (k1, k2) = force[-2:], stiffness[-2:]
-    if k2 <= 0:
-        return float(f2)
-    if k1 > k2:
-        return float(f2 + k2**2 * (f2 - f1) / (k1**2 - k2**2))
-    slope, intercept = np.polyfit(force[-4:], stiffness[-4:] ** 2, 1) if np.ptp(force[-4:]) > 0 else (0.0, 0.0)
-    if slope < 0:
-        return max(float(-intercept / slope), float(f2))
-    if k2 < 0.5 * float(np.max(stiffness)):
-        return float(f2)
-    return None

@@ -18,6 +18,7 @@ __all__ = ["table", "pct", "ms", "section", "read", "stale_note", "drawn_section
 PRESS_FIGURES = frozenset(
     {
         "fe",
+        "fold_search",
         "generate",
         "profile_fe",
         "fresh_train",

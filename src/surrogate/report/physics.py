@@ -23,6 +23,7 @@ SOURCES = {
     "design_box": "python benchmarks/design_box.py",
     "design_choices": "python benchmarks/design_choices.py",
     "metrics_by_box": "python benchmarks/metrics_by_box.py",
+    "fold_search": "python benchmarks/fold_search.py",
     "fe": "python benchmarks/fe.py",
 }
 
@@ -182,6 +183,17 @@ def _fe(data: dict) -> str:
     )
 
 
+def _fold_search(data: dict) -> str:
+    return (
+        f"Of {data['cases']} Sobol cases of the dataset's box (seed {data['seed']}), traced as the generator traces "
+        f"them, {data['limit_points']} meet a limit point below their highest force; from the last state before it, "
+        f"the closing curve F(delta) marched with the closing held in {data['step_mm']:g} mm steps over the top "
+        f"({data['marched']} marched). The capacity against the curve's top: median |error| "
+        f"{data['median_abs_error']:.1e}, largest {_pct(data['largest_error'], True)}; "
+        f"{data['beyond_resolution']} beyond the trace's resolution of 0.2% ({data['below']} of them below the top)."
+    )
+
+
 def _metrics_by_box(data: dict) -> str:
     # w_G MAE to five decimals here: the bar on the old box is 0.0017.
     keys = METRICS | {"quality_mae": (METRICS["quality_mae"][0], lambda v: f"{v:.5f}")}
@@ -205,6 +217,7 @@ SECTIONS: list[tuple[str, str, Callable[[dict], str]]] = [
     ("design_box", "The design box", _design_box),
     ("design_choices", "Where the surrogate's choices fall", _design_choices),
     ("metrics_by_box", "The surrogate inside and outside the old box", _metrics_by_box),
+    ("fold_search", "The capacity against the closing curve", _fold_search),
     ("fe", "Speed", _fe),
 ]
 
