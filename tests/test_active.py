@@ -76,7 +76,8 @@ def test_decision_cases_are_the_searchs_own_optimum_of_their_task_and_held_out_o
         best = int(objective.argmax())
         # the grid's best, climbed by the search's local screens: no worse, and within a cell of it
         mine = _objective(net, torch.tensor([row.a]), torch.tensor([row.h]), obj, [row.task_F], 1.0, 0.9, "min")
-        assert float(mine["objective"][0]) >= float(objective[best]) - 1e-6
+        # (float32 noise: the grid is scored as one batch of 81, the choice alone)
+        assert float(mine["objective"][0]) >= float(objective[best]) - 1e-6 * (1 + abs(float(objective[best])))
         assert abs(row.a - a.ravel()[best]) <= cell[0] + 1e-6 and abs(row.h - h.ravel()[best]) <= cell[1] + 1e-6
     grid_only = propose(net, meta, 6, np.empty((0, 5)), seed=1, acq=replace(acq, refine_steps=0))
     for row in grid_only.itertuples():
