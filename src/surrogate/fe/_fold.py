@@ -113,10 +113,11 @@ def _confirmed(
 
 
 def _rising(samples: list[_Sample]) -> list[Point]:
-    """The states after the first sample while the force rises (each above the one before)."""
+    """The states after the first sample, by delta, that the path can go on from: up to the first
+    whose force does not rise or whose closing does not stiffen (a top may lie past it)."""
     rising: list[Point] = []
     for a, b in zip(samples, samples[1:]):
-        if not b.force > a.force:
+        if not (b.slope > 0 and b.force > a.force):
             break
         rising.append(b.point)
     return rising
