@@ -39,9 +39,9 @@ __all__ = [
 # tpu95a cases 56 capacities move by more than 1%, the largest by 16%, and 9 exact ones become bounds
 # while 11 bounds become exact; 5: the top of the closing curve is found with the closing held, and a
 # failed increment is retried from the last equilibrium only where that does not repeat its first
-# step: over 128 sampled dataset cases the median capacity moves by 2e-5, 3 by more than 0.5% (the
-# largest by 4%, lower: the old path stepped over a shallow top), and one failed trace now meets its
-# top; benchmarks/fold_search.py).
+# step: over 128 sampled dataset cases a trace takes 0.86x the Newton evaluations, the median
+# capacity moves by 2e-5 and 4 by more than 0.5% (the largest by 1.5%, where the closing curve is
+# wavy), no row's status changes; benchmarks/fold_search.py holds the capacity to the curve's top).
 FE_REVISION = 5
 
 # A target force this many times the highest force a failed trace reached is retraced towards
