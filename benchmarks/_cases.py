@@ -6,12 +6,15 @@ import numpy as np
 from omegaconf import OmegaConf
 from scipy.stats import qmc
 
+from surrogate.generate import spread_forces
 from surrogate.jobs import config_dir
 from surrogate.simulate import FE_REVISION
 
 _GENERATE = OmegaConf.load(config_dir() / "generate" / "default.yaml")
 BOX = {**_GENERATE.design, "F": _GENERATE.force, **_GENERATE.object}  # a, h, F, a1, a2, e2: [low, high]
 PROBE = float(_GENERATE.probe)  # the dataset's capacity probe: every trace closes to PROBE x the top of F
+# The main experiment's rows per trace (surrogate/conf/experiment/tpu95a.yaml)
+FORCES_PER_CASE = int(OmegaConf.load(config_dir() / "experiment" / "tpu95a.yaml").generate.forces_per_case)
 
 
 def sobol_cases(n: int, seed: int) -> list[dict[str, float]]:
@@ -19,6 +22,12 @@ def sobol_cases(n: int, seed: int) -> list[dict[str, float]]:
     lo, hi = np.array([v[0] for v in BOX.values()]), np.array([v[1] for v in BOX.values()])
     x = qmc.scale(qmc.Sobol(d=len(BOX), scramble=True, seed=seed).random(n), lo, hi)
     return [dict(zip(BOX, row)) for row in x]
+
+
+def case_forces(case: dict[str, float]) -> np.ndarray:
+    """(FORCES_PER_CASE,) forces, N, of a Sobol case as the generator spreads them: its own F coordinate shifts them."""
+    lo, hi = BOX["F"]
+    return spread_forces(np.array([(case["F"] - lo) / (hi - lo)]), FORCES_PER_CASE, (lo, hi))[0]
 
 
 def stamped(figures: dict) -> dict:

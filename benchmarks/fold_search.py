@@ -17,25 +17,20 @@ import json
 from pathlib import Path
 
 import numpy as np
-from _cases import BOX, PROBE, sobol_cases, stamped
-from omegaconf import OmegaConf
+from _cases import BOX, PROBE, case_forces, sobol_cases, stamped
 
 from surrogate import FinRayDesign, Superquadric, simulate_forces
 from surrogate.fe._fold import closing_curve
-from surrogate.generate import spread_forces
-from surrogate.jobs import config_dir
 from surrogate.simulate import closing_newton
 
-FORCES_PER_CASE = int(OmegaConf.load(config_dir() / "experiment" / "tpu95a.yaml").generate.forces_per_case)
 RESOLUTION = 2e-3  # the trace's: a top closer than this fraction ends it (fe._path.Trace.resolution)
 
 
 def against_curve(case: dict, step: float) -> dict | None:
     """The case's capacity and its closing curve's top, N; None where no limit point lies below its highest force."""
-    lo, hi = BOX["F"]
-    forces = spread_forces(np.array([(case["F"] - lo) / (hi - lo)]), FORCES_PER_CASE, (lo, hi))[0]
+    forces = case_forces(case)
     design, obj = FinRayDesign(case["a"], case["h"]), Superquadric(case["a1"], case["a2"], case["e2"])
-    rows = simulate_forces(design, obj, forces, probe_force=PROBE * hi, keep_state=True)
+    rows = simulate_forces(design, obj, forces, probe_force=PROBE * BOX["F"][1], keep_state=True)
     over = [r for r in rows if r.status == "overshot" and "limit point" in r.reason]
     if not over:
         return None

@@ -19,26 +19,16 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _cases import BOX, PROBE, sobol_cases, stamped
-from omegaconf import OmegaConf
+from _cases import BOX, FORCES_PER_CASE, PROBE, case_forces, sobol_cases, stamped
 
 from surrogate import FinRayDesign, Superquadric, simulate_forces, simulate_grasp
-from surrogate.generate import spread_forces
-from surrogate.jobs import config_dir
-
-_EXPERIMENT = OmegaConf.load(config_dir() / "experiment" / "tpu95a.yaml")
-FORCES_PER_CASE = int(_EXPERIMENT.generate.forces_per_case)
 
 
 def batch(cases: list[dict]) -> list[int]:
-    lo, hi = BOX["F"]
     evaluations = []
     for c in cases:
-        shift = (c["F"] - lo) / (hi - lo)  # the case's own Sobol coordinate shifts its forces
-        forces = spread_forces(np.array([shift]), FORCES_PER_CASE, (lo, hi))[0]
-        rows = simulate_forces(
-            FinRayDesign(c["a"], c["h"]), Superquadric(c["a1"], c["a2"], c["e2"]), forces, probe_force=PROBE * hi
-        )
+        design, obj = FinRayDesign(c["a"], c["h"]), Superquadric(c["a1"], c["a2"], c["e2"])
+        rows = simulate_forces(design, obj, case_forces(c), probe_force=PROBE * BOX["F"][1])
         evaluations.append(rows[0].iterations)
     return evaluations
 

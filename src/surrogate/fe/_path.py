@@ -15,7 +15,7 @@ from .touch import penetration_step, touching
 
 __all__ = ["Trace", "start_trace"]
 
-NEAR_TOP, MAX_SEARCHES = 0.1, 3  # the curve's top is sought with delta held from within 10% of it
+NEAR_TOP, MAX_SEARCHES = 0.1, 3  # the top is sought with delta held from within 10% of it, thrice a trace at most
 LINEAR_SHARE = 0.3  # of the linear point-load response that starts the first increment (Trace._first_guess)
 
 
@@ -65,7 +65,7 @@ class Trace:
     resolution: float = 2e-3  # a limit point closer than this fraction of the goal ends the trace
     dip: float = -math.inf  # N, the last level from which an increment converged across a fold
     top: tuple[float, str] | None = None  # the closing curve's top ahead (N, why), once found with delta held
-    searches: int = 0  # searches for the top with delta held so far (one a trace)
+    searches: int = 0  # searches for the top with delta held so far (MAX_SEARCHES at most)
 
     def _near_top(self, level: float, peak: float) -> bool:
         """Whether to search for the curve's top with delta held, from `level` with the top estimated at `peak`, N."""
@@ -78,8 +78,8 @@ class Trace:
             self.solver, self.path[-1], peak, self.resolution * min(goal, peak), self.tol, cap,
             self.touch + self.max_delta,
         )  # fmt: skip
-        if self.top is not None and goal > self.top[0]:
-            return "unreachable", self.top[1], self.top[0]
+        if (beyond := self._beyond_top(goal)) is not None:
+            return beyond
         # No top, but the curve rose smoothly with delta held: go on from the states it passed
         # below the goal (a wavy stretch where increments under force control keep failing).
         for p in rising:
@@ -89,6 +89,12 @@ class Trace:
             self.levels.append(float(p.cs.total))
         return None
 
+    def _beyond_top(self, goal: float) -> tuple[str, str, float] | None:
+        """The "unreachable" outcome once a top found with delta held lies below `goal`, N."""
+        if self.top is not None and goal > self.top[0]:
+            return "unreachable", self.top[1], self.top[0]
+        return None
+
     def run(self, goal: float, cap: float) -> tuple[str, str, float]:
         """Raise the force from the last level to `goal`: (status, reason, limit force N).
 
@@ -96,8 +102,8 @@ class Trace:
         there) or "failed"; `cap` bounds the penetration of a predicted step, mm.
         """
         path, levels = self.path, self.levels
-        if self.top is not None and goal > self.top[0]:
-            return "unreachable", self.top[1], self.top[0]
+        if (beyond := self._beyond_top(goal)) is not None:
+            return beyond
         while levels[-1] < goal * (1 - 1e-12):
             level = levels[-1]
             # Land on the goal itself, not a round-off short of it (the loop's test allows 1e-12).
