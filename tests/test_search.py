@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from surrogate.objective import _penalised
-from surrogate.search import _refined
+from surrogate.search import _rank, _refined
 
 SPACE = {"a": (0.4, 1.6), "h": (4.0, 30.0)}
 GRID = 15
@@ -57,3 +57,16 @@ def test_refinement_from_the_grids_best_reaches_the_optimum_within_the_print_res
     assert abs(float(a[0]) - a_star) <= 0.05
     assert 0.9 <= float(found["feasible"][0]) <= 0.95
     assert float(found["objective"][0]) >= float(optimum["objective"][0]) - 1e-4
+
+
+def test_a_design_a_hair_under_min_feasible_never_outranks_a_feasible_one():
+    # The penalty's slope (10) is finite: 3e-6 under 0.9 costs 3e-5 of objective, less than the
+    # 3.2e-4 of score the feasible design gives up. Ranked by the objective alone the first
+    # design came first, and predict_design refused the query though the second meets it.
+    land = EdgeLandscape()
+    score = torch.tensor([0.68764, 0.68729, 0.9, 0.5])
+    feasible = torch.tensor([0.899997, 0.91, 0.5, 0.95])
+    contenders = {"score": score, "feasible": feasible, "objective": _penalised(score, feasible, land.min_feasible)}
+    assert float(contenders["objective"][0]) > float(contenders["objective"][1])
+    _, order = _rank(None, torch.zeros(4, 2), contenders, (0.0, 0.0), land)
+    assert order.tolist() == [1, 3, 0, 2]  # the feasible by objective, then the rest by objective

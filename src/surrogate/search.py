@@ -222,12 +222,19 @@ def _rank(
     settings: _Settings,
 ) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
     """The contenders' objective (and feasibility) under a print tolerance (da, dh) mm, and their
-    order, best first. cand (n, 2) mm; contenders: `_objective` at cand, left unchanged."""
+    order, best first: those that meet min_feasible by their objective, then the rest.
+    cand (n, 2) mm; contenders: `_objective` at cand, left unchanged.
+
+    Not by the objective alone: its penalty is steep but finite, and a design a hair under
+    min_feasible (P = 0.8999970) could outrank a feasible one of less score, and the query was
+    refused as if no design met it (seen on a pareto benchmark query)."""
     r = dict(contenders)
     if tolerance[0] > 0 or tolerance[1] > 0:
         held = _held(net, settings, cand[:, 0], cand[:, 1], tolerance)
         r["feasible"], r["objective"] = held["feasible"], held["objective"]
-    return r, torch.argsort(r["objective"], descending=True)
+    by_objective = torch.argsort(r["objective"], descending=True, stable=True)
+    short = (r["feasible"][by_objective] < settings.min_feasible).to(torch.int8)
+    return r, by_objective[torch.argsort(short, stable=True)]
 
 
 def _printed(values: torch.Tensor, resolution: float) -> np.ndarray:
