@@ -55,7 +55,9 @@ class _Mesh:
         """Beam chain i0 -> i1 with equal elements, rigid zones at its two ends; its node ids."""
         p0, p1 = self.points[i0], self.points[i1]
         n_el = max(1, math.ceil(np.linalg.norm(p1 - p0) / self.g.element_size - 1e-9))
-        chain = [i0] + [self.node(p0 + s * (p1 - p0)) for s in np.arange(1, n_el) / n_el] + [i1]
+        first = len(self.points)
+        self.points.extend(p0 + (np.arange(1, n_el) / n_el)[:, None] * (p1 - p0))  # the inner nodes, at once
+        chain = [i0, *range(first, len(self.points)), i1]
         self.elements.extend(zip(chain[:-1], chain[1:]))
         self.thickness.extend([t] * n_el)
         ends = [[0.0, 0.0] for _ in range(n_el)]
@@ -150,7 +152,6 @@ def joint_offset(along: np.ndarray, across: np.ndarray, width: float, geometry: 
         along: (2,) direction of this member; across: (2,) direction of the other member.
         width: the other member's thickness, mm.
     """
-    sine = abs(float(along[0] * across[1] - along[1] * across[0])) / float(
-        np.linalg.norm(along) * np.linalg.norm(across)
-    )
+    ax, ay, bx, by = (float(v) for v in (along[0], along[1], across[0], across[1]))
+    sine = abs(ax * by - ay * bx) / (math.hypot(ax, ay) * math.hypot(bx, by))
     return geometry.joint_zone * 0.5 * width / sine
