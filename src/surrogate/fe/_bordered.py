@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -32,9 +32,13 @@ class Point:
     band: np.ndarray
     coupling: np.ndarray  # (n_eq,) d(residual)/d(delta)
     solved: tuple[np.ndarray, float] | None = None  # (K^-1 [-residual, coupling] (n_eq, 2), dF/d(delta))
+    residual_norm: float = field(init=False)  # |residual|, N: Newton reads it three times an iterate
+
+    def __post_init__(self) -> None:
+        self.residual_norm = float(np.linalg.norm(self.residual))
 
     def converged(self, tol: float) -> bool:
-        return float(np.linalg.norm(self.residual)) <= tol and abs(self.c_res) <= tol
+        return self.residual_norm <= tol and abs(self.c_res) <= tol
 
 
 class PressNewton:
@@ -120,10 +124,10 @@ class PressNewton:
         q = self.at(p.u + s * du, p.delta + s * dd, target, near=p)
         if not g0 < 0:
             return q
-        r0 = float(np.linalg.norm(p.residual)) + abs(p.c_res)
+        r0 = p.residual_norm + abs(p.c_res)
         for _ in range(self.opts.line_search):
             g1 = float(du[free] @ q.residual + dd * q.c_res)
-            if abs(g1) <= 0.8 * abs(g0) or float(np.linalg.norm(q.residual)) + abs(q.c_res) < 0.5 * r0:
+            if abs(g1) <= 0.8 * abs(g0) or q.residual_norm + abs(q.c_res) < 0.5 * r0:
                 break
             s_new = s * g0 / (g0 - g1) if g1 != g0 else s
             s_new = min(max(s_new, 0.1 * s), s) if g1 > 0 else min(max(s_new, s), 4 * s, scale)
@@ -159,10 +163,10 @@ def newton(solver: PressNewton, p: Point, target: float | None, tol: float, cap:
     opts = solver.opts
     norms: list[float] = []
     for it in range(opts.max_iter):
-        log.debug("F=%s it=%d |R|=%.3e C=%.3e delta=%.5g", target, it, np.linalg.norm(p.residual), p.c_res, p.delta)
+        log.debug("F=%s it=%d |R|=%.3e C=%.3e delta=%.5g", target, it, p.residual_norm, p.c_res, p.delta)
         if p.converged(tol):
             return p, True, it
-        norms.append(float(np.linalg.norm(p.residual)) + abs(p.c_res))
+        norms.append(p.residual_norm + abs(p.c_res))
         if it >= opts.stall_iter and norms[-1] >= 0.5 * norms[-4]:
             # Not converging from here (the residual did not halve over the last three
             # iterations): a smaller increment is cheaper than more iterations. Not the start's
