@@ -84,7 +84,7 @@ def fit_and_predict(args: tuple) -> tuple[torch.Tensor, torch.Tensor]:
     model_cfg, train, x_held, seed, kw = args
     torch.set_num_threads(1)  # one fold per worker: the workers share the cores
     torch.manual_seed(seed)
-    with denormals_flushed():  # as in training: a fold's heads train 1.9 times faster
+    with denormals_flushed():  # as in training (1.9 times faster on the FE revision 4 weights: see module.py)
         net = fit_capacity_heads(Surrogate(**model_cfg), train, seed=seed, **kw)
     with torch.no_grad():
         return net.log_capacity(x_held)

@@ -24,10 +24,11 @@ def denormals_flushed() -> Iterator[None]:
     """Inside the block, floats below the smallest normal (1.2e-38 in float32) are flushed to zero
     on the CPU (`torch.set_flush_denormal`); the state found is put back at the end.
 
-    Training drives some of the heads' activations and gradients that small, and the CPU computes
-    with them through slow microcode. From the tpu95a weights a fit step took 40.2 ms with them and
-    31.8 ms flushed (medians of 3), and a calibration fold's capacity heads trained in 44 s against
-    24 s (`python benchmarks/fit_denormals.py`). What is lost is below 1.2e-38: nothing a loss sees.
+    Training can drive some of the heads' activations and gradients that small, and the CPU computes
+    with them through slow microcode. From the tpu95a weights of FE revision 4 a fit step took
+    40.2 ms with them and 31.8 ms flushed (medians of 3), and a calibration fold's capacity heads
+    trained in 44 s against 24 s; from revision 5's the two are the same within noise
+    (`python benchmarks/fit_denormals.py`). What is lost is below 1.2e-38: nothing a loss sees.
     The flag is the calling thread's; threads that torch starts inside the block inherit it.
     """
     was = _flushing()

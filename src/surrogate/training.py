@@ -264,7 +264,7 @@ def _fit(cfg: dict, module: SurrogateModule, loaders: dict[str, DataLoader], log
         **(cfg["trainer"] | {"max_epochs": epochs}),
     )
     fit_start = time.perf_counter()
-    with denormals_flushed():  # a fifth of a step otherwise; predictions are made as users make them
+    with denormals_flushed():  # slow microcode otherwise, where values fall that low; predictions run as users run them
         trainer.fit(module, loaders["train"], loaders["val"])
     # Lightning marks the run FINISHED when the fit ends; it is not until it is registered.
     logger.experiment.update_run(logger.run_id, status="RUNNING")
