@@ -32,7 +32,7 @@ class Point:
     band: np.ndarray
     coupling: np.ndarray  # (n_eq,) d(residual)/d(delta)
     solved: tuple[np.ndarray, float] | None = None  # (K^-1 [-residual, coupling] (n_eq, 2), dF/d(delta))
-    residual_norm: float = field(init=False)  # |residual|, N: Newton reads it three times an iterate
+    residual_norm: float = field(init=False)  # |residual|, N: Newton reads it three or four times an iterate
 
     def __post_init__(self) -> None:
         self.residual_norm = float(np.linalg.norm(self.residual))
