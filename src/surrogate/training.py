@@ -248,10 +248,10 @@ def _fit(cfg: dict, module: SurrogateModule, loaders: dict[str, DataLoader], log
     from lightning.pytorch.callbacks import ModelCheckpoint
 
     t_cfg = cfg["train"]
-    # The checkpoint follows the flank and quality heads; the capacity heads keep their own best epoch.
-    checkpoint = ModelCheckpoint(
-        dirpath=path_of(cfg, "checkpoints"), filename="best", monitor="val/loss_heads", mode="min", save_top_k=1
-    )
+    # The checkpoint follows the flank and quality heads (the capacity heads keep their own best
+    # epoch); weights only: they are all it is read back for, and the optimiser's state tripled it.
+    keep_best = dict(filename="best", monitor="val/loss_heads", mode="min", save_top_k=1, save_weights_only=True)
+    checkpoint = ModelCheckpoint(dirpath=path_of(cfg, "checkpoints"), **keep_best)
     best_capacity = BestCapacityEpoch(patience=t_cfg.get("capacity_patience"))
     epochs = training_epochs(cfg, n_train)
     log.info("fit: %d epochs of %d training rows (batch %d)", epochs, n_train, cfg["data"]["batch_size"])
