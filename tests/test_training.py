@@ -9,6 +9,7 @@ import shutil
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import lightning as L
 import mlflow
@@ -96,6 +97,10 @@ def test_mlflow_run_has_params_metrics_artifacts_and_registered_model(trained):
     with torch.no_grad():
         direct = net(torch.tensor(x.to_numpy(), dtype=torch.float32))
     assert out["quality"].iloc[0] == pytest.approx(float(direct.quality[0]), abs=1e-6)
+    # Its requirements are the packages it imports, pinned as installed (torch among them, as the README pins it).
+    uri = f"models:/{cfg['mlflow']['registered_model']}/latest/requirements.txt"
+    pinned = dict(line.split("==") for line in Path(mlflow.artifacts.download_artifacts(uri)).read_text().split())
+    assert pinned["torch"] == "2.13.0" and set(pinned) == {"mlflow", "numpy", "pandas", "scipy", "torch", "surrogate"}
 
 
 def test_reloading_reproduces_the_reported_test_metrics_exactly(trained, small_dataset):

@@ -150,6 +150,23 @@ def log_baseline_run(
     return run.info.run_id
 
 
+SERVED_IMPORTS = ("mlflow", "numpy", "pandas", "scipy", "torch", "surrogate")  # what mlflow_model.py loads
+
+
+def served_requirements() -> list[str]:
+    """The served model's pip requirements: the packages it imports, pinned at the installed versions.
+
+    Given, MLflow does not infer them, which it does by loading the model in a subprocess: 10 of a
+    registration's 12 s with warm imports (measured), more on a fresh clone. Its inference had also
+    left torch out. Local version labels are dropped (torch 2.13.0+cpu pins torch==2.13.0).
+    """
+    from importlib.metadata import version
+
+    from packaging.version import Version
+
+    return [f"{name}=={Version(version(name)).public}" for name in SERVED_IMPORTS]
+
+
 def register(
     run_id: str,
     model_dir: str,
@@ -173,6 +190,7 @@ def register(
             artifacts={"model_dir": str(model_dir)},
             signature=infer_signature(example, output),
             input_example=example,
+            pip_requirements=served_requirements(),
             registered_model_name=registered_model,
         )
     version = str(info.registered_model_version)
