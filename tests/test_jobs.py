@@ -3,7 +3,9 @@
 import tomllib
 from pathlib import Path
 
-from surrogate.jobs import compose_config, config_dir
+import pytest
+
+from surrogate.jobs import compiling_fe_kernels, compose_config, config_dir
 from surrogate.objects import library_path, load_library
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "surrogate"
@@ -29,3 +31,15 @@ def test_surrogate_conf_points_every_job_at_a_config_folder_of_ones_own(tmp_path
     assert config_dir() == mine.resolve()
     cfg = compose_config("+experiment=mine")
     assert cfg["name"] == "mine" and cfg["generate"]["n_cases"] == 7
+
+
+@pytest.mark.slow
+def test_the_background_compile_fills_numba_s_cache_with_the_fe_kernels(tmp_path, monkeypatch):
+    """What train.py starts before its imports: every kernel of a trace lands in the cache, so the
+    dataset's workers load them instead of compiling them each."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    compiling = compiling_fe_kernels()
+    assert compiling.wait(timeout=300) == 0
+    cached = {p.name.split("-")[0] for p in tmp_path.rglob("*.nbc")}
+    assert {"_contact_kernel.contact_kernel", "beam._corotational", "assembly._system"} <= cached
+    assert len(cached) >= 20

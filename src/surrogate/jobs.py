@@ -4,12 +4,13 @@ as a command line would, and the one entry that turns a bad value into one line 
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["config_dir", "compose_config", "hydra_entry", "path_of", "PATHS"]
+__all__ = ["config_dir", "compose_config", "hydra_entry", "path_of", "PATHS", "compiling_fe_kernels"]
 
 # The keys of the `paths` group (surrogate/conf/paths/default.yaml), the one place for folders.
 PATHS = ("dataset", "models", "reports", "checkpoints", "optimum", "lookup")
@@ -60,3 +61,17 @@ def hydra_entry(job: Callable[[dict], Any], prog: str) -> None:
             raise SystemExit(2) from None
 
     _app()
+
+
+def compiling_fe_kernels() -> subprocess.Popen:
+    """A background process that compiles the FE's numba kernels into their cache (see
+    `surrogate.simulate.compile_kernels`); wait() on it before the dataset's workers start.
+
+    `python train.py` starts it before importing torch, Lightning and MLflow (one core for 28 s on a
+    fresh clone): the kernels compile on the other core meanwhile, once, where otherwise each
+    dataset worker compiled them for itself, 16 s of both cores. A failure here is left for the
+    workers to meet and report.
+    """
+    code = "from surrogate.simulate import compile_kernels; compile_kernels()"
+    quiet = subprocess.DEVNULL
+    return subprocess.Popen([sys.executable, "-c", code], stdin=quiet, stdout=quiet, stderr=quiet)
