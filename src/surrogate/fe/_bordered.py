@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,11 +32,12 @@ class Point:
     c_res: float  # closing force minus its target, N
     band: np.ndarray
     coupling: np.ndarray  # (n_eq,) d(residual)/d(delta)
-    solved: tuple[np.ndarray, float] | None = None  # (K^-1 [-residual, coupling] (n_eq, 2), dF/d(delta))
+    # (K^-1 [-residual, coupling] (n_eq, 2), dF/d(delta)) once solved; () where K was singular
+    solved: tuple[np.ndarray, float] | tuple[()] | None = None
     residual_norm: float = field(init=False)  # |residual|, N: Newton reads it three or four times an iterate
 
     def __post_init__(self) -> None:
-        self.residual_norm = float(np.linalg.norm(self.residual))
+        self.residual_norm = math.sqrt(float(self.residual @ self.residual))  # np.linalg.norm's sum, no checks
 
     def converged(self, tol: float) -> bool:
         return self.residual_norm <= tol and abs(self.c_res) <= tol
@@ -97,9 +99,10 @@ class PressNewton:
         """
         if p.solved is None:
             y = self.st.asm.solve(p.band, np.column_stack([-p.residual, p.coupling]))
-            p.solved = (y, p.cs.total_slope - float(p.coupling @ y[:, 1]))
-        y, slope = p.solved
-        return (y, slope) if np.all(np.isfinite(y)) and np.isfinite(slope) else None
+            slope = p.cs.total_slope - float(p.coupling @ y[:, 1])
+            # A NaN or infinity anywhere makes the sum one too: a check in one pass, not an array of flags.
+            p.solved = (y, slope) if math.isfinite(float(y.sum()) + slope) else ()
+        return p.solved or None
 
     @staticmethod
     def _stiffens(p: Point, slope: float) -> bool:
