@@ -146,8 +146,8 @@ def simulate_forces(
 
 def compile_kernels() -> None:
     """Compile every numba kernel a dataset trace runs, into numba's cache, by tracing one small case
-    to two forces and the probe (the same 20 kernels a batch of traces compiles): 16 s on a fresh
-    clone, a second once cached."""
+    to two forces and the probe (a batch of dataset traces compiled no other kernel, checked on 16
+    of them): 15 s on a fresh clone, a second once cached."""
     simulate_forces(FinRayDesign(0.8, 10.0), Superquadric(30.0, 30.0, 1.0), [1.0, 3.0], probe_force=7.5)
 
 
