@@ -97,10 +97,20 @@ def test_mlflow_run_has_params_metrics_artifacts_and_registered_model(trained):
     with torch.no_grad():
         direct = net(torch.tensor(x.to_numpy(), dtype=torch.float32))
     assert out["quality"].iloc[0] == pytest.approx(float(direct.quality[0]), abs=1e-6)
-    # Its requirements are the packages it imports, pinned as installed (torch among them, as the README pins it).
+    # Its requirements are the packages it imports, pinned as installed (torch among them, without its +cpu).
     uri = f"models:/{cfg['mlflow']['registered_model']}/latest/requirements.txt"
     pinned = dict(line.split("==") for line in Path(mlflow.artifacts.download_artifacts(uri)).read_text().split())
-    assert pinned["torch"] == "2.13.0" and set(pinned) == {"mlflow", "numpy", "pandas", "scipy", "torch", "surrogate"}
+    assert set(pinned) == {"mlflow", "numpy", "pandas", "scipy", "torch", "surrogate"}
+    assert pinned["torch"] == torch.__version__.split("+")[0] and pinned["numpy"] == np.__version__
+
+
+def test_a_served_import_not_installed_is_left_out_of_the_requirements_with_a_warning(monkeypatch, caplog):
+    from surrogate import tracking
+
+    monkeypatch.setattr(tracking, "SERVED_IMPORTS", ("numpy", "no-such-package-here"))
+    with caplog.at_level(logging.WARNING, logger="surrogate.tracking"):
+        assert tracking.served_requirements() == [f"numpy=={np.__version__}"]
+    assert "no-such-package-here is not installed" in caplog.text
 
 
 def test_reloading_reproduces_the_reported_test_metrics_exactly(trained, small_dataset):

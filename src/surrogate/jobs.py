@@ -69,7 +69,7 @@ def compiling_fe_kernels() -> subprocess.Popen:
 
     `python train.py` starts it before importing torch, Lightning and MLflow (one core for 28 s on a
     fresh clone): the kernels compile on the other core meanwhile, once, where otherwise each
-    dataset worker compiled them for itself, 16 s of both cores. A failure here is left for the
+    dataset worker compiled them for itself, 15 s of both cores. A failure here is left for the
     workers to meet and report.
     """
     code = "from surrogate.simulate import compile_kernels; compile_kernels()"

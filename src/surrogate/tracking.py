@@ -158,13 +158,20 @@ def served_requirements() -> list[str]:
 
     Given, MLflow does not infer them, which it does by loading the model in a subprocess: 10 of a
     registration's 12 s with warm imports (measured), more on a fresh clone. Its inference had also
-    left torch out. Local version labels are dropped (torch 2.13.0+cpu pins torch==2.13.0).
+    left torch out. Local version labels are dropped (torch 2.13.0+cpu pins torch==2.13.0). A
+    package run from a source tree, not installed, has no version to pin: it is left out, with a warning.
     """
-    from importlib.metadata import version
+    from importlib.metadata import PackageNotFoundError, version
 
     from packaging.version import Version
 
-    return [f"{name}=={Version(version(name)).public}" for name in SERVED_IMPORTS]
+    pins = []
+    for name in SERVED_IMPORTS:
+        try:
+            pins.append(f"{name}=={Version(version(name)).public}")
+        except PackageNotFoundError:
+            log.warning("%s is not installed as a package: the served model's requirements leave it out", name)
+    return pins
 
 
 def register(
