@@ -163,12 +163,10 @@ def served_requirements() -> list[str]:
     """
     from importlib.metadata import PackageNotFoundError, version
 
-    from packaging.version import Version
-
     pins = []
     for name in SERVED_IMPORTS:
         try:
-            pins.append(f"{name}=={Version(version(name)).public}")
+            pins.append(f"{name}=={version(name).split('+')[0]}")  # the public version: no local label
         except PackageNotFoundError:
             log.warning("%s is not installed as a package: the served model's requirements leave it out", name)
     return pins
