@@ -4,7 +4,15 @@ the fin-ray effect and the shape of the design map."""
 import numpy as np
 import pytest
 
-from surrogate import FingerGeometry, FinRayDesign, Superquadric, simulate_forces, simulate_grasp, winding_number
+from surrogate import (
+    TPU95A,
+    FingerGeometry,
+    FinRayDesign,
+    Superquadric,
+    simulate_forces,
+    simulate_grasp,
+    winding_number,
+)
 
 CASES = {
     "can": (Superquadric(37.5, 37.5, 1.0), FinRayDesign(1.0, 13.0), 3.0),
@@ -205,18 +213,46 @@ def test_a_flank_that_snaps_through_near_its_limit_is_overshot_not_failed():
     assert all(r.capacity_exact and 1.5 < r.capacity < 1.7854839037172496 for r in rows)
 
 
-def test_a_retrace_that_meets_a_limit_the_trace_passed_leaves_that_force_failed_and_the_capacity():
-    """A dataset case on a pointed object: the top three forces' states do not re-converge with
-    the real law, and their retraces from the open finger meet limits at 2.6-3.0 N while the trace
-    reaches 3.2 N with the real law. The retraces took another branch: those forces are failed
-    (their states unknown), not over-shot, and the capacity stays the trace's (the probe reached)."""
+def test_the_last_level_s_correction_re_converges_states_that_needed_a_retrace_before():
+    """A dataset case on a pointed object: on FE revision 5 the top three forces' states did not
+    re-converge with the real law from the standoff start, and their retraces from the open finger
+    took another branch (limits at 2.6-3.0 N below the 3.2 N the trace reached), so those forces
+    were failed, their states unknown. Started from the correction the level below them made, they
+    re-converge: every force is ok, at its target to Newton's tolerance, and the probe is reached."""
     design = FinRayDesign(0.7519986294209957, 23.59464984945953)
     obj = Superquadric(41.496941703371704, 49.76822267752141, 1.4334917774423956)
     forces = [0.9684708253480494 + 0.5625 * k for k in range(8)]
     rows = simulate_forces(design, obj, forces, probe_force=7.5)
-    assert [r.status for r in rows] == ["ok"] * 5 + ["failed"] * 3
-    assert all("retrace met a limit" in r.reason for r in rows[5:])
+    assert [r.status for r in rows] == ["ok"] * 8
+    assert all(r.contact_force == pytest.approx(r.force, rel=1e-8) for r in rows)
     assert all(r.capacity == 7.5 and not r.capacity_exact for r in rows)
+
+
+def test_a_retrace_that_meets_a_limit_the_trace_passed_leaves_that_force_failed_and_the_capacity():
+    """`_real_limit` on the PressResults of a real trace: a real-law retrace of one force that
+    meets a limit below a force the trace reached (re-converged) took another branch, so that force
+    is failed, not over-shot, and the capacity stays the trace's; a retrace whose limit lies above
+    every reached force lowers a bounded capacity to that limit, exact."""
+    from dataclasses import replace
+
+    from surrogate.fe.closing import _real_limit
+    from surrogate.placement import Closing, grasp_height
+    from surrogate.simulate import GraspOptions, build_frame
+
+    design, obj, g, opts = FinRayDesign(1.0, 13.0), Superquadric(37.5, 37.5, 1.0), FingerGeometry(), GraspOptions()
+    closing = Closing.placed(build_frame(design, g), TPU95A, obj, g, opts, grasp_height(g, opts), None)
+    low, mid, high = closing.trace([1.0, 2.0, 3.0])[0]
+    assert [r.status for r in (low, mid, high)] == ["ok"] * 3
+    over = replace(mid, status="unreachable", reason="limit point")  # what the retrace of 2 N returned
+
+    by_level = {1.0: low, 2.0: over, 3.0: high}
+    assert _real_limit(by_level, [(2.0, 1.8)], 7.5, False) == (7.5, False)
+    assert by_level[2.0].status == "failed" and "retrace met a limit at 1.8 N" in by_level[2.0].reason
+    assert by_level[1.0] is low and by_level[3.0] is high
+
+    by_level = {1.0: low, 2.0: over}
+    assert _real_limit(by_level, [(2.0, 1.8)], 7.5, False) == (1.8, True)
+    assert by_level[2.0] is over
 
 
 def test_a_failed_increment_is_never_tried_again_unchanged(monkeypatch):

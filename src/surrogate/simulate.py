@@ -41,8 +41,13 @@ __all__ = [
 # failed increment is retried from the last equilibrium only where that does not repeat its first
 # step: over 128 sampled dataset cases a trace takes 0.86x the Newton evaluations, the median
 # capacity moves by 2e-5 and 4 by more than 0.5% (the largest by 1.5%, where the closing curve is
-# wavy), no row's status changes; benchmarks/fold_search.py holds the capacity to the curve's top).
-FE_REVISION = 5
+# wavy), no row's status changes; benchmarks/fold_search.py holds the capacity to the curve's top;
+# 6: each level's re-convergence to the real law starts from the last level's correction, and a
+# real-law retrace converges to Newton's tolerance, where its states stood at the path's (1e-4 of
+# the force): over 96 dataset traces (8 forces and the probe) 0.874x the Newton evaluations, no
+# status or capacity change, 14 of 768 rows move beyond the Newton tolerance (the retraced ones: the
+# contact force by up to 1e-4 of itself); a single force is traced as before, bit for bit).
+FE_REVISION = 6
 
 # A target force this many times the highest force a failed trace reached is retraced towards
 # that multiple (see simulate_forces).

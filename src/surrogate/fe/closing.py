@@ -139,21 +139,28 @@ def _settle(
 ) -> tuple[dict[float, PressResult], int, float, bool]:
     """Each level's PressResult from the trace, re-converged with the real contact law where it was reached.
 
-    Returns the results by level (N), the Newton evaluations of the trace and the re-convergence,
-    and the capacity (N) and its exactness, lowered to the real law's limit when a retrace meets one.
+    Each level's re-convergence starts from the correction the last one made (see `reconverge`).
+    Where one fails, that force is traced again with the real law, to Newton's tolerance: its
+    states are the results. Returns the results by level (N), the Newton evaluations of the trace
+    and the re-convergence, and the capacity (N) and its exactness, lowered to the real law's limit
+    when a retrace meets one.
     """
     evaluations = trace.solver.evaluations
     by_level: dict[float, PressResult] = {}
     retraced: list[tuple[float, float]] = []  # (level N, the limit N a real-law retrace of it met)
+    shift = None
     for level, (index, level_status, level_reason) in zip(levels, reached):
         final = trace.path[index]
         if level_status == "ok" and trace.solver.contact is not contact:
             final, spent = reconverge(
-                st, contact, controls.options, final, trace.levels[index], controls.path_smoothing
+                st, contact, controls.options, final, trace.levels[index], controls.path_smoothing, shift
             )
             evaluations += spent
+            if final is not None:  # the next level's re-convergence starts from the same correction
+                shift = (final.u - trace.path[index].u, final.delta - trace.path[index].delta)
             if final is None:
-                # Rare: trace this force again with the real law all the way.
+                # Rare: trace this force again with the real law all the way, to the final tolerance
+                # (nothing re-converges a real-law path's states).
                 again = press_forces(
                     st,
                     contact,
@@ -162,7 +169,7 @@ def _settle(
                     max_delta=controls.max_delta,
                     options=controls.options,
                     path_smoothing=1.0,
-                    path_tol=controls.path_tol,
+                    path_tol=controls.options.tol,
                 )
                 evaluations += again.iterations
                 by_level[float(level)] = again.results[0]
