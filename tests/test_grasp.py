@@ -228,6 +228,20 @@ def test_the_last_level_s_correction_re_converges_states_that_needed_a_retrace_b
     assert all(r.capacity == 7.5 and not r.capacity_exact for r in rows)
 
 
+def test_a_force_traced_again_with_the_real_law_lands_on_its_target_to_newton_s_tolerance():
+    """A dataset case on a pointed object whose top four states do not re-converge with the real law:
+    each of those forces is traced again with it. That trace's states are the results, so it runs to
+    Newton's tolerance (1e-8 of the force): on FE revision 5 it ran to the path's (1e-4), the 2.96 and
+    3.52 N rows stood 1e-5 off their targets, and the 4.08 and 4.65 N retraces stepped across the
+    limit near 4.05 N that the real law meets."""
+    design = FinRayDesign(1.2473245453089477, 26.119944097474217)
+    obj = Superquadric(46.58016670960933, 47.50507552176714, 1.3437792664393782)
+    rows = simulate_forces(design, obj, [0.7092934777028859 + 0.5625 * k for k in range(8)], probe_force=7.5)
+    assert [r.status for r in rows] == ["ok"] * 6 + ["overshot"] * 2
+    assert all(abs(r.contact_force / r.force - 1) <= 1e-8 for r in rows[:6])
+    assert all(r.capacity_exact and 4.0 < r.capacity < 4.084 for r in rows)
+
+
 def test_a_retrace_that_meets_a_limit_the_trace_passed_leaves_that_force_failed_and_the_capacity():
     """`_real_limit` on the PressResults of a real trace: a real-law retrace of one force that
     meets a limit below a force the trace reached (re-converged) took another branch, so that force

@@ -44,9 +44,14 @@ __all__ = [
 # wavy), no row's status changes; benchmarks/fold_search.py holds the capacity to the curve's top;
 # 6: each level's re-convergence to the real law starts from the last level's correction, and a
 # real-law retrace converges to Newton's tolerance, where its states stood at the path's (1e-4 of
-# the force): over 96 dataset traces (8 forces and the probe) 0.874x the Newton evaluations, no
-# status or capacity change, 14 of 768 rows move beyond the Newton tolerance (the retraced ones: the
-# contact force by up to 1e-4 of itself); a single force is traced as before, bit for bit).
+# the force): over the 3072 tpu95a traces 0.894x the Newton evaluations; 18 cases change, all near
+# a fold and all but two on pointed objects (e2 > 1.2): 22 rows change status (7 failed become ok,
+# their states re-converged where a retrace took another branch) and 10 capacities move by more
+# than 1% either way (where more levels re-converge, the real law reaches higher forces on the
+# path's branch; where a retrace now follows the real law to Newton's tolerance, it meets limits a
+# loose retrace stepped across); the other rows move by at most 1e-4 of the contact force and 0.003 mm
+# of the flank (235 rows of 187 cases beyond 1e-6 mm: the retraced and re-converged ones); a
+# single force is traced as before, bit for bit).
 FE_REVISION = 6
 
 # A target force this many times the highest force a failed trace reached is retraced towards
