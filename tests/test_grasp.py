@@ -242,6 +242,21 @@ def test_a_force_traced_again_with_the_real_law_lands_on_its_target_to_newton_s_
     assert all(r.capacity_exact and 4.0 < r.capacity < 4.084 for r in rows)
 
 
+def test_a_smoother_path_re_converges_each_force_in_two_tightenings_to_its_target():
+    """path_smoothing 10 tightens the law twice (by sqrt(10) each) at every level; the last level's
+    correction starts the first tightening, where it was measured from, and each force lands on its
+    target to Newton's tolerance as with the default path."""
+    rows = simulate_forces(
+        FinRayDesign(1.0, 13.0),
+        Superquadric(37.5, 37.5, 1.0),
+        [1.0, 2.0, 3.0, 4.0],
+        probe_force=7.5,
+        path_smoothing=10.0,
+    )
+    assert [r.status for r in rows] == ["ok"] * 4
+    assert all(abs(r.contact_force / r.force - 1) <= 1e-8 for r in rows)
+
+
 def test_a_retrace_that_meets_a_limit_the_trace_passed_leaves_that_force_failed_and_the_capacity():
     """`_real_limit` on the PressResults of a real trace: a real-law retrace of one force that
     meets a limit below a force the trace reached (re-converged) took another branch, so that force

@@ -27,19 +27,19 @@ def reconverge(
 
     The smoothing is tightened in steps of sqrt(10), so that each start lies inside Newton's reach.
     `shift`, (du (3 n,), d_delta mm), is the correction the last level's re-convergence made (its
-    real-law state minus its path state): the last step starts from p plus it, which lies nearer
+    real-law state minus its path state): the first step starts from p plus it, which lies nearer
     the real-law state than the standoff start; where Newton fails from there, the standoff start
     is tried as before. Over 96 dataset traces it cut their evaluations to 0.874x.
     """
     tol = max(opts.tol * level, st.force_floor)
     cap = 2.0 * level / contact.penalty
-    factor, evaluations = path_smoothing, 0
+    factor, evaluations, path_state = path_smoothing, 0, p
     while factor > 1.0:
         factor = max(1.0, factor / math.sqrt(10.0))
         tighter = replace(contact, smoothing=contact.smoothing * factor)
         tight = PressNewton(st, tighter, opts)
         ok = False
-        if shift is not None and factor == 1.0:
+        if shift is not None and p is path_state:  # the shift was measured from a path state
             q, ok, _ = newton(tight, tight.at(p.u + shift[0], p.delta + shift[1], level, near=p), level, tol, cap)
         if not ok:
             d = p.delta + standoff_shift(p.cs, tighter)
