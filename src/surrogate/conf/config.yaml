@@ -24,9 +24,9 @@ train:
   seed: 0
   progress: true       # a bar over the whole fit on a terminal, log lines with the losses elsewhere
   # Optimiser steps of the fit, when trainer.max_epochs is null (epochs follow the data). On tpu95a
-  # (benchmarks/fit_steps.py, 3072 cases, capacity heads frozen, FE revision 5) the held-out flank error
-  # falls 0.0268, 0.0215, 0.0185, 0.0167 at 1000, 2000, 3000, 4000 steps and w_G's 0.0029, 0.0022,
-  # 0.0018, 0.0016 (the frozen heads' gain comes late: their best epoch is 27, frozen at 37). On the 4096-case dataset,
+  # (benchmarks/fit_steps.py, 3072 cases, capacity heads frozen, FE revision 6) the held-out flank error
+  # falls 0.0270, 0.0208, 0.0170, 0.0153 at 1000, 2000, 3000, 4000 steps and w_G's 0.0029, 0.0022,
+  # 0.0018, 0.0017 (the frozen heads' gain comes late: their best epoch is 24, frozen at 34). On the 4096-case dataset,
   # 4000 against 3000 steps gave selection regret median 0.39% (0.43%), 95th pct 1.10% (1.24%), no
   # collapse in 24 queries (one).
   steps: 4000
