@@ -33,14 +33,15 @@ def reconverge(
     """
     tol = max(opts.tol * level, st.force_floor)
     cap = 2.0 * level / contact.penalty
-    factor, evaluations, path_state = path_smoothing, 0, p
+    factor, evaluations = path_smoothing, 0
     while factor > 1.0:
         factor = max(1.0, factor / math.sqrt(10.0))
         tighter = replace(contact, smoothing=contact.smoothing * factor)
         tight = PressNewton(st, tighter, opts)
         ok = False
-        if shift is not None and p is path_state:  # the shift was measured from a path state
+        if shift is not None:
             q, ok, _ = newton(tight, tight.at(p.u + shift[0], p.delta + shift[1], level, near=p), level, tol, cap)
+            shift = None  # measured from a path state: it starts the first tightening only
         if not ok:
             d = p.delta + standoff_shift(p.cs, tighter)
             q, ok, _ = newton(tight, tight.at(p.u, d, level, near=p), level, tol, cap)

@@ -156,8 +156,6 @@ def _settle(
                 st, contact, controls.options, final, trace.levels[index], controls.path_smoothing, shift
             )
             evaluations += spent
-            if final is not None:  # the next level's re-convergence starts from the same correction
-                shift = (final.u - trace.path[index].u, final.delta - trace.path[index].delta)
             if final is None:
                 # Rare: trace this force again with the real law all the way, to the final tolerance
                 # (nothing re-converges a real-law path's states).
@@ -176,6 +174,7 @@ def _settle(
                 if again.capacity_exact:
                     retraced.append((float(level), again.capacity))
                 continue
+            shift = (final.u - trace.path[index].u, final.delta - trace.path[index].delta)  # for the next level
         by_level[float(level)] = result_at(
             st,
             contact,
