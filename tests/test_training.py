@@ -85,6 +85,9 @@ def test_mlflow_run_has_params_metrics_artifacts_and_registered_model(trained):
     assert used.dataset.digest == meta["data"]["manifest_hash"][:36] and used.dataset.name == "small"
     artifacts = {a.path for a in client.list_artifacts(r.info.run_id)}
     assert {"metrics.json", "surrogate.pt", "parity.png", "config.yaml"} <= artifacts
+    # Beside the run's database, not in the working directory's mlruns/ (orphaned once tmp is gone).
+    assert exp.artifact_location == str(tmp / "mlruns" / cfg["mlflow"]["experiment"])
+    assert r.info.artifact_uri.startswith(str(tmp))
     versions = client.search_model_versions(f"name='{cfg['mlflow']['registered_model']}'")
     assert versions and versions[0].run_id == r.info.run_id and "small" in versions[0].description
     registered = client.get_registered_model(cfg["mlflow"]["registered_model"])

@@ -31,7 +31,7 @@ from .data import load_dataset, read_manifest
 from .generate import generate
 from .generate_settings import Settings, config_hash, physics_from_config
 from .jobs import hydra_entry, path_of
-from .tracking import process_tags
+from .tracking import experiment_id, process_tags
 from .training import run as train
 from .training_data import object_cells, split
 from .training_record import same_fit
@@ -186,10 +186,9 @@ def active(cfg: dict) -> dict:
     done = _finished_rounds(cfg, folder)
     ml = cfg["mlflow"]
     client = MlflowClient(ml["tracking_uri"])
-    experiment = client.get_experiment_by_name(ml["experiment"])
-    experiment_id = experiment.experiment_id if experiment else client.create_experiment(ml["experiment"])
+    experiment = experiment_id(client, ml["tracking_uri"], ml["experiment"])
     tags = {"role": "active", "dataset": str(folder)} | process_tags()
-    parent = client.create_run(experiment_id, run_name=f"{cfg['name']} active", tags=tags).info.run_id
+    parent = client.create_run(experiment, run_name=f"{cfg['name']} active", tags=tags).info.run_id
     params = {"budget": s.budget, "batch": s.batch, "seed_cases": s.seed_cases} | asdict(s.acquisition)
     for key, value in params.items():
         client.log_param(parent, key, value)

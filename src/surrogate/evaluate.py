@@ -36,6 +36,7 @@ from .objects import Superquadric
 from .queries import physics
 from .select import NoFeasibleDesign, load_selector_model, predict_design
 from .simulate import FE_REVISION, simulate_grasp
+from .tracking import experiment_id
 from .training import split, unseen_object_rows
 
 log = logging.getLogger(__name__)
@@ -222,8 +223,9 @@ def _summarise(results: list[dict]) -> dict:
 def _log_mlflow(cfg: dict, summary: dict, files: list[Path]) -> None:
     import mlflow
 
-    mlflow.set_tracking_uri(cfg["mlflow"]["tracking_uri"])
-    mlflow.set_experiment(cfg["mlflow"]["experiment"])
+    uri = cfg["mlflow"]["tracking_uri"]
+    mlflow.set_tracking_uri(uri)
+    mlflow.set_experiment(experiment_id=experiment_id(mlflow.MlflowClient(uri), uri, cfg["mlflow"]["experiment"]))
     with mlflow.start_run(run_name=f"evaluate-{cfg['name']}" + _suffix(cfg, "-")):
         for sel, vals in summary.items():
             if isinstance(vals, dict):

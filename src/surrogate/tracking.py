@@ -23,6 +23,8 @@ log = logging.getLogger(__name__)
 __all__ = [
     "hydra_job",
     "process_tags",
+    "artifact_location",
+    "experiment_id",
     "mark_orphaned_runs",
     "run_name",
     "champion_alias",
@@ -109,6 +111,28 @@ def champion_alias(alias: str | None, overrides: list[str], multirun: bool) -> s
         log.info("this run changes %s: the alias %r stays where it is (set mlflow.alias to move it)", changed, alias)
         return None
     return alias
+
+
+def artifact_location(tracking_uri: str, experiment: str) -> str | None:
+    """Where a new experiment's run artifacts go: mlruns/EXPERIMENT beside its sqlite database.
+
+    MLflow's own default is ./mlruns under the working directory, whichever database holds the
+    runs: a run tracked in a temporary database (a test's, a benchmark's) left its model and plots
+    in the repository's mlruns/, orphaned once the database was gone. None for other stores (a
+    tracking server decides for itself).
+    """
+    if not tracking_uri.startswith("sqlite:///"):
+        return None
+    database = Path(tracking_uri.removeprefix("sqlite:///")).resolve()
+    return str(database.parent / "mlruns" / experiment)
+
+
+def experiment_id(client: Any, tracking_uri: str, name: str) -> str:
+    """The id of the experiment `name` in `client`'s store, created (artifacts as `artifact_location`) when missing."""
+    found = client.get_experiment_by_name(name)
+    if found is not None:
+        return found.experiment_id
+    return client.create_experiment(name, artifact_location=artifact_location(tracking_uri, name))
 
 
 def set_experiment_kind(client: Any, experiment_id: str) -> None:

@@ -20,6 +20,7 @@ from .model_files import predict_frame, save_model
 from .simulate import FE_REVISION
 from .targets import TrainingData
 from .tracking import (
+    artifact_location,
     log_baseline_run,
     log_dataset,
     mark_orphaned_runs,
@@ -85,6 +86,7 @@ def start_tracking(cfg: dict, overrides: list[str], df: pd.DataFrame, folder: Pa
     logger = MLFlowLogger(
         experiment_name=ml["experiment"],
         tracking_uri=ml["tracking_uri"],
+        artifact_location=artifact_location(ml["tracking_uri"], ml["experiment"]),  # when it makes the experiment
         run_name=title,
         log_model=False,
         # ml["tags"]: an active-learning round's (its parent run, the round, the FE cases so far)
