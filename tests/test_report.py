@@ -179,6 +179,19 @@ def test_the_fit_steps_are_tabled_with_their_time_and_metrics(tmp_path):
     assert "| 2000 | 24 | 132 s | 2.01% | 0.0020 | 98.71% | 0.066 |" in page
 
 
+def test_the_fit_steps_over_seeds_are_tabled_as_median_and_range(tmp_path):
+    metrics = ("flank_rmse_rel", "quality_mae", "feasible_acc", "capacity_rmse_rel")
+    runs = [(0, 24, 131.6, 0.0201, 0.00204, 0.9871, 0.0655), (1, 25, 140.2, 0.0190, 0.00210, 0.9880, 0.0601)]
+    runs.append((2, 24, 128.0, 0.0212, 0.00199, 0.9869, 0.0622))
+    rows = [{"steps": 2000, "seed": s, "epochs": e, "fit_s": t} | dict(zip(metrics, m)) for s, e, t, *m in runs]
+    data = {"experiment": "tpu95a", "rows": rows, "fe_revision": FE_REVISION}
+    (tmp_path / "fit_steps.json").write_text(json.dumps(data))
+    page = results_page(Sources(tmp_path, tmp_path / "x", tmp_path / "y"))
+    assert "once for each of 3 seeds" in page
+    cells = "| 2000 | 24 [24, 25] | 132 s [128 s, 140 s] | 2.01% [1.90%, 2.12%] | 0.0020 [0.0020, 0.0021] |"
+    assert cells + " 98.71% [98.69%, 98.80%] | 0.062 [0.060, 0.066] |" in page
+
+
 def test_the_denormals_figures_are_tabled_kept_against_flushed(tmp_path):
     data = {"experiment": "tpu95a", "fit_step_ms": {"kept": 40.16, "flushed": 31.83}, "fold_epochs": 25}
     data |= {"fold_s": {"kept": 44.21, "flushed": 23.77}, "fe_revision": FE_REVISION}

@@ -10,6 +10,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from ._choosing import EVALUATE
 from ._choosing import latency as _latency
 from ._choosing import pareto as _pareto
@@ -177,13 +179,35 @@ def _active_curve(d: dict) -> str:
 
 
 def _fit_steps(d: dict) -> str:
+    by_steps: dict[int, list[dict]] = {}
+    for r in d["rows"]:
+        by_steps.setdefault(r["steps"], []).append(r)
+    seeds = max(len(runs) for runs in by_steps.values())
+
+    def spread(values: list[float], fmt: Callable[[float], str]) -> str:
+        # the median over the seeds, and their range
+        ordered = sorted(values)
+        middle = fmt(float(np.median(ordered)))
+        return middle if len(ordered) == 1 else f"{middle} [{fmt(ordered[0])}, {fmt(ordered[-1])}]"
+
     rows = [
-        [r["steps"], r["epochs"], f"{r['fit_s']:.0f} s"] + [fmt(r[k]) for k, (_, fmt) in _FIT_METRICS.items()]
-        for r in d["rows"]
+        [
+            steps,
+            spread([r["epochs"] for r in runs], lambda v: f"{v:g}"),
+            spread([r["fit_s"] for r in runs], lambda v: f"{v:.0f} s"),
+        ]
+        + [spread([r[k] for r in runs], fmt) for k, (_, fmt) in _FIT_METRICS.items()]
+        for steps, runs in by_steps.items()
     ]
     header = ["steps", "epochs", "fit"] + [label for label, _ in _FIT_METRICS.values()]
+    over = (
+        f" once for each of {seeds} seeds (`train.seed`: the initial weights and the batches' order); each "
+        "cell is the median over the seeds, the lowest and highest in brackets"
+        if seeds > 1
+        else ""
+    )
     return (
-        f"The `{d['experiment']}` surrogate trained for each number of optimiser steps (`train.steps`), "
+        f"The `{d['experiment']}` surrogate trained for each number of optimiser steps (`train.steps`){over}, "
         "scored on the test split (unseen object cells and held-out designs):\n\n" + table(header, rows)
     )
 
