@@ -4,8 +4,7 @@
 
 The capacity head decides P(feasible), and with it how close `predict_design` dares to go to the
 edge of collapse. For each fraction, fresh capacity heads (trained as training trains them: the
-experiment's members, epochs, batches and optimiser, stopped at the epoch training kept the
-real heads from; `surrogate.calibration.fit_and_predict`)
+experiment's members, epochs, batches and optimiser; `surrogate.calibration.fit_and_predict`)
 learn from that share of the training object cells (whole cells, drawn at random) and predict the
 exact capacities of the test split's object cells. Prints the rms error of the log capacity
 (about the relative error) over all of them, over those within 20% of their row's force (where
@@ -17,7 +16,6 @@ reports/NAME/config.yaml (`make train`); the fits run `--jobs` at a time, each o
 from __future__ import annotations
 
 import argparse
-import json
 import os
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
@@ -30,6 +28,7 @@ import yaml
 from surrogate.calibration import fit_and_predict
 from surrogate.data import load_dataset
 from surrogate.training import object_cells, split, to_tensors, training_epochs, unseen_object_rows
+from surrogate.training_config import capacity_fit_settings
 
 
 def main() -> None:
@@ -45,9 +44,6 @@ def main() -> None:
     if not config.exists():
         parser.error(f"{config} is missing: train the experiment first (make train)")
     cfg = yaml.safe_load(config.read_text())
-    metrics = Path("reports") / args.experiment / "metrics.json"
-    # the capacity heads stop where training kept the real ones (their best validation epoch)
-    stop_after = json.loads(metrics.read_text()).get("fit/capacity_epoch") if metrics.exists() else None
     df = load_dataset(cfg["paths"]["dataset"])
     finger_length = float(cfg["geometry"]["L"])
     tensors = to_tensors(df, finger_length)
@@ -64,13 +60,8 @@ def main() -> None:
     corner = exact & (a1 < 22.0) & (e2 > 1.2)
 
     model_cfg = dict(cfg["model"]) | {"n_stations": tensors.n_stations, "finger_length": finger_length}
-    kw = dict(
-        epochs=training_epochs(cfg, len(train)),
-        stop_after=stop_after,
-        batch_size=cfg["data"]["batch_size"],
-        optim=dict(cfg["train"]["optim"]),
-        clip=cfg["trainer"].get("gradient_clip_val"),
-    )
+    kw = capacity_fit_settings(cfg, training_epochs(cfg, len(train)))
+    kw.pop("seed")  # each fit's own, below
     train_cells = np.unique(cells[train])
     np.random.default_rng(0).shuffle(train_cells)
     subsets = [train[np.isin(cells[train], train_cells[: max(1, round(f * len(train_cells)))])] for f in args.fractions]

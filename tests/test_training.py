@@ -2,7 +2,6 @@
 
 import json
 import logging
-import math
 import pickle
 import re
 import shutil
@@ -20,11 +19,12 @@ import torch
 from conftest import ROOT, compose_config
 from torch.utils.data import DataLoader, TensorDataset
 
+from surrogate.calibration import fit_capacity_heads
 from surrogate.data import load_dataset
 from surrogate.model import INPUTS, Surrogate
 from surrogate.model_files import ModelFileError, load_model, save_model
 from surrogate.module import SurrogateModule, denormals_flushed
-from surrogate.progress import BestCapacityEpoch, FitProgress
+from surrogate.progress import FitProgress
 from surrogate.simulate import FE_REVISION
 from surrogate.targets import TrainingData
 from surrogate.training import (
@@ -73,7 +73,7 @@ def test_mlflow_run_has_params_metrics_artifacts_and_registered_model(trained):
     assert not [k for k in r.data.params if "/" in k]  # each key once, as the flattened config has it
     assert "train/loss" in r.data.metrics and "val/loss" in r.data.metrics
     assert r.data.metrics["test/flank_rmse_mm"] == pytest.approx(results["test/flank_rmse_mm"])
-    assert r.data.metrics["fit/best_epoch"] == 0 and "fit/best_val_loss_heads" in r.data.metrics
+    assert r.data.metrics["fit/best_epoch"] == 0 and "fit/best_val_loss" in r.data.metrics
     assert not [k for k in r.data.metrics if k.startswith(("knn/", "gp/"))]
     # The baselines are runs of their own, beside it, under the same metric names.
     for kind in ("knn", "gp"):
@@ -218,9 +218,16 @@ def test_both_heads_learn_on_small_data(small_dataset, kind):
     loader = DataLoader(
         TensorDataset(*tensors), batch_size=32, shuffle=True, generator=torch.Generator().manual_seed(0)
     )
+
+    def capacity_loss() -> float:  # the censored likelihood the capacity heads learn by
+        with torch.no_grad():
+            per = module.net.capacity_nll(module.net.capacity_normalised(tensors.x), tensors.capacity)
+        m = tensors.not_failed
+        return float(((per * m).sum(1) / m.sum()).mean())
+
     with torch.no_grad():
-        start = module.losses(tensors)
-        before = float(start["total"])
+        before = float(module.losses(tensors)["total"])
+    capacity_before = capacity_loss()
     L.seed_everything(0)
     trainer = L.Trainer(
         max_epochs=40,
@@ -231,11 +238,12 @@ def test_both_heads_learn_on_small_data(small_dataset, kind):
         deterministic=True,
     )
     trainer.fit(module, loader, DataLoader(TensorDataset(*tensors), batch_size=64))
+    # then the capacity heads alone, as training trains them after the fit
+    fit_capacity_heads(module.net, tensors, epochs=40, batch_size=32, optim={"lr": 3e-3, "weight_decay": 0.0}, seed=0)
     module.eval()
     with torch.no_grad():
-        end = module.losses(tensors)
-        after = float(end["total"])
-    assert after < 0.3 * before and float(end["capacity"]) < 0.3 * float(start["capacity"])
+        after = float(module.losses(tensors)["total"])
+    assert after < 0.3 * before and capacity_loss() < 0.3 * capacity_before
     pred = module.net(tensors.x[:4])
     assert pred.flank.shape == (4, 64, 2) and pred.quality_std.shape == (4,) and torch.all(pred.feasible <= 1)
     # The capacity does not depend on the target force, so feasibility can only fall as F rises.
@@ -326,56 +334,11 @@ def test_the_logged_epoch_losses_are_the_row_weighted_means_of_the_batches(small
     with torch.no_grad():
         per_batch = [(module.losses(b), b.x.shape[0]) for b in batches]
     logged = module.trainer.callback_metrics
-    for key in ("total", "flank", "capacity"):
+    for key in ("total", "flank", "quality"):
         want = sum(float(losses[key]) * rows for losses, rows in per_batch) / tensors.x.shape[0]
         assert float(logged["val/loss" if key == "total" else f"val/loss_{key}"]) == pytest.approx(want, rel=1e-5)
-    w = module.hparams.loss_weights["capacity"]
-    heads = sum(float(ls["total"] - w * ls["capacity"]) * rows for ls, rows in per_batch) / tensors.x.shape[0]
-    assert float(logged["val/loss_heads"]) == pytest.approx(heads, rel=1e-5)
-    assert {"train/loss", "train/loss_heads", "train/loss_quality"} <= set(logged)
-
-
-def test_the_capacity_heads_keep_their_best_epoch_and_the_others_their_last(small_dataset):
-    best = BestCapacityEpoch()
-    seen: list[float] = []
-
-    class Record(L.Callback):
-        def on_validation_epoch_end(self, trainer, pl_module):
-            if not trainer.sanity_checking:
-                seen.append(float(trainer.callback_metrics["val/loss_capacity"]))
-
-    module = _tiny_fit(small_dataset, 6, [best, Record()])
-    assert best.best_epoch == int(np.argmin(seen)) + 1 and best.best_loss == pytest.approx(min(seen))
-    last = {k: v.clone() for k, v in module.state_dict().items()}
-    best.restore(module)
-    after = module.state_dict()
-    for k, v in after.items():
-        if ".capacity." in k:
-            assert torch.equal(v, best._state[k])
-        else:
-            assert torch.equal(v, last[k])  # the flank and quality heads stay as the fit left them
-
-
-def test_the_capacity_heads_stop_training_once_their_best_epoch_is_patience_epochs_old(small_dataset):
-    best = BestCapacityEpoch(patience=2)
-    best.best_loss = -math.inf  # a best that no epoch of the fit beats: frozen after epoch 2
-    states: list[dict] = []
-
-    class Record(L.Callback):
-        def on_train_epoch_end(self, trainer, pl_module):  # after the epoch's validation
-            states.append({k: v.clone() for k, v in pl_module.state_dict().items()})
-
-    module = _tiny_fit(small_dataset, 4, [best, Record()])
-    assert best.frozen_epoch == 2 and best.best_epoch == 0
-    capacity = [k for k in states[0] if ".capacity." in k]
-    others = [k for k in states[0] if ".capacity." not in k and states[0][k].is_floating_point()]
-    assert not all(torch.equal(states[0][k], states[1][k]) for k in capacity)  # trained up to epoch 2
-    assert all(torch.equal(states[1][k], states[3][k]) for k in capacity)  # then not moved at all
-    assert not all(torch.equal(states[1][k], states[3][k]) for k in others)  # while the others train on
-    best.restore(module)
-    assert all(p.requires_grad for p in module.parameters())
-    with pytest.raises(ValueError, match="capacity_patience = 0"):
-        BestCapacityEpoch(patience=0)
+    assert {"train/loss", "train/loss_flank", "train/loss_quality"} <= set(logged)
+    assert not [k for k in logged if "capacity" in k]  # its heads are trained apart, after the fit
 
 
 def test_only_a_run_of_the_experiment_as_configured_moves_the_champion_alias():
@@ -548,6 +511,36 @@ def test_the_quality_and_capacity_heads_can_be_narrower_than_the_flank_head():
         assert torch.equal(again.eval()(x).flank, net(x).flank)
     with pytest.raises(ValueError, match="model.head_width = 0"):
         Surrogate(head_width=0)
+
+
+@pytest.mark.parametrize("head_width, capacity_width", [(16, 8), (8, 16)])
+def test_the_capacity_head_has_its_own_width_and_the_search_stack_pads_the_narrower_head(head_width, capacity_width):
+    torch.manual_seed(0)
+    net = Surrogate(width=32, head_width=head_width, capacity_width=capacity_width, ensemble=2).eval()
+    member = net.members[0]
+    assert member.scalars[0].out_features == head_width and member.capacity[0].out_features == capacity_width
+    x = torch.tensor([[0.8, 10.0, 2.0, 30.0, 30.0, 1.0], [1.2, 20.0, 4.0, 20.0, 40.0, 0.5]])
+    with torch.no_grad():
+        scalars, (mean, spread) = net.search_heads(x)  # one stack, the narrower head padded with zero units
+        assert torch.allclose(scalars, net.quality_head(x), atol=1e-6)
+        assert torch.allclose(mean, net.log_capacity(x)[0], atol=1e-6)
+        assert torch.allclose(spread, net.log_capacity(x)[1], atol=1e-6)
+        again = Surrogate(**net.config)  # what loading a saved model builds
+        again.load_state_dict(net.state_dict())
+        assert torch.equal(again.eval()(x).feasible, net(x).feasible)
+    with pytest.raises(ValueError, match="model.capacity_width = 2.5"):
+        Surrogate(capacity_width=2.5)
+
+
+def test_the_fit_leaves_the_capacity_heads_to_be_trained_apart(small_dataset):
+    torch.manual_seed(0)
+    module = _tiny_fit(small_dataset, 2, [])  # one step's weight decay would move them too
+    torch.manual_seed(0)
+    fresh = _tiny_fit(small_dataset, 0, [])  # the same seed: the weights the fit started from
+    for (name, trained), (_, start) in zip(module.state_dict().items(), fresh.state_dict().items()):
+        if ".capacity." in name:
+            assert torch.equal(trained, start), name
+    assert not torch.equal(module.net.members[0].flank.net[0].weight, fresh.net.members[0].flank.net[0].weight)
 
 
 def test_the_batch_loader_gives_the_batches_a_shuffling_loader_collates_in_their_order():

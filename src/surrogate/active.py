@@ -219,7 +219,7 @@ def _rounds(cfg: dict, s: ActiveSettings, folder: Path, done: list[dict], log_me
         if final:
             results, _ = _train_round(cfg, s, r, spent, parent, final=True)
         log_metric("fe_cases", spent, r)
-        for key in ("test/flank_rmse_rel", "test/capacity_rmse_rel", "test/feasible_acc", "fit/best_val_loss_heads"):
+        for key in ("test/flank_rmse_rel", "test/capacity_rmse_rel", "test/feasible_acc", "fit/best_val_loss"):
             if key in results:
                 log_metric(key.replace("/", "_"), results[key], r)
         test = {k: round(v, 4) for k, v in results.items() if k.startswith("test/")}

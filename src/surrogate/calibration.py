@@ -32,14 +32,13 @@ def fit_capacity_heads(
     optim: dict,
     seed: int,
     clip: float | None = None,
-    stop_after: int | None = None,
 ) -> Surrogate:
     """Train only the capacity heads of `net` by their censored likelihood, as training does.
 
     data: the training rows (`training.to_tensors`); the scalers are set from them. AdamW with a
     one-cycle schedule over `epochs` at optim["lr"], optim["weight_decay"]; gradients clipped to
-    norm `clip`; stopped after `stop_after` epochs when given (where training kept the real heads:
-    their best on validation).
+    norm `clip`. The real heads are trained so after the rest of the fit, and the cross-validated
+    ones alike.
     Returns net, in eval mode.
     """
     net.fit_scalers(*data)
@@ -55,7 +54,7 @@ def fit_capacity_heads(
     sched = one_cycle(opt, optim["lr"], epochs * n_batches)
     order = torch.Generator().manual_seed(seed)
     z = ((x - net.x_mean) / net.x_std)[:, CAPACITY_COLUMNS]
-    for _ in range(epochs if stop_after is None else min(stop_after, epochs)):
+    for _ in range(epochs):
         shuffled = rows[torch.randperm(len(rows), generator=order)]
         for b in range(n_batches):
             i = shuffled[b * batch_size : (b + 1) * batch_size]
@@ -101,7 +100,6 @@ def out_of_fold(
     optim: dict,
     seed: int,
     clip: float | None = None,
-    stop_after: int | None = None,
     n_jobs: int = 1,
     progress: bool = True,
 ) -> dict[str, torch.Tensor]:
@@ -119,7 +117,7 @@ def out_of_fold(
     np.random.default_rng(seed).shuffle(cells)
     x = data.x
     exact = (data.capacity_exact > 0) & (data.not_failed > 0)
-    kw = dict(epochs=epochs, batch_size=batch_size, optim=optim, clip=clip, stop_after=stop_after)
+    kw = dict(epochs=epochs, batch_size=batch_size, optim=optim, clip=clip)
     held = [torch.from_numpy(np.isin(groups, cells[k::folds])) for k in range(folds)]
     rows = [h & exact for h in held]
     jobs = [(model_cfg, data.subset(~h), x[r], seed + k, kw) for k, (h, r) in enumerate(zip(held, rows))]

@@ -14,6 +14,7 @@ A deep ensemble of K members gives a predictive standard deviation for each outp
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass
 
@@ -83,7 +84,8 @@ class Surrogate(nn.Module):
     Args:
         kind: "mlp" or "neural_field" (the deformation head).
         width, depth: hidden layer width and count of every head.
-        head_width: the quality and capacity heads' width instead (None: width).
+        head_width: the quality head's width instead (None: width).
+        capacity_width: the capacity head's width (None: head_width).
         ensemble: number of members K >= 1.
         n_stations: flank stations; finger_length: L, mm (the straight flank is y = s L).
         n_frequencies: Fourier features of s (neural_field only).
@@ -99,24 +101,21 @@ class Surrogate(nn.Module):
         finger_length: float = 100.0,
         n_frequencies: int = 6,
         head_width: int | None = None,
+        capacity_width: int | None = None,
     ) -> None:
         super().__init__()
         if ensemble < 1:
             raise ValueError(f"model.ensemble = {ensemble}: need at least one member")
-        if head_width is not None and not (isinstance(head_width, int) and head_width >= 1):
-            raise ValueError(f"model.head_width = {head_width!r}: a whole number of units >= 1, or null for width")
-        self.config = dict(
-            kind=kind,
-            width=width,
-            depth=depth,
-            ensemble=ensemble,
-            n_stations=n_stations,
-            finger_length=finger_length,
-            n_frequencies=n_frequencies,
-            head_width=head_width,
-        )
+        for name, value, instead in (
+            ("head_width", head_width, "width"),
+            ("capacity_width", capacity_width, "head_width"),
+        ):
+            if value is not None and not (isinstance(value, int) and value >= 1):
+                raise ValueError(f"model.{name} = {value!r}: a whole number of units >= 1, or null for {instead}")
+        # what a saved model is rebuilt from (model_files)
+        self.config = {k: v for k, v in locals().items() if k in inspect.signature(Surrogate).parameters}
         self.members = nn.ModuleList(
-            Member(kind, width, depth, n_stations, n_frequencies, head_width) for _ in range(ensemble)
+            Member(kind, width, depth, n_stations, n_frequencies, head_width, capacity_width) for _ in range(ensemble)
         )
         s = torch.linspace(0.0, 1.0, n_stations)
         self.register_buffer("straight", torch.stack([torch.zeros_like(s), s * finger_length], dim=1))
@@ -207,7 +206,8 @@ class Surrogate(nn.Module):
         """`quality_head(x)` and `log_capacity(x)` at once, what a design search evaluates.
 
         In eval mode both heads of all K members run as one chain of 2K batched matmuls (the
-        capacity head's weights padded: a zero row for F in, zero columns out), half the calls.
+        capacity head's weights padded: a zero row for F in, zero columns out; the narrower head's
+        hidden layers padded with zero units), half the calls.
         dtype: of the matmuls (eval mode); torch.bfloat16 is for screening many designs fast
         (3 significant digits), the outputs are float32 either way.
         """

@@ -1,4 +1,5 @@
-"""Training of a Surrogate as a LightningModule: masked losses on both heads, the one-cycle schedule.
+"""Training of a Surrogate as a LightningModule: masked losses on the flank and quality heads, the
+one-cycle schedule. The capacity heads are trained apart, after it (`calibration.fit_capacity_heads`).
 
 Kept apart from the networks (surrogate.model) so that what only predicts, a design query or a
 served model, never imports Lightning.
@@ -61,8 +62,10 @@ class SurrogateModule(L.LightningModule):
     Batches: the five fields of a `TrainingData` (x (B, 6), disp (B, S, 2) mm, scalars (B, 4),
     masks (B, 4), capacity (B, 2)), as a TensorDataset of one yields them; the masks say which
     targets a row has (w_G only for feasible grasps, the flank and stress only where the force was
-    reached, nothing for failed cases); capacity holds the log capacity (log N) and whether it is
-    exact (1) or a lower bound (0).
+    reached, nothing for failed cases). The capacity heads are neither run nor optimised here: a
+    case's K rows share one capacity, so they over-fit on a schedule that suits the other heads
+    (trained in the fit, kept at their best validation epoch before annealing was over, their test
+    error was 0.064 against 0.055 trained apart on a full schedule of their own).
     """
 
     def __init__(self, model: dict, optim: dict, loss_weights: dict) -> None:
@@ -74,12 +77,9 @@ class SurrogateModule(L.LightningModule):
 
     def losses(self, batch: TrainingData | tuple[torch.Tensor, ...]) -> dict[str, torch.Tensor]:
         """Each head's masked loss, averaged over the members, and their weighted `total`; batch:
-        a TrainingData, or its five fields in order (what the loaders yield). In training with the
-        capacity heads frozen, there is no "capacity" entry and the total leaves it out."""
+        a TrainingData, or its five fields in order (what the loaders yield)."""
         data = TrainingData(*batch)
-        # Frozen capacity heads (BestCapacityEpoch) are not run in training: their loss would not move.
-        with_capacity = not self.training or self.net.members[0].capacity[0].weight.requires_grad
-        d_pred, s_pred, c_pred = self.net.normalised(data.x, with_capacity)  # (K, B, S, 2), (K, B, 4), (K, B, 2)
+        d_pred, s_pred, _ = self.net.normalised(data.x, with_capacity=False)  # (K, B, S, 2), (K, B, 4)
         d_true = (data.disp - self.net.d_mean) / self.net.d_std
         s_true = (data.scalars - self.net.s_mean) / self.net.s_std
         m_flank = data.force_reached
@@ -93,10 +93,6 @@ class SurrogateModule(L.LightningModule):
             else:
                 per = (s_pred[..., j] - s_true[:, j]) ** 2
             losses[name] = ((per * m).sum(1) / m.sum().clamp_min(1)).mean()
-        if c_pred is not None:
-            per = self.net.capacity_nll(c_pred, data.capacity)  # censored: a bound where only F was reached
-            m = data.not_failed
-            losses["capacity"] = ((per * m).sum(1) / m.sum().clamp_min(1)).mean()
         w = self.hparams.loss_weights
         losses["total"] = sum(w.get(k, 1.0) * v for k, v in losses.items())
         return losses
@@ -109,8 +105,6 @@ class SurrogateModule(L.LightningModule):
         43.0 / 39.6 ms medians, so within this machine's noise). The mean over the batches weighted
         by their rows is what Lightning's own on_epoch reduction gives: the logged values are the same."""
         losses = self.losses(batch)
-        w_capacity = self.hparams.loss_weights.get("capacity", 1.0)
-        losses["heads"] = losses["total"] - w_capacity * losses.get("capacity", 0.0)  # none while frozen
         rows = batch[0].shape[0]
         if batch_idx == 0:
             self._epoch_sums[stage] = {k: 0.0 for k in losses} | {"rows": 0}
@@ -141,7 +135,8 @@ class SurrogateModule(L.LightningModule):
         o = self.hparams.optim
         # fused: one kernel over all tensors, where the default on the CPU loops over the 24 per
         # member (a fifth of a step's time at width 256); the same update to round-off.
-        opt = torch.optim.AdamW(self.parameters(), lr=o["lr"], weight_decay=o["weight_decay"], fused=True)
+        params = [p for name, p in self.named_parameters() if ".capacity." not in name]  # trained apart
+        opt = torch.optim.AdamW(params, lr=o["lr"], weight_decay=o["weight_decay"], fused=True)
         steps = self.trainer.estimated_stepping_batches
         sched = one_cycle(opt, o["lr"], int(steps))
         return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}

@@ -103,11 +103,18 @@ class FlankField(nn.Module):
 class Member(nn.Module):
     """One ensemble member: a deformation head, a quality head and a capacity head.
 
-    width is the deformation head's; head_width (width when None) the quality and capacity
-    heads' (alike: the design search runs them as one stack)."""
+    width is the deformation head's; head_width (width when None) the quality head's, and
+    capacity_width (head_width when None) the capacity head's."""
 
     def __init__(
-        self, kind: str, width: int, depth: int, n_stations: int, n_frequencies: int, head_width: int | None = None
+        self,
+        kind: str,
+        width: int,
+        depth: int,
+        n_stations: int,
+        n_frequencies: int,
+        head_width: int | None = None,
+        capacity_width: int | None = None,
     ) -> None:
         super().__init__()
         if kind == "mlp":
@@ -117,8 +124,9 @@ class Member(nn.Module):
         else:
             raise ValueError(f"model.kind = {kind!r}: must be mlp or neural_field")
         head_width = width if head_width is None else head_width
+        capacity_width = head_width if capacity_width is None else capacity_width
         self.scalars = _mlp(len(INPUTS), head_width, depth, len(SCALARS))
-        self.capacity = _mlp(len(CAPACITY_INPUTS), head_width, depth, 2)  # mean and raw spread of the log
+        self.capacity = _mlp(len(CAPACITY_INPUTS), capacity_width, depth, 2)  # mean and raw spread of the log
 
     def forward(
         self, x: torch.Tensor, with_capacity: bool = True
@@ -132,7 +140,8 @@ def fuse_search_layers(
 ) -> list[tuple[torch.Tensor, torch.Tensor]]:
     """The stacked quality heads (K members, `stack_layers`) and capacity heads as one stack of 2K
     for `run_stacked` on all inputs: the capacity head's first layer gets a zero row for F, its
-    last zero columns up to the quality head's outputs (len(SCALARS))."""
+    last zero columns up to the quality head's outputs (len(SCALARS)), and the narrower heads
+    zero hidden units up to the wider's width (SiLU(0) = 0: they add exact zeros)."""
     (w0, b0), (wn, bn) = capacity[0], capacity[-1]
     full = w0.new_zeros(w0.shape[0], len(INPUTS), w0.shape[2])  # all inputs; F with weight 0
     full[:, CAPACITY_COLUMNS] = w0
@@ -141,7 +150,22 @@ def fuse_search_layers(
     wn = torch.cat([wn, wn.new_zeros(wn.shape[0], wn.shape[1], pad)], dim=2)
     bn = torch.cat([bn, bn.new_zeros(bn.shape[0], 1, pad)], dim=2)
     capacity = [(w0, b0), *capacity[1:-1], (wn, bn)]
+    hidden = max(quality[0][0].shape[2], capacity[0][0].shape[2])
+    quality, capacity = _widened(quality, hidden), _widened(capacity, hidden)
     return [(torch.cat([wq, wc]), torch.cat([bq, bc])) for (wq, bq), (wc, bc) in zip(quality, capacity)]
+
+
+def _widened(layers: list[tuple[torch.Tensor, torch.Tensor]], hidden: int) -> list[tuple[torch.Tensor, torch.Tensor]]:
+    """A stack of MLPs (`stack_layers`) with zero hidden units added up to `hidden`: the same outputs."""
+    out = []
+    for i, (w, b) in enumerate(layers):
+        rows = w.shape[1] if i == 0 else hidden  # the inputs stay; hidden units in
+        cols = w.shape[2] if i == len(layers) - 1 else hidden  # the outputs stay; hidden units out
+        wide, bias = w.new_zeros(w.shape[0], rows, cols), b.new_zeros(b.shape[0], 1, cols)
+        wide[:, : w.shape[1], : w.shape[2]] = w
+        bias[:, :, : b.shape[2]] = b
+        out.append((wide, bias))
+    return out
 
 
 class HeadStacks:

@@ -1,4 +1,4 @@
-"""Callbacks of the fit: progress a person can follow, and the capacity heads' best epoch.
+"""The fit's progress, as a person can follow it.
 
 On a terminal, `FitProgress` draws a single bar over all epochs with the elapsed time, the time
 left and the latest losses. When the output is not a terminal (CI, a log file, `make train | tee`),
@@ -17,9 +17,7 @@ from typing import Any
 import lightning as L
 from tqdm.auto import tqdm
 
-from ._checks import whole_number
-
-__all__ = ["FitProgress", "BestCapacityEpoch", "check_capacity_patience", "without_lightning_tips"]
+__all__ = ["FitProgress", "without_lightning_tips"]
 
 log = logging.getLogger(__name__)
 
@@ -82,65 +80,3 @@ class FitProgress(L.Callback):
         if self._bar is not None:
             self._bar.close()
             self._bar = None
-
-
-def check_capacity_patience(patience: object) -> None:
-    """Refuse a train.capacity_patience that is not an integer >= 1 or None (ValueError)."""
-    if patience is not None and not (whole_number(patience) and patience >= 1):
-        raise ValueError(f"train.capacity_patience = {patience!r}: must be an integer >= 1, or null (never stop)")
-
-
-class BestCapacityEpoch(L.Callback):
-    """Keep the capacity heads of the epoch where their validation loss was lowest, and stop
-    training them once it has not fallen for `patience` epochs.
-
-    A case gives K rows (one per force) with one capacity, so the capacity heads see each
-    (design, object) K times an epoch, and they over-fit long before the flank and quality heads
-    stop improving: their validation likelihood turns and climbs while the others still fall.
-    The checkpoint follows the other heads (`val/loss_heads`); this callback copies the capacity
-    heads' weights at their own best epoch and puts them back when the fit ends. Past the
-    patience their weights are frozen (no gradients: their backward pass is spared, and the
-    gradient clip's one norm covers the other heads alone); the training losses leave them out
-    from then on (`train/loss` drops their term), the validation losses keep them.
-
-    Attributes:
-        best_epoch: 1-based epoch whose capacity heads were kept (0 before any validation).
-        best_loss: their validation loss.
-        frozen_epoch: 1-based epoch after which they were frozen (0 while they train).
-    """
-
-    def __init__(self, monitor: str = "val/loss_capacity", patience: int | None = None) -> None:
-        check_capacity_patience(patience)
-        self.monitor = monitor
-        self.patience = patience
-        self.best_epoch = 0
-        self.best_loss = math.inf
-        self.frozen_epoch = 0
-        self._state: dict | None = None
-
-    def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
-        if trainer.sanity_checking or self.monitor not in trainer.callback_metrics:
-            return
-        loss = float(trainer.callback_metrics[self.monitor])
-        epoch = trainer.current_epoch + 1
-        if loss < self.best_loss:
-            self.best_loss, self.best_epoch = loss, epoch
-            self._state = {k: v.detach().clone() for k, v in pl_module.state_dict().items() if ".capacity." in k}
-        if self.patience is not None and not self.frozen_epoch and epoch - self.best_epoch >= self.patience:
-            self.frozen_epoch = epoch
-            self._set_training(pl_module, False)
-            log.info("capacity heads frozen after epoch %d: their best was epoch %d", epoch, self.best_epoch)
-
-    def restore(self, pl_module: L.LightningModule) -> None:
-        """Put the best epoch's capacity heads into pl_module (after any checkpoint is loaded)."""
-        self._set_training(pl_module, True)
-        if self._state is not None:
-            pl_module.load_state_dict(self._state, strict=False)
-
-    @staticmethod
-    def _set_training(pl_module: L.LightningModule, on: bool) -> None:
-        for name, param in pl_module.named_parameters():
-            if ".capacity." in name:
-                # Off, the optimiser skips them: zero_grad sets their gradients to None, and
-                # AdamW and the clip pass over a parameter without one.
-                param.requires_grad_(on)

@@ -21,18 +21,18 @@ import torch
 from torch.utils.data import BatchSampler, DataLoader, RandomSampler, SequentialSampler, TensorDataset
 
 from .baseline_fits import fit_baselines, predict_baseline
-from .calibration import cross_validated_scale
+from .calibration import cross_validated_scale, fit_capacity_heads
 from .data import is_rounds_dataset, load_dataset
 from .generate import generate
 from .jobs import path_of
 from .model import Surrogate
 from .module import SurrogateModule, denormals_flushed
-from .progress import BestCapacityEpoch, FitProgress, without_lightning_tips
+from .progress import FitProgress, without_lightning_tips
 from .scores import metrics, predict_surrogate
 from .targets import TrainingData
 from .tracking import champion_alias, hydra_job
 from .training_config import NAME as NAME
-from .training_config import check_config, sweep_folders, training_epochs
+from .training_config import capacity_fit_settings, check_config, sweep_folders, training_epochs
 from .training_data import object_cells, split, to_tensors
 from .training_data import unseen_object_rows as unseen_object_rows
 from .training_record import TEST_SPLIT as TEST_SPLIT
@@ -63,7 +63,7 @@ def ensure_dataset(cfg: dict) -> Path:
 
 
 def _calibrate(
-    net: Surrogate, cfg: dict, subset: dict, train_cells: np.ndarray, model_cfg: dict, epochs: int, stop_after: int
+    net: Surrogate, cfg: dict, subset: dict, train_cells: np.ndarray, model_cfg: dict, epochs: int
 ) -> dict[str, float]:
     """Scale the capacity spreads: by cross-validation over the training object cells when
     train.capacity_cv.folds >= 2, else (or when too few capacities are exact) on the validation
@@ -77,12 +77,7 @@ def _calibrate(
             subset["train"],
             train_cells,
             folds=cv["folds"],
-            epochs=epochs,
-            stop_after=stop_after or None,
-            batch_size=cfg["data"]["batch_size"],
-            optim=dict(cfg["train"]["optim"]),
-            seed=cfg["train"]["seed"],
-            clip=cfg["trainer"].get("gradient_clip_val"),
+            **capacity_fit_settings(cfg, epochs),
             n_jobs=int(cv.get("n_jobs", 1)),
             progress=cfg["train"]["progress"],
         )
@@ -129,15 +124,16 @@ def _run(cfg: dict, overrides: list[str], multirun: bool, started: dict[str, str
     data = _load_data(cfg, start)
     module, model_cfg, loaders = _module_and_loaders(cfg, data)
     track = start_tracking(cfg, overrides, data.df, data.folder, started)
-    fit = _fit(cfg, module, loaders, track.logger, len(data.parts["train"]))
+    fit = _fit(cfg, module, loaders, track.logger, data.subset["train"])
     calibrate_start = time.perf_counter()
     train_cells = object_cells(data.df, cfg["data"], data.box)[data.parts["train"]]
-    results = _calibrate(fit.net, cfg, data.subset, train_cells, model_cfg, fit.epochs, fit.capacity_epoch)
+    results = _calibrate(fit.net, cfg, data.subset, train_cells, model_cfg, fit.epochs)
     calibrate_time = time.perf_counter() - calibrate_start
     test_start = time.perf_counter()
     pred = _test(cfg, fit.net, data, results)
     results["time/generate_s"] = round(data.seconds, 1)
     results["time/fit_s"] = round(fit.seconds, 1)
+    results["time/capacity_heads_s"] = round(fit.capacity_seconds, 1)
     results["time/calibrate_s"] = round(calibrate_time, 1)
     results["time/test_and_baselines_s"] = round(time.perf_counter() - test_start, 1)
     results.update(fit.results())
@@ -227,38 +223,35 @@ class _Fit:
     net: Surrogate
     epochs: int
     best_epoch: int  # of the checkpoint the flank and quality heads come from
-    best_score: float | None  # its val/loss_heads, None without a checkpoint
-    capacity_epoch: int  # of the capacity heads: their best on validation
-    capacity_frozen: int  # the epoch after which the capacity heads were frozen, 0 if never
+    best_score: float | None  # its val/loss, None without a checkpoint
     seconds: float  # of trainer.fit
+    capacity_seconds: float  # of the capacity heads' own fit, after it
 
     def results(self) -> dict[str, float]:
         """The fit/ entries of the run's metrics."""
         out: dict[str, float] = {"fit/epochs": self.epochs, "fit/best_epoch": self.best_epoch}
         if self.best_score is not None:
-            out["fit/best_val_loss_heads"] = self.best_score
-        out["fit/capacity_epoch"] = self.capacity_epoch
-        out["fit/capacity_frozen_epoch"] = self.capacity_frozen
+            out["fit/best_val_loss"] = self.best_score
         return out
 
 
-def _fit(cfg: dict, module: SurrogateModule, loaders: dict[str, DataLoader], logger: Any, n_train: int) -> _Fit:
-    """Fit for `training_epochs`, then take the flank and quality heads of the best checkpoint and
-    the capacity heads of their own best epoch."""
+def _fit(cfg: dict, module: SurrogateModule, loaders: dict[str, DataLoader], logger: Any, train: TrainingData) -> _Fit:
+    """Fit the flank and quality heads for `training_epochs` and take those of the best checkpoint;
+    then the capacity heads alone, on the training rows, for as many epochs on a schedule of
+    their own (`fit_capacity_heads`, as the cross-validation trains its heads)."""
     from lightning.pytorch.callbacks import ModelCheckpoint
 
     t_cfg = cfg["train"]
-    # The checkpoint follows the flank and quality heads (the capacity heads keep their own best
-    # epoch); weights only: they are all it is read back for, and the optimiser's state tripled it.
-    keep_best = dict(filename="best", monitor="val/loss_heads", mode="min", save_top_k=1, save_weights_only=True)
+    # Weights only: they are all the checkpoint is read back for, and the optimiser's state tripled it.
+    keep_best = dict(filename="best", monitor="val/loss", mode="min", save_top_k=1, save_weights_only=True)
     checkpoint = ModelCheckpoint(dirpath=path_of(cfg, "checkpoints"), **keep_best)
-    best_capacity = BestCapacityEpoch(patience=t_cfg.get("capacity_patience"))
+    n_train = len(train.x)
     epochs = training_epochs(cfg, n_train)
     log.info("fit: %d epochs of %d training rows (batch %d)", epochs, n_train, cfg["data"]["batch_size"])
     without_lightning_tips()
     trainer = L.Trainer(
         logger=logger,
-        callbacks=[checkpoint, best_capacity, FitProgress(t_cfg["progress"])],
+        callbacks=[checkpoint, FitProgress(t_cfg["progress"])],
         enable_progress_bar=False,
         enable_model_summary=False,
         **(cfg["trainer"] | {"max_epochs": epochs}),
@@ -274,11 +267,14 @@ def _fit(cfg: dict, module: SurrogateModule, loaders: dict[str, DataLoader], log
         best = torch.load(checkpoint.best_model_path, map_location="cpu", weights_only=True)
         module.load_state_dict(best["state_dict"])
         best_epoch = int(best["epoch"])
-    best_capacity.restore(module)
-    log.info("capacity heads from epoch %d of %d (their best on validation)", best_capacity.best_epoch, epochs)
     score = None if checkpoint.best_model_score is None else float(checkpoint.best_model_score)
-    frozen = best_capacity.frozen_epoch
-    return _Fit(module.net.eval(), epochs, best_epoch, score, best_capacity.best_epoch, frozen, fit_time)
+    capacity_start = time.perf_counter()
+    log.info("capacity heads: %d epochs of the same rows", epochs)
+    with denormals_flushed():
+        net = fit_capacity_heads(module.net, train, **capacity_fit_settings(cfg, epochs))
+    capacity_time = time.perf_counter() - capacity_start
+    log.info("capacity heads trained in %.0f s", capacity_time)
+    return _Fit(net, epochs, best_epoch, score, fit_time, capacity_time)
 
 
 def _test(cfg: dict, net: Surrogate, data: _Data, results: dict[str, float]) -> dict[str, np.ndarray]:

@@ -10,10 +10,11 @@ from typing import Any
 
 from ._checks import finite_number, whole_number
 from .jobs import PATHS, path_of
-from .progress import check_capacity_patience
+from .networks import SCALARS
 
-__all__ = ["NAME", "check_config", "training_epochs", "sweep_folders", "flatten_config"]
+__all__ = ["NAME", "check_config", "training_epochs", "capacity_fit_settings", "sweep_folders", "flatten_config"]
 
+LOSSES = ("flank", *SCALARS)  # what train.loss_weights weighs
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")  # an experiment name: one folder under models/, reports/
 
 
@@ -32,6 +33,19 @@ def training_epochs(cfg: dict, n_train: int) -> int:
     return max(1, math.ceil(steps / batches))
 
 
+def capacity_fit_settings(cfg: dict, epochs: int) -> dict[str, Any]:
+    """The keyword arguments of `calibration.fit_capacity_heads` for `epochs`: the batches, optimiser,
+    seed and gradient clip of the rest of the fit, so that the real heads and the cross-validated
+    ones train alike."""
+    return {
+        "epochs": epochs,
+        "batch_size": int(cfg["data"]["batch_size"]),
+        "optim": dict(cfg["train"]["optim"]),
+        "seed": int(cfg["train"]["seed"]),
+        "clip": cfg["trainer"].get("gradient_clip_val"),
+    }
+
+
 def check_config(cfg: dict) -> None:
     """Refuse, before any work, a name that is no plain folder name and settings that train
     nothing (the generate, material, geometry and grasp groups are checked against the dataset by
@@ -46,7 +60,7 @@ def check_config(cfg: dict) -> None:
         ("model.width", model.get("width"), 1),
         ("model.depth", model.get("depth"), 1),
         ("model.ensemble", model.get("ensemble"), 1),
-        *([("model.head_width", model["head_width"], 1)] if model.get("head_width") is not None else []),
+        *((f"model.{k}", model[k], 1) for k in ("head_width", "capacity_width") if model.get(k) is not None),
         ("data.batch_size", cfg["data"].get("batch_size"), 1),
     ]
     for key, value, least in checks:
@@ -59,7 +73,10 @@ def check_config(cfg: dict) -> None:
     ):
         if not (finite_number(value) and ok(value)):
             raise ValueError(f"{key} = {value!r}: must be a finite number {allowed}")
-    check_capacity_patience(cfg["train"].get("capacity_patience"))
+    unknown = sorted(set(cfg["train"]["loss_weights"]) - set(LOSSES))
+    if unknown:
+        # capacity among them: its heads are trained apart, on their own likelihood alone
+        raise ValueError(f"train.loss_weights: {unknown} weigh no loss of the fit; the losses are {list(LOSSES)}")
     training_epochs(cfg, 1)  # trainer.max_epochs or train.steps
 
 

@@ -30,14 +30,10 @@ train:
   # 4000 against 3000 steps gave selection regret median 0.39% (0.43%), 95th pct 1.10% (1.24%), no
   # collapse in 24 queries (one).
   steps: 4000
-  # The capacity heads over-fit first (a case's K rows share one capacity): they are kept from their
-  # best validation epoch, and frozen once it is this many epochs old (null: trained to the end).
-  # In tpu95a's runs (48-96 epochs) their best came at 24-36, and no later epoch beat it after 8.
-  capacity_patience: 10
   optim:
     lr: 3.0e-3
     weight_decay: 1.0e-5
-  loss_weights: {flank: 1.0, quality: 1.0, overshot_logit: 0.5, max_stress: 0.2, contact_force: 0.2, capacity: 0.3}
+  loss_weights: {flank: 1.0, quality: 1.0, overshot_logit: 0.5, max_stress: 0.2, contact_force: 0.2}
   # The capacity spreads are scaled to the errors on objects the heads never saw: out-of-fold over
   # this many folds of the training object cells (surrogate.calibration); 0 = on the validation
   # objects alone (few cells: they can be easy by chance).

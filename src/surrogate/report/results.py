@@ -66,8 +66,8 @@ def _training(m: dict) -> str:
             "",
             table(["metric"] + [name for _, name in columns], rows),
             "",
-            f"The job's own timing: {times}; {m['fit/epochs']} epochs, the best at {m['fit/best_epoch']}, the "
-            f"capacity heads' at {m['fit/capacity_epoch']}{_frozen(m)}; capacity spreads scaled by "
+            f"The job's own timing: {times}; {m['fit/epochs']} epochs, the best at {m['fit/best_epoch']} (the "
+            "capacity heads trained apart after it, as many epochs); capacity spreads scaled by "
             f"{m['capacity_scale']:.3f} "
             f"(cross-validated; {m['capacity_scale_val']:.3f} on the validation objects alone).",
         ]
@@ -284,9 +284,3 @@ def results_page(src: Sources, earlier: str = "") -> str:
         command, path = where(src)
         parts.append(section(title, command, path, render, drawn))
     return "\n".join(parts)
-
-
-def _frozen(m: dict) -> str:
-    """When the capacity heads were frozen, for the timing line (older metrics have no such entry)."""
-    frozen = m.get("fit/capacity_frozen_epoch")
-    return f" (frozen after epoch {frozen})" if frozen else ""

@@ -3,6 +3,7 @@ kind: neural_field
 width: 128
 depth: 4
 ensemble: 5
-# The quality and capacity heads' width; null: width (see mlp.yaml).
+# The quality head's width, and the capacity head's; null: width, head_width (see mlp.yaml).
 head_width: null
+capacity_width: 128
 n_frequencies: 6
