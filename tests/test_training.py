@@ -495,30 +495,13 @@ def test_a_training_killed_outright_is_marked_killed_and_registers_nothing(small
     assert (tmp_path / "models" / "surrogate.pt").exists()
 
 
-def test_the_quality_and_capacity_heads_can_be_narrower_than_the_flank_head():
-    torch.manual_seed(0)
-    net = Surrogate(width=32, head_width=8, ensemble=2).eval()
-    member = net.members[0]
-    assert member.flank.net[0].out_features == 32
-    assert member.scalars[0].out_features == 8 and member.capacity[0].out_features == 8
-    x = torch.tensor([[0.8, 10.0, 2.0, 30.0, 30.0, 1.0], [1.2, 20.0, 4.0, 20.0, 40.0, 0.5]])
-    with torch.no_grad():
-        scalars, (mean, spread) = net.search_heads(x)  # the two narrow heads as one stack
-        assert torch.allclose(scalars, net.quality_head(x), atol=1e-6)
-        assert torch.allclose(mean, net.log_capacity(x)[0], atol=1e-6)
-        again = Surrogate(**net.config)  # what loading a saved model builds
-        again.load_state_dict(net.state_dict())
-        assert torch.equal(again.eval()(x).flank, net(x).flank)
-    with pytest.raises(ValueError, match="model.head_width = 0"):
-        Surrogate(head_width=0)
-
-
-@pytest.mark.parametrize("head_width, capacity_width", [(16, 8), (8, 16)])
-def test_the_capacity_head_has_its_own_width_and_the_search_stack_pads_the_narrower_head(head_width, capacity_width):
+@pytest.mark.parametrize("head_width, capacity_width, widths", [(8, None, (8, 8)), (16, 8, (16, 8)), (8, 16, (8, 16))])
+def test_the_quality_and_capacity_heads_have_widths_of_their_own(head_width, capacity_width, widths):
     torch.manual_seed(0)
     net = Surrogate(width=32, head_width=head_width, capacity_width=capacity_width, ensemble=2).eval()
     member = net.members[0]
-    assert member.scalars[0].out_features == head_width and member.capacity[0].out_features == capacity_width
+    assert member.flank.net[0].out_features == 32
+    assert (member.scalars[0].out_features, member.capacity[0].out_features) == widths
     x = torch.tensor([[0.8, 10.0, 2.0, 30.0, 30.0, 1.0], [1.2, 20.0, 4.0, 20.0, 40.0, 0.5]])
     with torch.no_grad():
         scalars, (mean, spread) = net.search_heads(x)  # one stack, the narrower head padded with zero units
@@ -527,7 +510,10 @@ def test_the_capacity_head_has_its_own_width_and_the_search_stack_pads_the_narro
         assert torch.allclose(spread, net.log_capacity(x)[1], atol=1e-6)
         again = Surrogate(**net.config)  # what loading a saved model builds
         again.load_state_dict(net.state_dict())
-        assert torch.equal(again.eval()(x).feasible, net(x).feasible)
+        assert torch.equal(again.eval()(x).flank, net(x).flank)
+        assert torch.equal(again(x).feasible, net(x).feasible)
+    with pytest.raises(ValueError, match="model.head_width = 0"):
+        Surrogate(head_width=0)
     with pytest.raises(ValueError, match="model.capacity_width = 2.5"):
         Surrogate(capacity_width=2.5)
 
