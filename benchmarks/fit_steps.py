@@ -1,11 +1,12 @@
 """What the fit's length buys: held-out accuracy and fit time against the optimiser steps, over seeds.
 
-    python benchmarks/fit_steps.py [--experiment tpu95a] [--steps 1000 2000 3000 4000] [--seeds 0 1 2]
+    python benchmarks/fit_steps.py [--experiment tpu95a] [--steps 1000 2000 4000] [--seeds 0 1 2]
 
 `make train`'s fit is the largest part of the job once the dataset exists. For each step count the
 experiment's surrogate is trained as `python train.py +experiment=NAME train.steps=S` trains it, on
 its dataset (built first when missing), and scored on the test split; each run's model, reports and
-MLflow runs go to a temporary folder, so neither models/NAME nor mlflow.db changes. The capacity
+MLflow runs go to a temporary folder, so neither models/NAME nor mlflow.db changes. The fit time
+is the flank and quality heads' fit and the capacity heads' after it. The capacity
 spread scale is not calibrated (train.capacity_cv.folds=0): no metric printed here depends on it
 (P(feasible) > 0.5 is the capacity's mean above F, whatever its spread). Each step count is trained
 once per seed (`train.seed`: the initial weights and the batches' order; the split is the data's),
@@ -33,7 +34,7 @@ METRICS = ("flank_rmse_rel", "quality_mae", "feasible_acc", "capacity_rmse_rel")
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--experiment", default="tpu95a")
-    parser.add_argument("--steps", type=int, nargs="+", default=[1000, 2000, 3000, 4000])
+    parser.add_argument("--steps", type=int, nargs="+", default=[1000, 2000, 4000])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--json", default="reports/benchmarks/fit_steps.json")
     args = parser.parse_args()
@@ -58,7 +59,8 @@ def main() -> None:
                 f"paths.checkpoints={where / 'checkpoints'}",
             )
             results = run(cfg)
-            row = {"steps": steps, "seed": seed, "epochs": results["fit/epochs"], "fit_s": results["time/fit_s"]}
+            fit_s = results["time/fit_s"] + results["time/capacity_heads_s"]  # both parts of the fit
+            row = {"steps": steps, "seed": seed, "epochs": results["fit/epochs"], "fit_s": fit_s}
             row |= {k: results[f"test/{k}"] for k in METRICS}
             rows.append(row)
             print(

@@ -63,9 +63,9 @@ class SurrogateModule(L.LightningModule):
     masks (B, 4), capacity (B, 2)), as a TensorDataset of one yields them; the masks say which
     targets a row has (w_G only for feasible grasps, the flank and stress only where the force was
     reached, nothing for failed cases). The capacity heads are neither run nor optimised here: a
-    case's K rows share one capacity, so they over-fit on a schedule that suits the other heads
-    (trained in the fit, kept at their best validation epoch before annealing was over, their test
-    error was 0.064 against 0.055 trained apart on a full schedule of their own).
+    case's K rows share one capacity, so they over-fit on the schedule that suits the other heads
+    (trained in the fit and kept at their best validation epoch, before the schedule had annealed,
+    their held-out error on tpu95a was 0.064; trained apart on a whole schedule of their own, 0.056).
     """
 
     def __init__(self, model: dict, optim: dict, loss_weights: dict) -> None:
