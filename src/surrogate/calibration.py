@@ -37,8 +37,8 @@ def fit_capacity_heads(
 
     data: the training rows (`training.to_tensors`); the scalers are set from them. AdamW with a
     one-cycle schedule over `epochs` at optim["lr"], optim["weight_decay"]; gradients clipped to
-    norm `clip`. The real heads are trained so after the rest of the fit, and the cross-validated
-    ones alike.
+    norm `clip`. Training fits the real heads so once the other heads' fit is done, and the
+    cross-validated heads alike.
     Returns net, in eval mode.
     """
     net.fit_scalers(*data)
