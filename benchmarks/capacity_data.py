@@ -27,7 +27,7 @@ import yaml
 
 from surrogate.calibration import fit_and_predict
 from surrogate.data import load_dataset
-from surrogate.training import object_cells, split, to_tensors, training_epochs, unseen_object_rows
+from surrogate.training import object_cells, split, to_tensors, unseen_object_rows
 from surrogate.training_config import capacity_fit_settings
 
 
@@ -60,7 +60,7 @@ def main() -> None:
     corner = exact & (a1 < 22.0) & (e2 > 1.2)
 
     model_cfg = dict(cfg["model"]) | {"n_stations": tensors.n_stations, "finger_length": finger_length}
-    kw = capacity_fit_settings(cfg, training_epochs(cfg, len(train)))
+    kw = capacity_fit_settings(cfg, len(train))
     kw.pop("seed")  # each fit's own, below
     train_cells = np.unique(cells[train])
     np.random.default_rng(0).shuffle(train_cells)

@@ -31,7 +31,7 @@ from surrogate.jobs import compose_config, path_of
 from surrogate.model import Surrogate
 from surrogate.module import denormals_flushed
 from surrogate.scores import metrics, predict_surrogate
-from surrogate.training import split, to_tensors, training_epochs
+from surrogate.training import split, to_tensors
 from surrogate.training_config import capacity_fit_settings
 
 
@@ -69,10 +69,10 @@ def main() -> None:
     tensors = to_tensors(df, finger_length)
     parts = split(df, cfg["data"], {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})
     train, test = tensors.subset(parts["train"]), tensors.subset(parts["test"])
-    epochs = training_epochs(cfg, len(parts["train"]))
+    settings = capacity_fit_settings(cfg, len(parts["train"]))
+    epochs = settings["epochs"]
     model_cfg = dict(cfg["model"]) | {"n_stations": tensors.n_stations, "finger_length": finger_length}
     runs = [(w, s) for s in args.seeds for w in args.widths]
-    settings = capacity_fit_settings(cfg, epochs)
     jobs = [(model_cfg | {"capacity_width": w}, train, test, finger_length, settings | {"seed": s}) for w, s in runs]
     n_train, n_test = len(parts["train"]), len(parts["test"])
     print(f"experiment {args.experiment}: {n_train} training rows, {epochs} epochs, {n_test} test rows")

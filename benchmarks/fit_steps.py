@@ -5,9 +5,9 @@
 `make train`'s fit is the largest part of the job once the dataset exists. For each step count the
 experiment's surrogate is trained as `python train.py +experiment=NAME train.steps=S` trains it, on
 its dataset (built first when missing), and scored on the test split; each run's model, reports and
-MLflow runs go to a temporary folder, so neither models/NAME nor mlflow.db changes. The fit time
-is the flank and quality heads' fit and the capacity heads' after it. The capacity
-spread scale is not calibrated (train.capacity_cv.folds=0): no metric printed here depends on it
+MLflow runs go to a temporary folder, so neither models/NAME nor mlflow.db changes. The capacity
+heads train for their own budget whatever the steps (train.capacity_steps), and the fit time is
+the flank and quality heads' fit and theirs after it. The capacity spread scale is not calibrated (train.capacity_cv.folds=0): no metric printed here depends on it
 (P(feasible) > 0.5 is the capacity's mean above F, whatever its spread). Each step count is trained
 once per seed (`train.seed`: the initial weights and the batches' order; the split is the data's),
 and its metrics summarised as the median and range over the seeds: how far apart two fits of the

@@ -203,6 +203,7 @@ OVERRIDES = [
     ("train.optim.weight_decay=-0.1", "train.optim.weight_decay"),
     ("train.loss_weights.flank=-1", "train.loss_weights.flank"),
     ("model.capacity_width=0", "model.capacity_width"),
+    ("train.capacity_steps=0", "train.capacity_steps"),
     ("+train.loss_weights.capacity=0.3", "train.loss_weights: ['capacity'] weigh no loss"),
     ("trainer.max_epochs=1.5", "trainer.max_epochs"),
     ("trainer.max_epochs=-2", "trainer.max_epochs"),

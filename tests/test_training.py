@@ -293,6 +293,10 @@ def test_the_epochs_follow_the_data_unless_fixed():
     assert training_epochs(cfg, 11000) == 47  # 43 batches an epoch
     assert training_epochs(cfg, 5500) == 91  # half the rows, twice the epochs: the same steps
     assert training_epochs(cfg | {"trainer": {"max_epochs": 3}}, 11000) == 3
+    budgets = cfg | {"train": {"steps": 2000, "capacity_steps": 4000}}  # the capacity heads' own
+    assert training_epochs(budgets, 11000) == 47 and training_epochs(budgets, 11000, "capacity_steps") == 94
+    with pytest.raises(ValueError, match="train.capacity_steps = 0"):
+        training_epochs(cfg | {"train": {"capacity_steps": 0}}, 100, "capacity_steps")
     with pytest.raises(ValueError, match="train.steps = 0"):
         training_epochs(cfg | {"train": {"steps": 0}}, 100)
     with pytest.raises(ValueError, match="trainer.max_epochs = -1"):

@@ -62,9 +62,7 @@ def ensure_dataset(cfg: dict) -> Path:
     return folder
 
 
-def _calibrate(
-    net: Surrogate, cfg: dict, subset: dict, train_cells: np.ndarray, model_cfg: dict, epochs: int
-) -> dict[str, float]:
+def _calibrate(net: Surrogate, cfg: dict, subset: dict, train_cells: np.ndarray, model_cfg: dict) -> dict[str, float]:
     """Scale the capacity spreads: by cross-validation over the training object cells when
     train.capacity_cv.folds >= 2, else (or when too few capacities are exact) on the validation
     objects, whose scale is reported either way (capacity_scale_val)."""
@@ -77,7 +75,7 @@ def _calibrate(
             subset["train"],
             train_cells,
             folds=cv["folds"],
-            **capacity_fit_settings(cfg, epochs),
+            **capacity_fit_settings(cfg, len(subset["train"].x)),
             n_jobs=int(cv.get("n_jobs", 1)),
             progress=cfg["train"]["progress"],
         )
@@ -127,7 +125,7 @@ def _run(cfg: dict, overrides: list[str], multirun: bool, started: dict[str, str
     fit = _fit(cfg, module, loaders, track.logger, data.subset["train"])
     calibrate_start = time.perf_counter()
     train_cells = object_cells(data.df, cfg["data"], data.box)[data.parts["train"]]
-    results = _calibrate(fit.net, cfg, data.subset, train_cells, model_cfg, fit.epochs)
+    results = _calibrate(fit.net, cfg, data.subset, train_cells, model_cfg)
     calibrate_time = time.perf_counter() - calibrate_start
     test_start = time.perf_counter()
     pred = _test(cfg, fit.net, data, results)
@@ -237,7 +235,7 @@ class _Fit:
 
 def _fit(cfg: dict, module: SurrogateModule, loaders: dict[str, DataLoader], logger: Any, train: TrainingData) -> _Fit:
     """Fit the flank and quality heads for `training_epochs` and take those of the best checkpoint;
-    then the capacity heads alone, on the training rows, for as many epochs on a schedule of
+    then the capacity heads alone, on the training rows, for train.capacity_steps on a schedule of
     their own (`fit_capacity_heads`, as the cross-validation trains its heads)."""
     from lightning.pytorch.callbacks import ModelCheckpoint
 
@@ -269,9 +267,10 @@ def _fit(cfg: dict, module: SurrogateModule, loaders: dict[str, DataLoader], log
         best_epoch = int(best["epoch"])
     score = None if checkpoint.best_model_score is None else float(checkpoint.best_model_score)
     capacity_start = time.perf_counter()
-    log.info("capacity heads: %d epochs of the same rows", epochs)
+    settings = capacity_fit_settings(cfg, n_train)
+    log.info("capacity heads: %d epochs of the same rows", settings["epochs"])
     with denormals_flushed():
-        net = fit_capacity_heads(module.net, train, **capacity_fit_settings(cfg, epochs))
+        net = fit_capacity_heads(module.net, train, **settings)
     capacity_time = time.perf_counter() - capacity_start
     log.info("capacity heads trained in %.0f s", capacity_time)
     return _Fit(net, epochs, best_epoch, score, fit_time, capacity_time)

@@ -18,27 +18,28 @@ LOSSES = ("flank", *SCALARS)  # what train.loss_weights weighs
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")  # an experiment name: one folder under models/, reports/
 
 
-def training_epochs(cfg: dict, n_train: int) -> int:
-    """Epochs of the fit: trainer.max_epochs when set, else enough for train.steps optimiser steps
-    over n_train rows in batches of data.batch_size (so that the budget follows the data)."""
+def training_epochs(cfg: dict, n_train: int, budget: str = "steps") -> int:
+    """Epochs of the fit: trainer.max_epochs when set, else enough for train.BUDGET optimiser steps
+    over n_train rows in batches of data.batch_size (so that the budget follows the data). budget:
+    "steps" for the flank and quality heads' fit, "capacity_steps" for the capacity heads'."""
     fixed = cfg["trainer"].get("max_epochs")
     if fixed is not None:
         if not whole_number(fixed) or fixed < 1:
             raise ValueError(f"trainer.max_epochs = {fixed!r}: must be an integer >= 1, or null to follow train.steps")
         return fixed
-    steps = cfg["train"].get("steps")
+    steps = cfg["train"].get(budget)
     if not whole_number(steps) or steps < 1:
-        raise ValueError(f"train.steps = {steps!r}: must be an integer >= 1 (optimiser steps of the fit)")
+        raise ValueError(f"train.{budget} = {steps!r}: must be an integer >= 1 (optimiser steps of the fit)")
     batches = max(1, math.ceil(n_train / int(cfg["data"]["batch_size"])))
     return max(1, math.ceil(steps / batches))
 
 
-def capacity_fit_settings(cfg: dict, epochs: int) -> dict[str, Any]:
-    """The keyword arguments of `calibration.fit_capacity_heads` for `epochs`: the batches, optimiser,
-    seed and gradient clip of the rest of the fit, so that the real heads and the cross-validated
-    ones train alike."""
+def capacity_fit_settings(cfg: dict, n_train: int) -> dict[str, Any]:
+    """The keyword arguments of `calibration.fit_capacity_heads` for n_train rows: epochs for
+    train.capacity_steps, and the batches, optimiser, seed and gradient clip of the rest of the fit,
+    so that the real heads and the cross-validated ones train alike."""
     return {
-        "epochs": epochs,
+        "epochs": training_epochs(cfg, n_train, "capacity_steps"),
         "batch_size": int(cfg["data"]["batch_size"]),
         "optim": dict(cfg["train"]["optim"]),
         "seed": int(cfg["train"]["seed"]),
@@ -62,6 +63,7 @@ def check_config(cfg: dict) -> None:
         ("model.ensemble", model.get("ensemble"), 1),
         *((f"model.{k}", model[k], 1) for k in ("head_width", "capacity_width") if model.get(k) is not None),
         ("data.batch_size", cfg["data"].get("batch_size"), 1),
+        *((f"train.{k}", cfg["train"].get(k), 1) for k in ("steps", "capacity_steps")),  # unused with max_epochs
     ]
     for key, value, least in checks:
         if not (whole_number(value) and value >= least):
@@ -77,7 +79,7 @@ def check_config(cfg: dict) -> None:
     if unknown:
         # capacity among them: its heads are trained apart, on their own likelihood alone
         raise ValueError(f"train.loss_weights: {unknown} weigh no loss of the fit; the losses are {list(LOSSES)}")
-    training_epochs(cfg, 1)  # trainer.max_epochs or train.steps
+    training_epochs(cfg, 1)  # trainer.max_epochs
 
 
 def sweep_folders(cfg: dict, job: str) -> dict:

@@ -30,6 +30,10 @@ train:
   # 4000 against 3000 steps gave selection regret median 0.39% (0.43%), 95th pct 1.10% (1.24%), no
   # collapse in 24 queries (one).
   steps: 4000
+  # Optimiser steps of the capacity heads' own fit, after it (epochs follow the data as for steps). It
+  # costs a few seconds, and a round of the active job, whose steps are fewer, needs its capacity heads
+  # as good as the final model's. CAPACITY_STEPS_NOTE
+  capacity_steps: 4000
   optim:
     lr: 3.0e-3
     weight_decay: 1.0e-5
