@@ -140,8 +140,8 @@ def fuse_search_layers(
 ) -> list[tuple[torch.Tensor, torch.Tensor]]:
     """The stacked quality heads (K members, `stack_layers`) and capacity heads as one stack of 2K
     for `run_stacked` on all inputs: the capacity head's first layer gets a zero row for F, its
-    last zero columns up to the quality head's outputs (len(SCALARS)), and the narrower heads
-    zero hidden units up to the wider's width (SiLU(0) = 0: they add exact zeros)."""
+    last zero columns up to the quality head's outputs (len(SCALARS)), and the narrower of the two
+    gets zero hidden units up to the wider's width (SiLU(0) = 0: they add exact zeros)."""
     (w0, b0), (wn, bn) = capacity[0], capacity[-1]
     full = w0.new_zeros(w0.shape[0], len(INPUTS), w0.shape[2])  # all inputs; F with weight 0
     full[:, CAPACITY_COLUMNS] = w0

@@ -24,15 +24,14 @@ train:
   seed: 0
   progress: true       # a bar over the whole fit on a terminal, log lines with the losses elsewhere
   # Optimiser steps of the fit, when trainer.max_epochs is null (epochs follow the data). On tpu95a
-  # (benchmarks/fit_steps.py, 3072 cases, capacity heads frozen, FE revision 6) the held-out flank error
-  # falls 0.0270, 0.0208, 0.0170, 0.0153 at 1000, 2000, 3000, 4000 steps and w_G's 0.0029, 0.0022,
-  # 0.0018, 0.0017 (the frozen heads' gain comes late: their best epoch is 24, frozen at 34). On the 4096-case dataset,
-  # 4000 against 3000 steps gave selection regret median 0.39% (0.43%), 95th pct 1.10% (1.24%), no
-  # collapse in 24 queries (one).
+  # (benchmarks/fit_steps.py, 3072 cases, FE revision 6, medians of 3 seeds) the held-out flank error
+  # falls 0.0243, 0.0181, 0.0151 at 1000, 2000, 4000 steps and w_G's 0.0028, 0.0020, 0.0016, in
+  # 74, 128, 244 s with the capacity heads. On the 4096-case dataset, 4000 against 3000 steps gave
+  # selection regret median 0.39% (0.43%), 95th pct 1.10% (1.24%), no collapse in 24 queries (one).
   steps: 4000
-  # Optimiser steps of the capacity heads' own fit, after it (epochs follow the data as for steps). It
-  # costs a few seconds, and a round of the active job, whose steps are fewer, needs its capacity heads
-  # as good as the final model's. CAPACITY_STEPS_NOTE
+  # Optimiser steps of the capacity heads' own fit, after it (epochs follow the data as for steps):
+  # 15-20 s on tpu95a. Tied to steps, a fit of 1000 steps gave a capacity error of 0.076 against 0.056
+  # at 4000 (benchmarks/fit_steps.py, seed 0), and the active job's rounds train at 1000.
   capacity_steps: 4000
   optim:
     lr: 3.0e-3

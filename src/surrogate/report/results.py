@@ -67,7 +67,7 @@ def _training(m: dict) -> str:
             table(["metric"] + [name for _, name in columns], rows),
             "",
             f"The job's own timing: {times}; {m['fit/epochs']} epochs, the best at {m['fit/best_epoch']} (the "
-            "capacity heads trained apart after it, as many epochs); capacity spreads scaled by "
+            "capacity heads trained apart after it, for train.capacity_steps); capacity spreads scaled by "
             f"{m['capacity_scale']:.3f} "
             f"(cross-validated; {m['capacity_scale_val']:.3f} on the validation objects alone).",
         ]
