@@ -33,3 +33,8 @@ def case_forces(case: dict[str, float]) -> np.ndarray:
 def stamped(figures: dict) -> dict:
     """A benchmark's figures with the FE_REVISION they were measured on (the pages mark older ones)."""
     return {**figures, "fe_revision": FE_REVISION}
+
+
+def median_range(values: list[float]) -> str:
+    """A figure over seeds as the benchmarks print it: "median [min, max]", 4 significant digits."""
+    return f"{np.median(values):.4g} [{min(values):.4g}, {max(values):.4g}]"

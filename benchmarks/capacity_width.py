@@ -21,9 +21,8 @@ from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
 
-import numpy as np
 import torch
-from _cases import stamped
+from _cases import median_range, stamped
 
 from surrogate.calibration import fit_capacity_heads
 from surrogate.data import load_dataset
@@ -88,8 +87,7 @@ def main() -> None:
     for width in args.widths:
         mine = [r for r in rows if r["width"] == width]
         summary = ", ".join(
-            f"{k} {np.median([r[k] for r in mine]):.4g} [{min(r[k] for r in mine):.4g}, {max(r[k] for r in mine):.4g}]"
-            for k in ("fit_s", "capacity_rmse_rel", "feasible_acc")
+            f"{k} {median_range([r[k] for r in mine])}" for k in ("fit_s", "capacity_rmse_rel", "feasible_acc")
         )
         print(f"width {width:4d} over {len(mine)} seeds, median [min, max]: {summary}")
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)

@@ -23,8 +23,7 @@ import json
 import tempfile
 from pathlib import Path
 
-import numpy as np
-from _cases import stamped
+from _cases import median_range, stamped
 
 from surrogate.jobs import compose_config
 from surrogate.training import run
@@ -76,13 +75,9 @@ def main() -> None:
         runs = [r for r in rows if r["steps"] == steps]
         print(
             f"{steps:5d} steps over {len(runs)} seeds, median [min, max]: "
-            + ", ".join(f"{k} {_spread([r[k] for r in runs])}" for k in ("fit_s", *METRICS))
+            + ", ".join(f"{k} {median_range([r[k] for r in runs])}" for k in ("fit_s", *METRICS))
         )
     print(f"figures written to {args.json}")
-
-
-def _spread(values: list[float]) -> str:
-    return f"{np.median(values):.4g} [{min(values):.4g}, {max(values):.4g}]"
 
 
 if __name__ == "__main__":
