@@ -54,6 +54,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/feasibility.py
 	$(BIN)/python benchmarks/capacity_data.py
 	$(BIN)/python benchmarks/fit_steps.py
+	$(BIN)/python benchmarks/selection_seeds.py
 	$(BIN)/python benchmarks/fit_denormals.py
 	$(MAKE) docs
 

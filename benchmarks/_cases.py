@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 from omegaconf import OmegaConf
 from scipy.stats import qmc
@@ -33,6 +36,15 @@ def case_forces(case: dict[str, float]) -> np.ndarray:
 def stamped(figures: dict) -> dict:
     """A benchmark's figures with the FE_REVISION they were measured on (the pages mark older ones)."""
     return {**figures, "fe_revision": FE_REVISION}
+
+
+def write_figures(path: str | Path, figures: dict) -> Path:
+    """Write a benchmark's figures, `stamped`, as JSON to `path` (its folder made), and say where."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(stamped(figures), indent=2))
+    print(f"wrote {path}")
+    return path
 
 
 def median_range(values: list[float]) -> str:

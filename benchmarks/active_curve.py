@@ -30,14 +30,13 @@ import json
 from pathlib import Path
 
 from _cases import stamped
+from _models import kept_or_trained
 from _regrets import choice_regrets
 
 from surrogate.data import read_manifest
-from surrogate.jobs import compose_config, path_of
+from surrogate.jobs import compose_config
 from surrogate.model_files import load_model
-from surrogate.training import run as train
 from surrogate.training_config import flatten_config
-from surrogate.training_record import manifest_hash, same_fit
 
 QUERIES = Path("reports/tpu95a/selection.json")
 SOBOL = "tpu95a_sobol"  # the Sobol plans' name: data/fe/SOBOL, models/SOBOL/N
@@ -56,18 +55,7 @@ def sobol_model(n: int, top: int, recipe: dict) -> Path:
     ]
     overrides += [f"paths.{k}={k}/{SOBOL}/{n}" for k in ("models", "reports", "checkpoints")]
     overrides += [f"{k}={json.dumps(v).replace(' ', '')}" for k, v in flatten_config(recipe, "train.").items()]
-    cfg = compose_config("+experiment=tpu95a_active", *overrides)
-    folder, dataset = Path(path_of(cfg, "models")), Path(path_of(cfg, "dataset"))
-    meta = folder / "metadata.json"
-    if meta.exists() and (dataset / "manifest.json").exists():
-        data = json.loads(meta.read_text())["data"]
-        same_cases = data.get("manifest_hash") == manifest_hash(dataset) and data.get("n_cases") == n
-        if same_cases and same_fit(cfg):
-            return folder
-        why = f"other cases than the first {n} of {dataset}" if not same_cases else "another model or recipe"
-        print(f"{folder}: trained on {why}; training it again")
-    train(cfg)
-    return folder
+    return kept_or_trained(compose_config("+experiment=tpu95a_active", *overrides), cases=n)
 
 
 def score(model: Path, queries: list[dict]) -> dict:

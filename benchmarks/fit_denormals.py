@@ -20,14 +20,12 @@ Needs the experiment's dataset and model (`make train`).
 from __future__ import annotations
 
 import argparse
-import json
 import multiprocessing as mp
 import os
 import statistics
 import time
-from pathlib import Path
 
-from _cases import stamped
+from _cases import write_figures
 
 
 def _training_rows(experiment: str):
@@ -144,10 +142,7 @@ def main() -> None:
         f"flushed against kept: fit step x {step['kept'] / step['flushed']:.2f} faster (medians of {args.repeats}), "
         f"calibration fold x {fold['kept'] / fold['flushed']:.2f}"
     )
-    path = Path(args.json)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(stamped(out), indent=2))
-    print(f"wrote {path}")
+    write_figures(args.json, out)
 
 
 if __name__ == "__main__":

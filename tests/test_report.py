@@ -192,6 +192,28 @@ def test_the_fit_steps_over_seeds_are_tabled_as_median_and_range(tmp_path):
     assert cells + " 98.71% [98.69%, 98.80%] | 0.062 [0.060, 0.066] |" in page
 
 
+def test_the_regret_over_seeds_is_tabled_per_seed_with_the_median(tmp_path):
+    metrics = ("flank_rmse_rel", "quality_mae", "feasible_acc", "capacity_rmse_rel")
+    fits = [
+        (0, 0.0151, 0.0016, 0.9913, 0.0560, 0.0058, 0.0167, 0),
+        (1, 0.0149, 0.0016, 0.9905, 0.0555, 0.0045, 0.0113, 1),
+    ]
+    fits.append((2, 0.0151, 0.0016, 0.9887, 0.0568, 0.0047, 0.0100, 0))
+    rows = [
+        {"seed": s, **dict(zip(metrics, m)), "test": {"median_regret": r, "p95_regret": p, "collapses": c}}
+        for s, *m, r, p, c in fits
+    ]
+    data = {"experiment": "tpu95a", "queries": {"test": 24}, "rows": rows, "fe_revision": FE_REVISION}
+    (tmp_path / "selection_seeds.json").write_text(json.dumps(data))
+    page = results_page(Sources(tmp_path, tmp_path / "x", tmp_path / "y"))
+    assert (
+        "| fit | flank RMSE / max deflection | w_G MAE | feasible accuracy | capacity RMSE (log) | test queries (24)"
+        in page
+    )
+    assert "| seed 1 | 1.49% | 0.0016 | 99.05% | 0.056 | 0.45% / 1.13%, 1 |" in page
+    assert "| median over the seeds | 1.51% | 0.0016 | 99.05% | 0.056 | 0.47% / 1.13%, 1 in all |" in page
+
+
 def test_the_denormals_figures_are_tabled_kept_against_flushed(tmp_path):
     data = {"experiment": "tpu95a", "fit_step_ms": {"kept": 40.16, "flushed": 31.83}, "fold_epochs": 25}
     data |= {"fold_s": {"kept": 44.21, "flushed": 23.77}, "fe_revision": FE_REVISION}

@@ -1,11 +1,13 @@
-"""docs/results.md's sections on choosing a design: regret against the FE, the search's settings,
-its latency, and the trade-offs (fronts, constraints, force bands)."""
+"""docs/results.md's sections on choosing a design: regret against the FE, its spread over training
+seeds, the search's settings, its latency, and the trade-offs (fronts, constraints, force bands)."""
 
 from __future__ import annotations
 
-from ._tables import ms, pct, table
+import numpy as np
 
-__all__ = ["EVALUATE", "SELECTORS", "latency", "pareto", "search_settings", "selection"]
+from ._tables import FIT_METRICS, ms, pct, table
+
+__all__ = ["EVALUATE", "SELECTORS", "latency", "pareto", "search_settings", "selection", "selection_seeds"]
 
 EVALUATE = "python -m surrogate.evaluate +experiment=tpu95a"
 SELECTORS = {
@@ -42,6 +44,36 @@ def selection(data: dict) -> str:
             "",
             f"Mean regret of the lookup over the surrogate's: {s['lookup_over_surrogate_mean_regret']:.0f}x "
             f"({s['lookup_over_surrogate_verified_mean_regret']:.0f}x with `verify=True`).",
+        ]
+    )
+
+
+def selection_seeds(d: dict) -> str:
+    metrics, splits = FIT_METRICS, [k for k in ("test", "val") if k in d["queries"]]
+
+    def cells(r: dict) -> list[str]:
+        regrets = [f"{pct(r[k]['median_regret'])} / {pct(r[k]['p95_regret'])}, {r[k]['collapses']}" for k in splits]
+        return [fmt(r[k]) for k, (_, fmt) in metrics.items()] + regrets
+
+    rows = [[f"seed {r['seed']}", *cells(r)] for r in d["rows"]]
+    if len(d["rows"]) > 1:  # the median of each figure over the seeds (collapses: their total)
+        middle = {k: float(np.median([r[k] for r in d["rows"]])) for k in metrics}
+        for k in splits:
+            middle[k] = {m: float(np.median([r[k][m] for r in d["rows"]])) for m in ("median_regret", "p95_regret")}
+            middle[k]["collapses"] = f"{sum(r[k]['collapses'] for r in d['rows'])} in all"
+        rows.append(["median over the seeds", *cells(middle)])
+    names = {"test": "test queries", "val": "validation queries"}
+    header = ["fit", *(label for label, _ in metrics.values())]
+    header += [f"{names[k]} ({d['queries'][k]}): regret median / 95th pct, collapses" for k in splits]
+    return "\n".join(
+        [
+            f"The `{d['experiment']}` surrogate trained as `make train` trains it but for `train.seed` (the initial "
+            "weights, the batches' order, the calibration's folds; the data and its split the same), its test "
+            "metrics and its choices on the held-out queries of the section above and on the validation "
+            "queries, each simulated by the FE. A change of the model read off one fit's regret is to be "
+            "read against this spread:",
+            "",
+            table(header, rows),
         ]
     )
 

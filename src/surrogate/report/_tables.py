@@ -10,7 +10,18 @@ from typing import Any
 
 from ..simulate import FE_REVISION
 
-__all__ = ["table", "pct", "ms", "section", "read", "stale_note", "drawn_sections", "kept_standing", "METRICS"]
+__all__ = [
+    "table",
+    "pct",
+    "ms",
+    "section",
+    "read",
+    "stale_note",
+    "drawn_sections",
+    "kept_standing",
+    "METRICS",
+    "FIT_METRICS",
+]
 
 # The files whose figures the press makes (simulate_grasp's loading, or a model trained on its
 # rows): each records the FE_REVISION it was measured on, and a page marks one from an earlier
@@ -23,6 +34,7 @@ PRESS_FIGURES = frozenset(
         "profile_fe",
         "fresh_train",
         "fit_steps",
+        "selection_seeds",
         "frame_models",
         "design_box",
         "design_choices",
@@ -165,3 +177,5 @@ METRICS = {
     "capacity_rmse_rel": ("capacity RMSE (log)", lambda v: f"{v:.3f}"),
     "n": ("rows", lambda v: f"{v:.0f}"),
 }
+# The four a change of the model or the recipe is judged by (the reference figures)
+FIT_METRICS = {k: METRICS[k] for k in ("flank_rmse_rel", "quality_mae", "feasible_acc", "capacity_rmse_rel")}

@@ -17,7 +17,8 @@ from ._choosing import latency as _latency
 from ._choosing import pareto as _pareto
 from ._choosing import search_settings as _search_settings
 from ._choosing import selection as _selection
-from ._tables import METRICS, drawn_sections, ms, pct, section, table
+from ._choosing import selection_seeds as _selection_seeds
+from ._tables import FIT_METRICS, METRICS, drawn_sections, ms, pct, section, table
 from .physics import SOURCES
 
 __all__ = ["Sources", "results_page", "COMMANDS", "TRAIN", "EVALUATE"]
@@ -33,6 +34,7 @@ COMMANDS = {
     "pareto": "python benchmarks/pareto.py",
     "active_curve": "python benchmarks/active_curve.py",
     "fit_steps": "python benchmarks/fit_steps.py",
+    "selection_seeds": "python benchmarks/selection_seeds.py",
     "fit_denormals": "python benchmarks/fit_denormals.py",
 }
 
@@ -196,10 +198,10 @@ def _fit_steps(d: dict) -> str:
             spread([r["epochs"] for r in runs], lambda v: f"{v:g}"),
             spread([r["fit_s"] for r in runs], lambda v: f"{v:.0f} s"),
         ]
-        + [spread([r[k] for r in runs], fmt) for k, (_, fmt) in _FIT_METRICS.items()]
+        + [spread([r[k] for r in runs], fmt) for k, (_, fmt) in FIT_METRICS.items()]
         for steps, runs in by_steps.items()
     ]
-    header = ["steps", "epochs", "fit"] + [label for label, _ in _FIT_METRICS.values()]
+    header = ["steps", "epochs", "fit"] + [label for label, _ in FIT_METRICS.values()]
     over = (
         f" once for each of {seeds} seeds (`train.seed`: the initial weights and the batches' order); each "
         "cell is the median over the seeds, the lowest and highest in brackets"
@@ -232,9 +234,6 @@ def _fit_denormals(d: dict) -> str:
     )
 
 
-_FIT_METRICS = {k: METRICS[k] for k in ("flank_rmse_rel", "quality_mae", "feasible_acc", "capacity_rmse_rel")}
-
-
 def _dataset(m: dict) -> str:
     counts = ", ".join(f"{k} {v}" for k, v in m["counts"].items())
     return f"{m['n_cases']} cases, {m['n_rows']} rows in {m['n_chunks']} chunks; rows by status: {counts}."
@@ -250,6 +249,11 @@ SECTIONS: list[tuple[str, Callable[[Sources], tuple[str, Path]], Callable[[dict]
         _fit_denormals,
     ),
     ("Choosing a design: regret against the FE", lambda s: (EVALUATE, s.experiment / "selection.json"), _selection),
+    (
+        "Regret over training seeds",
+        lambda s: (COMMANDS["selection_seeds"], s.bench("selection_seeds")),
+        _selection_seeds,
+    ),
     ("The search's settings", lambda s: (COMMANDS["search_settings"], s.bench("search_settings")), _search_settings),
     ("Design latency", lambda s: (COMMANDS["design_selection"], s.bench("design_selection")), _latency),
     ("Trade-offs: fronts, constraints, bands", lambda s: (COMMANDS["pareto"], s.bench("pareto")), _pareto),
