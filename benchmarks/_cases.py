@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
@@ -33,16 +34,23 @@ def case_forces(case: dict[str, float]) -> np.ndarray:
     return spread_forces(np.array([(case["F"] - lo) / (hi - lo)]), FORCES_PER_CASE, (lo, hi))[0]
 
 
-def stamped(figures: dict) -> dict:
-    """A benchmark's figures with the FE_REVISION they were measured on (the pages mark older ones)."""
-    return {**figures, "fe_revision": FE_REVISION}
+def stamped(figures: dict, models: Iterable[str | Path] = ()) -> dict:
+    """A benchmark's figures with the FE_REVISION they were measured on (the pages mark older ones),
+    and with the MLflow run that trained each model folder in `models` they were drawn from (the
+    pages mark them once one is trained again); a model not in a folder (a registry URI) is left out."""
+    runs = {}
+    for folder in models:
+        meta = Path(folder) / "metadata.json"
+        if meta.exists():
+            runs[Path(folder).as_posix()] = json.loads(meta.read_text()).get("mlflow_run_id")
+    return {**figures, **({"model_runs": runs} if runs else {}), "fe_revision": FE_REVISION}
 
 
-def write_figures(path: str | Path, figures: dict) -> Path:
-    """Write a benchmark's figures, `stamped`, as JSON to `path` (its folder made), and say where."""
+def write_figures(path: str | Path, figures: dict, models: Iterable[str | Path] = ()) -> Path:
+    """Write a benchmark's figures, `stamped` (with `models`), as JSON to `path` (its folder made), and say where."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(stamped(figures), indent=2))
+    path.write_text(json.dumps(stamped(figures, models), indent=2))
     print(f"wrote {path}")
     return path
 

@@ -133,7 +133,7 @@ def main() -> None:
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
     figures = {"queries": len(queries), "recipe": recipe, "forces_per_case": forces, **curves, "final": final}
-    out.write_text(json.dumps(stamped(figures), indent=2))
+    out.write_text(json.dumps(stamped(figures, [f"models/{name}" for name in final]), indent=2))
     plot(curves, forces, out.with_suffix(".png"))
     print(f"wrote {out} and {out.with_suffix('.png')}")
 

@@ -76,7 +76,7 @@ def main() -> None:
     print("counts:", counts)
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json).write_text(
-        json.dumps(stamped({"model": args.model, "box": box, "rows": rows, "counts": counts}), indent=2)
+        json.dumps(stamped({"model": args.model, "box": box, "rows": rows, "counts": counts}, [args.model]), indent=2)
     )
     print(f"figures written to {args.json}")
 

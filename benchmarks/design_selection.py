@@ -101,7 +101,7 @@ def main() -> None:
     print(f"speed-up (idle, one thread): {out['speedup']:.0f}x")
     path = Path(args.json)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(stamped(out), indent=2, default=float))
+    path.write_text(json.dumps(stamped(out, [args.model]), indent=2, default=float))
     print(f"wrote {path}")
 
 

@@ -142,7 +142,7 @@ def main() -> None:
         f"flushed against kept: fit step x {step['kept'] / step['flushed']:.2f} faster (medians of {args.repeats}), "
         f"calibration fold x {fold['kept'] / fold['flushed']:.2f}"
     )
-    write_figures(args.json, out)
+    write_figures(args.json, out, [f"models/{args.experiment}"])
 
 
 if __name__ == "__main__":

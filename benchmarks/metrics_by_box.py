@@ -11,12 +11,11 @@ and writes them to `--json`.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import torch
 import yaml
-from _cases import stamped
+from _cases import write_figures
 
 from surrogate.data import load_dataset
 from surrogate.model_files import load_model
@@ -49,11 +48,7 @@ def main() -> None:
         m = metrics(predict_surrogate(net, sub.x), sub, length)
         by_side[name] = {k: float(m[k]) for k in KEYS if k in m}
         print(f"test rows with {name}: " + ", ".join(f"{k} {m[k]:.4g}" for k in KEYS if k in m))
-    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.json).write_text(
-        json.dumps(stamped({"experiment": args.experiment, "h": args.h, "parts": by_side}), indent=2)
-    )
-    print(f"figures written to {args.json}")
+    write_figures(args.json, {"experiment": args.experiment, "h": args.h, "parts": by_side}, [cfg["paths"]["models"]])
 
 
 if __name__ == "__main__":

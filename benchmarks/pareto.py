@@ -137,7 +137,7 @@ def main() -> None:
     print(json.dumps(summary, indent=2))
     path = Path(args.json)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(stamped({"summary": summary, "queries": rows}), indent=2, default=float))
+    path.write_text(json.dumps(stamped({"summary": summary, "queries": rows}, [args.model]), indent=2, default=float))
     print(f"wrote {path}")
 
 

@@ -17,7 +17,7 @@ import json
 import time
 from pathlib import Path
 
-from _cases import stamped
+from _cases import write_figures
 from _regrets import choice_regrets
 
 
@@ -61,10 +61,8 @@ def main() -> None:
                     f"{100 * s['mean_regret']:6.2f}% {s['collapses']:7d} {s['median_search_ms'] or float('nan'):7.0f}",
                     flush=True,
                 )
-    out = Path(args.json)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(stamped({"queries": str(path), "n_queries": len(queries), "results": rows}), indent=2))
-    print(f"wrote {out} ({time.perf_counter() - start:.0f} s)")
+    write_figures(args.json, {"queries": str(path), "n_queries": len(queries), "results": rows}, args.models)
+    print(f"{time.perf_counter() - start:.0f} s in all")
 
 
 if __name__ == "__main__":

@@ -281,3 +281,31 @@ def test_kept_figures_that_do_not_come_from_the_press_stand_whatever_the_revisio
     page = physics_page(tmp_path, continuum)
     assert "continuum.json is not on this machine; its figures do not come from the press, and stand" in page
     assert "| worst | 1.30% |" in page
+
+
+def test_figures_drawn_from_a_model_trained_again_since_are_marked_stale_and_stay_so_when_kept(tmp_path):
+    model, bench, experiment = tmp_path / "models" / "tpu95a", tmp_path / "bench", tmp_path / "tpu95a"
+    for folder in (model, bench, experiment):
+        folder.mkdir(parents=True)
+    (model / "metadata.json").write_text(json.dumps({"mlflow_run_id": "run-a"}))
+    selection = _selection() | {"model_runs": {model.as_posix(): "run-a"}, "fe_revision": FE_REVISION}
+    (experiment / "selection.json").write_text(json.dumps(selection))
+    src = Sources(bench, experiment, tmp_path / "no-dataset")
+    assert "**Stale:**" not in results_page(src)  # the model that drew them is the one there
+    (model / "metadata.json").write_text(json.dumps({"mlflow_run_id": "run-b"}))
+    stale = f"drawn from an earlier training of `{model.as_posix()}` than the one there now"
+    page = results_page(src)
+    assert f"**Stale:** {stale}; `python -m surrogate.evaluate +experiment=tpu95a` measures them again." in page
+    headline = headline_table(src)
+    assert f"0.60% / 1.40% (3.00% / 100.00%) (stale: {stale}) <!-- FE revision {FE_REVISION} -->" in headline
+    # the file gone, the figures kept: still said to be stale, on the page and in the README's table
+    (experiment / "selection.json").unlink()
+    kept = results_page(src, page)
+    assert "**Kept from the last drawing:**" in kept and f"**Stale:** {stale};" in kept
+    assert results_page(src, kept) == kept
+    row = headline_table(src, headline)
+    assert "(stale, kept: drawn from an earlier training of its model, " in row
+    assert headline_table(src, row) == row
+    # a model folder not on this machine tells nothing: no mark
+    (experiment / "selection.json").write_text(json.dumps(selection | {"model_runs": {"models/elsewhere": "run-a"}}))
+    assert "**Stale:**" not in results_page(src)

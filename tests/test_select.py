@@ -3,6 +3,7 @@
 import json
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -262,3 +263,27 @@ def test_evaluate_refuses_a_model_whose_data_another_fe_revision_made(model_dir)
         ValueError, match=f"physics hash 0123456789abcdef, .* give {trained}: its data came from another"
     ):
         refuse_stale_model(stale)
+
+
+def test_evaluate_scores_each_selector_against_the_fe_and_names_the_model_that_chose(trained, tmp_path):
+    import copy
+
+    from surrogate.evaluate import evaluate
+    from surrogate.report import Sources, results_page
+
+    cfg = copy.deepcopy(trained[0])
+    cfg["evaluate"] |= {"n_queries": 1, "fe_grid": 3, "n_jobs": 1, "verify_top_k": 2}
+    cfg["generate"]["grid"] = {"a": [0.8], "h": [10.0], "F": [1.0, 2.0]}  # the lookup's store: a trace per object
+    cfg["paths"] |= {k: str(tmp_path / k) for k in ("reports", "optimum", "lookup")}
+    summary = evaluate(cfg)
+    written = json.loads((tmp_path / "reports" / "selection.json").read_text())
+    assert written["summary"] == json.loads(json.dumps(summary)) and summary["n_queries"] == 1
+    assert set(written["queries"][0]["selectors"]) == {"surrogate", "surrogate_verified", "lookup", "knn"}
+    for pick in written["queries"][0]["selectors"].values():  # below 0 where one beats the coarse grid's best
+        assert math.isfinite(pick["regret"]) and pick["regret"] <= 1.0
+        assert pick["status"] in ("ok", "overshot", "failed", "no design")
+    model = cfg["paths"]["models"]
+    run = json.loads((Path(model) / "metadata.json").read_text())["mlflow_run_id"]
+    assert written["model_runs"] == {model: run} and run
+    page = results_page(Sources(tmp_path / "bench", tmp_path / "reports", tmp_path / "no-dataset"))
+    assert "`predict_design` (the surrogate alone)" in page and "**Stale:**" not in page

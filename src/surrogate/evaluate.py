@@ -104,7 +104,7 @@ def evaluate(cfg: dict) -> dict:
     )
     results = [_run_query(q, setup) for q in _queries(cfg, df, parts)]
     summary = _summarise(results)
-    _write_report(cfg, results, net, summary)
+    _write_report(cfg, results, net, summary, {model_dir: meta.get("mlflow_run_id")})
     log.info("summary: %s", summary)
     return summary
 
@@ -175,13 +175,15 @@ def _score(pick: tuple[float, float] | None, obj: Superquadric, F: float, truth:
     }
 
 
-def _write_report(cfg: dict, results: list[dict], net, summary: dict) -> None:
-    """selection[_val].json and its maps picture into the report folder, both logged to MLflow."""
+def _write_report(cfg: dict, results: list[dict], net, summary: dict, models: dict[str, str | None]) -> None:
+    """selection[_val].json and its maps picture into the report folder, both logged to MLflow;
+    `models`: the model folder and the MLflow run that trained it (the pages mark the figures once
+    it is trained again)."""
     report = path_of(cfg, "reports")
     report.mkdir(parents=True, exist_ok=True)
     public = [{k: v for k, v in e.items() if k != "maps"} for e in results]
     name = "selection" + _suffix(cfg, "_")
-    figures = {"summary": summary, "queries": public, "fe_revision": FE_REVISION}
+    figures = {"summary": summary, "queries": public, "model_runs": models, "fe_revision": FE_REVISION}
     (report / f"{name}.json").write_text(json.dumps(figures, indent=2))
     plot = _plot_maps(results, net, report / f"{name}_maps.png", _split(cfg), summary)
     _log_mlflow(cfg, summary, [report / f"{name}.json", plot])

@@ -73,11 +73,23 @@ def read(path: Path) -> dict | None:
 
 def stale_note(path: Path, data: dict) -> str | None:
     """Why the figures of `path` (its JSON `data`) no longer stand, or None when they do: a press
-    figure (PRESS_FIGURES) measured on another FE_REVISION than this code's, or on one unrecorded."""
-    if path.stem not in PRESS_FIGURES or data.get("fe_revision") == FE_REVISION:
-        return None
-    was = "an unrecorded" if data.get("fe_revision") is None else f"revision {data['fe_revision']}, an"
-    return f"measured on {was} earlier FE than this code's (revision {FE_REVISION})"
+    figure (PRESS_FIGURES) measured on another FE_REVISION than this code's, or on one unrecorded;
+    or figures drawn from a model (`data["model_runs"]`: each folder, relative to the working directory,
+    and the MLflow run that had trained the model there) that has been trained again since."""
+    if path.stem in PRESS_FIGURES and data.get("fe_revision") != FE_REVISION:
+        was = "an unrecorded" if data.get("fe_revision") is None else f"revision {data['fe_revision']}, an"
+        return f"measured on {was} earlier FE than this code's (revision {FE_REVISION})"
+    runs = data.get("model_runs") or {}
+    retrained = [folder for folder, run in runs.items() if _trained_by(folder) not in (None, run)]
+    if retrained:
+        return f"drawn from an earlier training of {', '.join(f'`{f}`' for f in retrained)} than the one there now"
+    return None
+
+
+def _trained_by(folder: str) -> str | None:
+    """The MLflow run that trained the model in `folder` (its metadata.json), None where there is none to read."""
+    meta = read(Path(folder) / "metadata.json")
+    return None if meta is None else meta.get("mlflow_run_id")
 
 
 def section(
@@ -88,7 +100,8 @@ def section(
     The figures carry a hidden line naming their file and its FE revision. A JSON not on disk keeps
     the section of the page's earlier drawing (`earlier`, from `drawn_sections`) under a note that
     says so, and whether its figures still stand; with none to keep, a line names the command that
-    writes the file. One from an earlier FE says so above its figures.
+    writes the file. One from an earlier FE, or from a model trained again since (`stale_note`),
+    says so above its figures, and the kept section of one so marked keeps the mark.
     """
     head = f"## {title}\n\n`{command}`\n"
     data = read(path)
@@ -97,6 +110,8 @@ def section(
         kept = _figures_of(body)
         if kept:
             note = kept_note(kept, command, path, was_stale=_marked_stale(body))
+            # a model trained again since stays said: nothing here can tell whether it still is
+            note += "".join(f"\n\n{ln}" for ln in body.splitlines() if ln.startswith(_RETRAINED))
             return head + "\n" + note + "\n\n" + kept + "\n"
         return head + "\n" + f"Not run yet: `{command}` writes {path}.\n"
     mark = f"<!-- drawn from {path.as_posix()}, FE revision {data.get('fe_revision', 'unrecorded')} -->"
@@ -105,6 +120,7 @@ def section(
     return head + "\n" + mark + "\n" + warning + render(data) + "\n"
 
 
+_RETRAINED = "**Stale:** drawn from an earlier training"
 _MARK = re.compile(r"<!-- drawn from \S+, FE revision (?P<revision>\d+|unrecorded) -->")
 _KEPT = "**Kept from the last drawing:**"
 

@@ -276,7 +276,9 @@ INTRO = """# Results
 
 Every figure on this page is drawn from a file that the command named under its heading wrote;
 `make docs` (`python -m surrogate.report`) redraws this page, docs/physics.md and the README's
-headline table from them. The machine: 2 shared cores, no GPU; timings are medians of one run.
+headline table from them. A section measured on an earlier FE revision than the code's, or drawn
+from a model that has been trained again since, is marked stale. The machine: 2 shared cores, no
+GPU; timings are medians of one run.
 """
 
 
