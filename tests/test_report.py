@@ -304,8 +304,29 @@ def test_figures_drawn_from_a_model_trained_again_since_are_marked_stale_and_sta
     assert "**Kept from the last drawing:**" in kept and f"**Stale:** {stale};" in kept
     assert results_page(src, kept) == kept
     row = headline_table(src, headline)
-    assert "(stale, kept: drawn from an earlier training of its model, " in row
+    assert "(stale, kept: its model was trained again or with other settings, " in row
     assert headline_table(src, row) == row
     # a model folder not on this machine tells nothing: no mark
     (experiment / "selection.json").write_text(json.dumps(selection | {"model_runs": {"models/elsewhere": "run-a"}}))
     assert "**Stale:**" not in results_page(src)
+
+
+def test_metrics_of_a_run_with_another_recipe_than_the_config_are_marked_stale(tmp_path):
+    import yaml
+
+    from surrogate.jobs import compose_config
+
+    experiment = tmp_path / "tpu95a"
+    experiment.mkdir()
+    cfg = compose_config("+experiment=tpu95a", "train.progress=false")
+    metrics = {"test/flank_rmse_rel": 0.0151, "test/feasible_acc": 0.9913, "fe_revision": FE_REVISION}
+    metrics |= {"fit/epochs": 63, "fit/best_epoch": 60, "capacity_scale": 1.38, "capacity_scale_val": 1.2}
+    (experiment / "metrics.json").write_text(json.dumps(metrics))
+    (experiment / "config.yaml").write_text(yaml.safe_dump(cfg))
+    src = Sources(tmp_path / "bench", experiment, tmp_path / "no-dataset")
+    assert "**Stale:**" not in results_page(src)  # the config's own recipe (progress bars aside)
+    cfg["train"]["steps"] = 1000
+    (experiment / "config.yaml").write_text(yaml.safe_dump(cfg))
+    note = f"trained with other `train` settings ({(experiment / 'config.yaml').as_posix()}) than this code's config of"
+    assert f"**Stale:** {note} `tpu95a`; `python train.py +experiment=tpu95a` measures them again." in results_page(src)
+    assert f"1.51% (stale: {note} `tpu95a`)" in headline_table(src)

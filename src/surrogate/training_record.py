@@ -34,7 +34,7 @@ from .training_config import flatten_config
 log = logging.getLogger(__name__)
 
 __all__ = ["TEST_SPLIT", "Tracking", "manifest_hash", "start_tracking", "save_run", "save_figures", "log_run"]
-__all__ += ["register_model", "same_fit"]
+__all__ += ["register_model", "same_fit", "fit_differences"]
 
 FIT_SECTIONS = ("model", "train", "trainer", "data")  # what decides a fit, given its dataset
 
@@ -54,14 +54,16 @@ def same_fit(cfg: dict) -> bool:
     import yaml
 
     ran = path_of(cfg, "reports") / "config.yaml"
-    if not ran.exists():
-        return False
-    ran_cfg = yaml.safe_load(ran.read_text()) or {}
+    return ran.exists() and not fit_differences(yaml.safe_load(ran.read_text()) or {}, cfg)
 
-    def fit(c: dict) -> list:
-        return [{k: v for k, v in (c.get(s) or {}).items() if k != "progress"} for s in FIT_SECTIONS]
 
-    return fit(ran_cfg) == fit(cfg)
+def fit_differences(ran: dict, cfg: dict) -> list[str]:
+    """The sections of FIT_SECTIONS in which the config `ran` differs from `cfg`, progress bars aside."""
+
+    def fit(c: dict, section: str) -> dict:
+        return {k: v for k, v in (c.get(section) or {}).items() if k != "progress"}
+
+    return [s for s in FIT_SECTIONS if fit(ran, s) != fit(cfg, s)]
 
 
 @dataclass

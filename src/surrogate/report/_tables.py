@@ -19,6 +19,8 @@ __all__ = [
     "stale_note",
     "drawn_sections",
     "kept_standing",
+    "model_marked",
+    "MODEL_KEPT",
     "METRICS",
     "FIT_METRICS",
 ]
@@ -74,16 +76,43 @@ def read(path: Path) -> dict | None:
 def stale_note(path: Path, data: dict) -> str | None:
     """Why the figures of `path` (its JSON `data`) no longer stand, or None when they do: a press
     figure (PRESS_FIGURES) measured on another FE_REVISION than this code's, or on one unrecorded;
+    a training run's metrics whose run had another recipe than this code's config (`_recipe_note`);
     or figures drawn from a model (`data["model_runs"]`: each folder, relative to the working directory,
     and the MLflow run that had trained the model there) that has been trained again since."""
     if path.stem in PRESS_FIGURES and data.get("fe_revision") != FE_REVISION:
         was = "an unrecorded" if data.get("fe_revision") is None else f"revision {data['fe_revision']}, an"
         return f"measured on {was} earlier FE than this code's (revision {FE_REVISION})"
+    recipe = _recipe_note(path)
+    if recipe is not None:
+        return recipe
     runs = data.get("model_runs") or {}
     retrained = [folder for folder, run in runs.items() if _trained_by(folder) not in (None, run)]
     if retrained:
         return f"drawn from an earlier training of {', '.join(f'`{f}`' for f in retrained)} than the one there now"
     return None
+
+
+def _recipe_note(path: Path) -> str | None:
+    """For a training run's metrics.json: the settings in which that run (config.yaml beside it)
+    differs from this code's config of its experiment (`fit_differences`); None where they agree, or
+    where the experiment is not one of the config folder's."""
+    ran_file = path.parent / "config.yaml"
+    if path.name != "metrics.json" or not ran_file.exists():
+        return None
+    import yaml
+
+    from ..jobs import compose_config, config_dir
+    from ..training_record import fit_differences
+
+    ran = yaml.safe_load(ran_file.read_text()) or {}
+    name = ran.get("name")
+    if not isinstance(name, str) or not (config_dir() / "experiment" / f"{name}.yaml").exists():
+        return None
+    differ = fit_differences(ran, compose_config(f"+experiment={name}"))
+    if not differ:
+        return None
+    sections = ", ".join(f"`{s}`" for s in differ)
+    return f"trained with other {sections} settings ({ran_file.as_posix()}) than this code's config of `{name}`"
 
 
 def _trained_by(folder: str) -> str | None:
@@ -110,8 +139,8 @@ def section(
         kept = _figures_of(body)
         if kept:
             note = kept_note(kept, command, path, was_stale=_marked_stale(body))
-            # a model trained again since stays said: nothing here can tell whether it still is
-            note += "".join(f"\n\n{ln}" for ln in body.splitlines() if ln.startswith(_RETRAINED))
+            # a mark on the model stays: nothing here can tell whether it still holds
+            note += "".join(f"\n\n{ln}" for ln in body.splitlines() if model_marked(ln))
             return head + "\n" + note + "\n\n" + kept + "\n"
         return head + "\n" + f"Not run yet: `{command}` writes {path}.\n"
     mark = f"<!-- drawn from {path.as_posix()}, FE revision {data.get('fe_revision', 'unrecorded')} -->"
@@ -120,7 +149,17 @@ def section(
     return head + "\n" + mark + "\n" + warning + render(data) + "\n"
 
 
-_RETRAINED = "**Stale:** drawn from an earlier training"
+# How `stale_note` begins where the model, not the FE, is why, and the README's kept rows say so: a
+# mark kept with the figures when their file is gone
+MODEL_KEPT = "its model was trained again or with other settings"
+MODEL_MARKS = ("drawn from an earlier training", "trained with other", MODEL_KEPT)
+
+
+def model_marked(text: str) -> bool:
+    """Whether a drawn page's line or table cell carries a stale mark on its model (MODEL_MARKS)."""
+    return ("**Stale:** " in text or " (stale" in text) and any(m in text for m in MODEL_MARKS)
+
+
 _MARK = re.compile(r"<!-- drawn from \S+, FE revision (?P<revision>\d+|unrecorded) -->")
 _KEPT = "**Kept from the last drawing:**"
 

@@ -6,7 +6,7 @@ import re
 from collections.abc import Callable
 from pathlib import Path
 
-from ._tables import kept_standing, ms, pct, read, stale_note, table
+from ._tables import MODEL_KEPT, kept_standing, model_marked, ms, pct, read, stale_note, table
 from .results import COMMANDS, EVALUATE, TRAIN, Sources
 
 __all__ = ["headline_table"]
@@ -37,8 +37,8 @@ def _kept_value(cell: str, path: Path) -> str:
     revision = None if found is None else found[1]
     figure = _OLD_MARK.split(_REVISION.sub("", cell))[0]
     hidden = "" if revision is None else f" <!-- FE revision {revision} -->"
-    if " (stale" in cell and "drawn from an earlier training" in cell:  # nothing here tells if the model still differs
-        return f"{figure} (stale, kept: drawn from an earlier training of its model, {path} is not here){hidden}"
+    if model_marked(cell):  # nothing here tells whether the model still differs
+        return f"{figure} (stale, kept: {MODEL_KEPT}, {path} is not here){hidden}"
     standing = kept_standing(path, revision, marked_stale=" (stale" in cell)
     if standing == "marked stale":
         return f"{figure} (stale, kept: {path} is not here; that drawing marked it stale)"
