@@ -5,6 +5,7 @@ import math
 import re
 from pathlib import Path
 
+import mlflow
 import numpy as np
 import pandas as pd
 import pytest
@@ -275,7 +276,16 @@ def test_evaluate_scores_each_selector_against_the_fe_and_names_the_model_that_c
     cfg["evaluate"] |= {"n_queries": 1, "fe_grid": 3, "n_jobs": 1, "verify_top_k": 2}
     cfg["generate"]["grid"] = {"a": [0.8], "h": [10.0], "F": [1.0, 2.0]}  # the lookup's store: a trace per object
     cfg["paths"] |= {k: str(tmp_path / k) for k in ("reports", "optimum", "lookup")}
+    cfg["mlflow"]["tracking_uri"] = f"sqlite:///{tmp_path / 'mlflow.db'}"  # the training run's stays as it was
+    uri_before = mlflow.get_tracking_uri()
     summary = evaluate(cfg)
+    assert mlflow.get_tracking_uri() == uri_before  # logged through a client: the process's settings kept
+    client = mlflow.MlflowClient(cfg["mlflow"]["tracking_uri"])
+    experiment = client.get_experiment_by_name(cfg["mlflow"]["experiment"])
+    (run,) = client.search_runs([experiment.experiment_id])
+    assert run.data.tags["role"] == "evaluate" and run.info.status == "FINISHED"
+    assert run.data.metrics["select/surrogate/median_regret"] == pytest.approx(summary["surrogate"]["median_regret"])
+    assert {a.path for a in client.list_artifacts(run.info.run_id)} == {"selection.json", "selection_maps.png"}
     written = json.loads((tmp_path / "reports" / "selection.json").read_text())
     assert written["summary"] == json.loads(json.dumps(summary)) and summary["n_queries"] == 1
     assert set(written["queries"][0]["selectors"]) == {"surrogate", "surrogate_verified", "lookup", "knn"}

@@ -223,19 +223,28 @@ def _summarise(results: list[dict]) -> dict:
 
 
 def _log_mlflow(cfg: dict, summary: dict, files: list[Path]) -> None:
-    import mlflow
+    """The summary's figures and the report's files as a run of their own ("role" evaluate), through
+    a client: the process's MLflow settings (tracking URI, active experiment) stay as they were."""
+    from mlflow import MlflowClient
 
     uri = cfg["mlflow"]["tracking_uri"]
-    mlflow.set_tracking_uri(uri)
-    mlflow.set_experiment(experiment_id=experiment_id(mlflow.MlflowClient(uri), uri, cfg["mlflow"]["experiment"]))
-    with mlflow.start_run(run_name=f"evaluate-{cfg['name']}" + _suffix(cfg, "-")):
+    client = MlflowClient(uri)
+    experiment = experiment_id(client, uri, cfg["mlflow"]["experiment"])
+    tags = {"role": "evaluate", "model": str(path_of(cfg, "models"))}
+    run = client.create_run(experiment, run_name=f"evaluate-{cfg['name']}" + _suffix(cfg, "-"), tags=tags)
+    run_id = run.info.run_id
+    try:
         for sel, vals in summary.items():
             if isinstance(vals, dict):
                 for k, v in vals.items():
-                    mlflow.log_metric(f"select/{sel}/{k}", float(v))
-        mlflow.log_metric("select/speedup_vs_fe", summary["speedup_vs_fe"])
+                    client.log_metric(run_id, f"select/{sel}/{k}", float(v))
+        client.log_metric(run_id, "select/speedup_vs_fe", summary["speedup_vs_fe"])
         for f in files:
-            mlflow.log_artifact(str(f))
+            client.log_artifact(run_id, str(f))
+    except BaseException:
+        client.set_terminated(run_id, status="FAILED")
+        raise
+    client.set_terminated(run_id, status="FINISHED")
 
 
 def main() -> None:
