@@ -10,6 +10,7 @@ import numpy as np
 from omegaconf import OmegaConf
 from scipy.stats import qmc
 
+from surrogate._files import trained_run
 from surrogate.generate import spread_forces
 from surrogate.jobs import config_dir
 from surrogate.simulate import FE_REVISION
@@ -38,11 +39,7 @@ def stamped(figures: dict, models: Iterable[str | Path] = ()) -> dict:
     """A benchmark's figures with the FE_REVISION they were measured on (the pages mark older ones),
     and with the MLflow run that trained each model folder in `models` they were drawn from (the
     pages mark them once one is trained again); a model not in a folder (a registry URI) is left out."""
-    runs = {}
-    for folder in models:
-        meta = Path(folder) / "metadata.json"
-        if meta.exists():
-            runs[Path(folder).as_posix()] = json.loads(meta.read_text()).get("mlflow_run_id")
+    runs = {Path(f).as_posix(): trained_run(f) for f in models if (Path(f) / "metadata.json").exists()}
     return {**figures, **({"model_runs": runs} if runs else {}), "fe_revision": FE_REVISION}
 
 

@@ -10,7 +10,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_path", "atomic_write_text", "read_json", "STALE_PATTERN"]
+__all__ = ["atomic_path", "atomic_write_text", "read_json", "trained_run", "STALE_PATTERN"]
 
 STALE_PATTERN = ".*.tmp.*"  # what a killed write leaves behind (see atomic_path), for a folder's cleanup
 
@@ -43,3 +43,10 @@ def read_json(path: Path, error: type[ValueError], what: str, remedy: str) -> An
         return json.loads(Path(path).read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise error(f"{path}: not {what} ({err}); {remedy}") from None
+
+
+def trained_run(folder: str | Path) -> str | None:
+    """The MLflow run that trained the model saved in `folder` (its metadata.json's mlflow_run_id,
+    as `training_record.save_run` writes it); None where the folder holds no metadata.json."""
+    meta = Path(folder) / "metadata.json"
+    return json.loads(meta.read_text()).get("mlflow_run_id") if meta.exists() else None

@@ -8,6 +8,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from .._files import trained_run
 from ..simulate import FE_REVISION
 
 __all__ = [
@@ -86,7 +87,7 @@ def stale_note(path: Path, data: dict) -> str | None:
     if recipe is not None:
         return recipe
     runs = data.get("model_runs") or {}
-    retrained = [folder for folder, run in runs.items() if _trained_by(folder) not in (None, run)]
+    retrained = [folder for folder, run in runs.items() if trained_run(folder) not in (None, run)]
     if retrained:
         return f"drawn from an earlier training of {', '.join(f'`{f}`' for f in retrained)} than the one there now"
     return None
@@ -113,12 +114,6 @@ def _recipe_note(path: Path) -> str | None:
         return None
     sections = ", ".join(f"`{s}`" for s in differ)
     return f"trained with other {sections} settings ({ran_file.as_posix()}) than this code's config of `{name}`"
-
-
-def _trained_by(folder: str) -> str | None:
-    """The MLflow run that trained the model in `folder` (its metadata.json), None where there is none to read."""
-    meta = read(Path(folder) / "metadata.json")
-    return None if meta is None else meta.get("mlflow_run_id")
 
 
 def section(
