@@ -2,6 +2,7 @@
 
 import json
 import logging
+import os
 import pickle
 import re
 import shutil
@@ -600,3 +601,17 @@ def test_logging_a_dataset_with_integer_columns_warns_of_nothing(tmp_path, recwa
         assert [d.dataset.name for d in inputs] == ["tiny"]
     finally:
         mlflow.set_tracking_uri(previous)
+
+
+def test_mlflow_artifact_bar_is_off_off_a_terminal_and_a_users_setting_wins(monkeypatch):
+    from surrogate.tracking import _artifact_bar_on_a_terminal_only
+
+    key = "MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR"
+    monkeypatch.delenv(key, raising=False)
+    with _artifact_bar_on_a_terminal_only():  # pytest's stderr is no terminal
+        assert os.environ[key] == "false"
+    assert key not in os.environ
+    monkeypatch.setenv(key, "true")
+    with _artifact_bar_on_a_terminal_only():
+        assert os.environ[key] == "true"
+    assert os.environ[key] == "true"

@@ -9,9 +9,11 @@ itself. So a test, a smoke run or a sweep leaves models:/finray-surrogate@champi
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import socket
+import sys
 import warnings
 from pathlib import Path
 from typing import Any
@@ -196,6 +198,22 @@ def served_requirements() -> list[str]:
     return pins
 
 
+@contextlib.contextmanager
+def _artifact_bar_on_a_terminal_only():
+    """MLflow draws a bar while it downloads the artifacts it logged (to check the input example):
+    off a terminal that is carriage returns in a log, so there it is off, as the fit's own bar is.
+    A user's MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR wins."""
+    key = "MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR"
+    if key in os.environ or sys.stderr.isatty():
+        yield
+        return
+    os.environ[key] = "false"
+    try:
+        yield
+    finally:
+        os.environ.pop(key, None)
+
+
 def register(
     run_id: str,
     model_dir: str,
@@ -212,7 +230,7 @@ def register(
     from mlflow import MlflowClient
     from mlflow.models import infer_signature
 
-    with mlflow.start_run(run_id=run_id):
+    with mlflow.start_run(run_id=run_id), _artifact_bar_on_a_terminal_only():
         info = mlflow.pyfunc.log_model(
             name="model",
             python_model=str(Path(__file__).with_name("mlflow_model.py")),
