@@ -15,13 +15,14 @@ from surrogate.queries import physics
 from surrogate.select import NoFeasibleDesign, predict_design
 
 
-def choice_regrets(model: str | Path, queries: list[dict], **search) -> dict:
+def choice_regrets(model: str | Path, queries: list[dict], *, per_query: bool = False, **search) -> dict:
     """Median, 95th-percentile and mean regret of predict_design(**search) on `model` over the
     queries (a query it refuses counts as regret 1), the choices that collapse, those refused, and
-    the median search time, ms (None when it refused them all)."""
+    the median search time, ms (None when it refused them all); with `per_query`, also each query's
+    regret and FE status ("refused" where there was no choice), in order."""
     _, meta = load_model(model)
     material, geometry, grasp = physics(meta)
-    regrets, collapses, refused, times = [], 0, 0, []
+    regrets, statuses, times = [], [], []
     for q in queries:
         obj, F = Superquadric(q["query"]["a1"], q["query"]["a2"], q["query"]["e2"]), q["query"]["F"]
         optimum = q["fe_optimum"]["quality"]
@@ -31,17 +32,20 @@ def choice_regrets(model: str | Path, queries: list[dict], **search) -> dict:
                 c = predict_design(obj, F, model=str(model), **search)
         except NoFeasibleDesign:
             regrets.append(regret(optimum, 0.0))
-            refused += 1
+            statuses.append("refused")
             continue
         times.append(c.latency_s)
         r = simulate_grasp(FinRayDesign(c.a, c.h), obj, F, material=material, geometry=geometry, **grasp)
         regrets.append(regret(optimum, r.quality))
-        collapses += r.status != "ok"
-    return {
+        statuses.append(r.status)
+    figures = {
         "median_regret": float(np.median(regrets)),
         "p95_regret": float(np.percentile(regrets, 95)),
         "mean_regret": float(np.mean(regrets)),
-        "collapses": int(collapses),
-        "no_answer": int(refused),
+        "collapses": sum(s not in ("ok", "refused") for s in statuses),
+        "no_answer": statuses.count("refused"),
         "median_search_ms": 1e3 * float(np.median(times)) if times else None,
     }
+    if per_query:
+        figures |= {"regrets": [float(r) for r in regrets], "statuses": statuses}
+    return figures

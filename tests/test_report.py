@@ -158,6 +158,19 @@ def test_the_search_settings_are_tabled_with_the_queries_they_were_tuned_on(tmp_
     assert "24 validation queries (`reports/tpu95a/selection_val.json`" in page
 
 
+def test_the_feasibility_threshold_is_tabled_with_its_pooled_draws(tmp_path):
+    row = {"model": "models/tpu95a", "min_feasible": 0.9, "median_regret": 0.0069, "p95_regret": 0.0176}
+    row |= {"mean_regret": 0.0485, "collapses": 2, "no_answer": 0}
+    draws = ["reports/tpu95a/selection_val.json", "reports/tpu95a_val/seed7/selection_val.json"]
+    data = {"queries": draws, "n_queries": 72, "results": [row, row | {"min_feasible": 0.95, "collapses": 1}]}
+    (tmp_path / "min_feasible.json").write_text(json.dumps(data))
+    page = results_page(Sources(tmp_path, tmp_path / "x", tmp_path / "y"))
+    assert "## The feasibility threshold" in page
+    assert "| `models/tpu95a` | 0.9 | 0.69% | 1.76% | 4.85% | 2 | 0 |" in page
+    assert "| `models/tpu95a` | 0.95 | 0.69% | 1.76% | 4.85% | 1 | 0 |" in page
+    assert "72 validation queries, the draws `reports/tpu95a/selection_val.json`, `reports/tpu95a_val/seed7/" in page
+
+
 def test_a_band_choice_that_over_shoots_under_the_fe_is_named(tmp_path):
     summary = {"n_queries": 2, "median_hv_ratio": 0.998, "min_hv_ratio": 0.99, "median_latency_ms": 60.0}
     summary |= {"constraints_met": "2 of 2", "median_band_shortfall": 0.01}

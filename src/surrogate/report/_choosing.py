@@ -7,7 +7,16 @@ import numpy as np
 
 from ._tables import FIT_METRICS, ms, pct, table
 
-__all__ = ["EVALUATE", "SELECTORS", "latency", "pareto", "search_settings", "selection", "selection_seeds"]
+__all__ = [
+    "EVALUATE",
+    "SELECTORS",
+    "latency",
+    "min_feasible",
+    "pareto",
+    "search_settings",
+    "selection",
+    "selection_seeds",
+]
 
 EVALUATE = "python -m surrogate.evaluate +experiment=tpu95a"
 SELECTORS = {
@@ -122,6 +131,31 @@ def search_settings(d: dict) -> str:
             f"`{EVALUATE} evaluate.split=val`), not the test queries above; `refine_steps` = 0 is the grid alone:",
             "",
             table(["model", "grid", "refine_steps", "median regret", "95th pct", "mean", "collapses"], rows),
+        ]
+    )
+
+
+def min_feasible(d: dict) -> str:
+    rows = [
+        [
+            f"`{r['model']}`",
+            f"{r['min_feasible']:g}",
+            pct(r["median_regret"]),
+            pct(r["p95_regret"]),
+            pct(r["mean_regret"]),
+            r["collapses"],
+            r["no_answer"],
+        ]
+        for r in d["results"]
+    ]
+    draws = ", ".join(f"`{q}`" for q in d["queries"])
+    return "\n".join(
+        [
+            f"`predict_design`'s `min_feasible` on {d['n_queries']} validation queries, the draws {draws} of "
+            f"`{EVALUATE} evaluate.split=val` pooled, each choice simulated by the FE (a collapse counts as "
+            "regret 1 in the mean):",
+            "",
+            table(["model", "min_feasible", "median regret", "95th pct", "mean", "collapses", "refused"], rows),
         ]
     )
 

@@ -44,6 +44,7 @@ PRESS_FIGURES = frozenset(
         "design_selection",
         "metrics_by_box",
         "search_settings",
+        "min_feasible",
         "pareto",
         "active_curve",
         "metrics",

@@ -14,6 +14,7 @@ import numpy as np
 
 from ._choosing import EVALUATE
 from ._choosing import latency as _latency
+from ._choosing import min_feasible as _min_feasible
 from ._choosing import pareto as _pareto
 from ._choosing import search_settings as _search_settings
 from ._choosing import selection as _selection
@@ -31,6 +32,7 @@ COMMANDS = {
     "profile_fe": "python benchmarks/profile_fe.py",
     "design_selection": "python benchmarks/design_selection.py",
     "search_settings": "python benchmarks/search_settings.py",
+    "min_feasible": "python benchmarks/min_feasible.py",
     "pareto": "python benchmarks/pareto.py",
     "active_curve": "python benchmarks/active_curve.py",
     "fit_steps": "python benchmarks/fit_steps.py",
@@ -255,6 +257,7 @@ SECTIONS: list[tuple[str, Callable[[Sources], tuple[str, Path]], Callable[[dict]
         _selection_seeds,
     ),
     ("The search's settings", lambda s: (COMMANDS["search_settings"], s.bench("search_settings")), _search_settings),
+    ("The feasibility threshold", lambda s: (COMMANDS["min_feasible"], s.bench("min_feasible")), _min_feasible),
     ("Design latency", lambda s: (COMMANDS["design_selection"], s.bench("design_selection")), _latency),
     ("Trade-offs: fronts, constraints, bands", lambda s: (COMMANDS["pareto"], s.bench("pareto")), _pareto),
     (
