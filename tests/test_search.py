@@ -70,3 +70,19 @@ def test_a_design_a_hair_under_min_feasible_never_outranks_a_feasible_one():
     assert float(contenders["objective"][0]) > float(contenders["objective"][1])
     _, order = _rank(None, torch.zeros(4, 2), contenders, (0.0, 0.0), land)
     assert order.tolist() == [1, 3, 0, 2]  # the feasible by objective, then the rest by objective
+
+
+def test_the_feasibility_threshold_has_one_default_everywhere():
+    import inspect
+
+    from conftest import compose_config
+
+    from surrogate.cli import build_parser
+    from surrogate.pareto import pareto_designs
+    from surrogate.queries import MIN_FEASIBLE
+    from surrogate.select import predict_design
+
+    for fn in (predict_design, pareto_designs):
+        assert inspect.signature(fn).parameters["min_feasible"].default == MIN_FEASIBLE
+    assert build_parser().parse_args(["design", "--object", "chips_can", "--force", "3"]).min_feasible == MIN_FEASIBLE
+    assert compose_config("+experiment=tpu95a")["evaluate"]["min_feasible"] == MIN_FEASIBLE  # evaluate scores it

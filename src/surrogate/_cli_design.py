@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 from ._cli_base import _subparser
 from .geometry import FinRayDesign
+from .queries import MIN_FEASIBLE
 from .simulate import simulate_grasp
 
 EDGE_OF_COLLAPSE = 0.99  # P(feasible) below which `design` suggests --verify
@@ -264,7 +265,9 @@ def add_design_parser(sub) -> None:
     design.add_argument("--a-range", type=float, nargs=2, metavar=("LO", "HI"), help="rib thickness range, mm")
     design.add_argument("--h-range", type=float, nargs=2, metavar=("LO", "HI"), help="rib spacing range, mm")
     design.add_argument("--risk", type=float, default=1.0, help="weight of the ensemble std (default 1)")
-    design.add_argument("--min-feasible", type=float, default=0.9, help="least P(not over-shot) (default 0.9)")
+    design.add_argument(
+        "--min-feasible", type=float, default=MIN_FEASIBLE, help=f"least P(not over-shot) (default {MIN_FEASIBLE:g})"
+    )
     design.add_argument("--top-k", type=int, default=5, help="alternatives to list and FE-check (default 5)")
     design.add_argument(
         "--verify", action="store_true", help="FE-check the alternatives and answer with the best that holds"

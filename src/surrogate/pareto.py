@@ -27,7 +27,7 @@ import torch
 
 from ._checks import whole_number
 from .geometry import FinRayDesign
-from .queries import design_box, grasp_forces, physics, resolve_objects
+from .queries import MIN_FEASIBLE, design_box, grasp_forces, physics, resolve_objects
 from .select import RESOLUTION, SEARCH_THREADS, capacity_ceiling, design_inputs, load_selector_model, torch_threads
 from .simulate import simulate_grasp
 
@@ -88,7 +88,7 @@ def pareto_designs(
     model: str | Path | None = None,
     verify: bool = False,
     risk: float = 1.0,
-    min_feasible: float = 0.9,
+    min_feasible: float = MIN_FEASIBLE,
     grid: int = 41,
     design_space: dict | None = None,
     resolution: float = RESOLUTION,

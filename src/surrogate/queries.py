@@ -22,9 +22,17 @@ __all__ = [
     "physics",
     "check_input_table",
     "POINT_FILES",
+    "MIN_FEASIBLE",
 ]
 
 POINT_FILES = (".npy", ".xyz", ".ply", ".stl", ".obj")  # accepted in place of object parameters
+
+# The least P(feasible) of a choice. A choice sits where the search presses it, at this edge, so a
+# calibrated model sees up to 1 - MIN_FEASIBLE of the choices whose optimum lies there collapse: on 141
+# validation queries (python benchmarks/min_feasible.py) 0.95 took the collapses of the served model,
+# its two other training seeds and tpu95a_active from 5 to 3 in 564 choices against 0.9, at +0.06% of
+# median regret; the 3 left are one query where the capacity heads are biased, which no level removes.
+MIN_FEASIBLE = 0.95
 
 
 def resolve_objects(object_params: Any) -> list[tuple[str, Superquadric]]:

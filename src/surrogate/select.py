@@ -26,7 +26,7 @@ from .answers import DesignChoice, NoFeasibleDesign, capacity_ceiling
 from .objective import _objective as _objective  # re-exported: the tests scan the objective
 from .objective import _Settings, design_inputs, torch_threads
 from .objects import Superquadric
-from .queries import design_box, grasp_forces, out_of_range, resolve_objects
+from .queries import MIN_FEASIBLE, design_box, grasp_forces, out_of_range, resolve_objects
 from .search import _choice, _search
 from .search import _printed as _printed  # re-exported: the tests check the print grid
 from .selector_model import load_selector_model
@@ -41,6 +41,7 @@ __all__ = [
     "torch_threads",
     "predict_design",
     "load_selector_model",
+    "MIN_FEASIBLE",
     "resolve_objects",
 ]
 
@@ -57,7 +58,7 @@ def predict_design(
     model: str | Path | None = None,
     design_space: dict | None = None,
     risk: float = 1.0,
-    min_feasible: float = 0.9,
+    min_feasible: float = MIN_FEASIBLE,
     verify: bool = False,
     top_k: int = 5,
     aggregate: str = "min",

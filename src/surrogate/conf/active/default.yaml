@@ -19,6 +19,6 @@ acquisition:
   jitter: 0.03      # std of the step from a predicted optimum, in box units
   min_distance: 0.03  # least distance between cases (box units, five coordinates): no near-duplicates
   risk: 1.0
-  min_feasible: 0.9
+  min_feasible: 0.9  # the level the tpu95a_active data was chosen at; predict_design's default is now 0.95
   refine_steps: 8   # local screens refining a task's grid optimum, as predict_design's (0: the grid's best)
   resolution: 0.05  # mm, the spacing they stop at (predict_design's print resolution)
