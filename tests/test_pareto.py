@@ -90,12 +90,15 @@ def test_a_force_band_is_the_worst_case_over_its_forces(trained):
 @pytest.mark.slow
 def test_cli_pareto_json_and_plot(trained, tmp_path, capsys):
     from surrogate.cli import main
+    from surrogate.select import predict_design
 
     model = str(trained[2] / "models")
     args = ["design", "--a1", "30", "--a2", "25", "--e2", "0.8", "--force", "2", "--model", model]
     assert main([*args, "--min-feasible", "0", "--pareto", "--json", "--plot", str(tmp_path / "f.png")]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["front"] and (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
+    pick = predict_design(IN_RANGE, 2.0, model=model, min_feasible=0.0)  # the starred pick: at --min-feasible
+    assert out["chosen"] == [pick.a, pick.h]
     with pytest.raises(SystemExit):
         main(["design", "--a1", "30", "--a2", "25", "--model", model])  # neither --force nor --force-band
     assert "one of them" in capsys.readouterr().err

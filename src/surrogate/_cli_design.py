@@ -216,7 +216,15 @@ def _pareto(args: argparse.Namespace, obj, force, space) -> int:
         sys.stderr.write(f"surrogate design: no design in the box reaches P(feasible) >= {args.min_feasible:g}\n")
         return 1
     try:
-        pick = predict_design(obj, force, model=args.model, design_space=space, risk=args.risk)
+        pick = predict_design(
+            obj,
+            force,
+            model=args.model,
+            design_space=space,
+            risk=args.risk,
+            min_feasible=args.min_feasible,
+            threads=args.threads,
+        )
         chosen = (pick.a, pick.h)
     except NoFeasibleDesign:
         chosen = None

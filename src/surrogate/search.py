@@ -40,7 +40,10 @@ class _Found:
         asked = [f"{k} {'>=' if k == 'margin' else '<='} {v:g}" for k, v in s.constraints if k != "stress_error"]
         held = f"P(feasible{', ' + ', '.join(asked) if asked else ''})"
         if fe is None:
-            why = f"no design in the box reaches {held} >= {s.min_feasible:g} (the best: {best:.3f})"
+            why = (
+                f"no design in the box reaches {held} >= {s.min_feasible:g} (the best: {best:.3f}; "
+                "a lower min_feasible accepts more risk of a collapse)"
+            )
         else:
             why = f"the FE confirms none of the {len(fe[['a', 'h']].drop_duplicates())} designs it checked"
         return NoFeasibleDesign(
