@@ -19,6 +19,9 @@ if os.environ.get("CI"):
 
 ROOT = Path(__file__).resolve().parents[1]
 CONF = config_dir()
+# The feasibility threshold of the tests' searches on the small trained model (1 epoch): it reaches
+# P(feasible) 0.93 at best, under predict_design's default (surrogate.queries.MIN_FEASIBLE).
+SMALL_MIN_FEASIBLE = 0.9
 
 
 @pytest.fixture(scope="session")

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import SMALL_MIN_FEASIBLE
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
@@ -169,7 +170,7 @@ def test_predict_design_and_the_mesh_fit_accept_scans(tmp_path, trained):
     assert [sq.a1, sq.a2] == pytest.approx([30.0, 30.0], rel=0.03)
     cloud = tmp_path / "can.npy"
     np.save(cloud, Superquadric(30.0, 25.0, 0.8).contour(300))
-    c = predict_design(str(cloud), 2.0, model=str(trained[2] / "models"))
+    c = predict_design(str(cloud), 2.0, model=str(trained[2] / "models"), min_feasible=SMALL_MIN_FEASIBLE)
     assert c.objects == ["can"] and 0.4 <= c.a <= 1.6
 
 

@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
+from conftest import SMALL_MIN_FEASIBLE
 
 from surrogate import Superquadric
 from surrogate.baselines import select_lookup
@@ -26,6 +27,7 @@ from surrogate.select import (
 pytestmark = pytest.mark.slow  # on a trained model
 
 IN_RANGE = {"a1": 30.0, "a2": 25.0, "e2": 0.8}
+SMALL_DESIGN = "design --a1 30 --a2 25 --e2 0.8 --force 2 --min-feasible".split() + [str(SMALL_MIN_FEASIBLE)]
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +36,7 @@ def model_dir(trained):
 
 
 def test_choice_is_inside_the_space_at_print_resolution(model_dir):
-    c = predict_design(IN_RANGE, 2.0, model=model_dir, top_k=4)
+    c = predict_design(IN_RANGE, 2.0, model=model_dir, top_k=4, min_feasible=SMALL_MIN_FEASIBLE)
     assert isinstance(c, DesignChoice) and c.in_distribution and not c.reasons
     net, meta = load_selector_model(model_dir)
     (a_lo, a_hi), (h_lo, h_hi) = meta["input_ranges"]["design"]["a"], meta["input_ranges"]["design"]["h"]
@@ -74,9 +76,9 @@ def test_designs_come_out_as_exact_decimals_of_the_print_grid():
 
 
 def test_with_verify_the_answer_is_the_best_design_the_fe_confirms(model_dir):
-    alone = predict_design(IN_RANGE, 2.0, model=model_dir, top_k=2)
+    alone = predict_design(IN_RANGE, 2.0, model=model_dir, top_k=2, min_feasible=SMALL_MIN_FEASIBLE)
     try:
-        c = predict_design(IN_RANGE, 2.0, model=model_dir, verify=True, top_k=2)
+        c = predict_design(IN_RANGE, 2.0, model=model_dir, verify=True, top_k=2, min_feasible=SMALL_MIN_FEASIBLE)
     except NoFeasibleDesign as err:  # the toy model's picks may all over-shoot: then it says so
         assert err.fe is not None and (err.fe.status != "ok").all()
         return
@@ -123,7 +125,7 @@ def test_no_answer_for_an_in_range_force_that_no_design_in_the_box_reaches(model
 
 def test_the_answer_names_its_model_and_the_search_keeps_torch_threads(model_dir):
     before = torch.get_num_threads()
-    c = predict_design(IN_RANGE, 2.0, model=model_dir, threads=1)
+    c = predict_design(IN_RANGE, 2.0, model=model_dir, threads=1, min_feasible=SMALL_MIN_FEASIBLE)
     assert torch.get_num_threads() == before
     _, meta = load_selector_model(model_dir)
     assert model_dir in c.model and meta["data"]["manifest_hash"] in c.model
@@ -228,9 +230,7 @@ def test_lookup_picks_the_stored_best_design_of_the_nearest_object():
 
 
 def test_cli_design_json(model_dir, capsys):
-    assert (
-        main(["design", "--a1", "30", "--a2", "25", "--e2", "0.8", "--force", "2", "--model", model_dir, "--json"]) == 0
-    )
+    assert main([*SMALL_DESIGN, "--model", model_dir, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["in_distribution"] and 0.4 <= out["a"] <= 1.6 and len(out["alternatives"]) == 5
     # the example: `surrogate design --object pringles --force 3` (the YCB chips can)
@@ -242,7 +242,7 @@ def test_cli_design_json(model_dir, capsys):
 
 
 def test_cli_design_says_when_the_choice_is_near_the_edge_of_collapse(model_dir, capsys):
-    assert main(["design", "--a1", "30", "--a2", "25", "--e2", "0.8", "--force", "2", "--model", model_dir]) == 0
+    assert main([*SMALL_DESIGN, "--model", model_dir]) == 0
     out = capsys.readouterr().out
     p = float(out.split("P(feasible) ")[1].split(",")[0])
     assert out.startswith("object at 2 N: print a = ")
