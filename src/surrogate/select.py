@@ -86,7 +86,8 @@ def predict_design(
         design_space: {"a": [lo, hi], "h": [lo, hi]} mm; the model's training ranges when None.
         risk: weight of the ensemble std in mean - risk * std, of w_G (the score) and of
             P(feasible) (the constraint); 0 = risk neutral.
-        min_feasible: smallest acceptable probability that F is within reach (not over-shot).
+        min_feasible: smallest acceptable probability that F is within reach (not over-shot); the
+            default, MIN_FEASIBLE, was chosen on validation queries (benchmarks/min_feasible.py).
         verify: run the FE on the top-k designs and answer with the best one that holds; when
             none does, the top k of the same search with a print-tolerance margin of at least
             CAUTIOUS_TOLERANCE (0.05 mm on a, 0.5 mm on h) are checked too.

@@ -5,7 +5,7 @@ seed: 0
 fe_grid: 41          # brute force on fe_grid x fe_grid designs: the ground truth
 n_jobs: 2
 risk: 1.0
-min_feasible: 0.95    # predict_design's default, surrogate.select.MIN_FEASIBLE (a test holds them equal)
+min_feasible: 0.95    # predict_design's default, surrogate.queries.MIN_FEASIBLE (a test holds them equal)
 tolerance: [0.0, 0.0]  # mm on a and h: a print tolerance feasibility must hold across (0 = an exact print)
 knn_k: 5
 verify_top_k: 5      # surrogate_verified: FE on predict_design's top k
