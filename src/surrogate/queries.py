@@ -31,7 +31,7 @@ POINT_FILES = (".npy", ".xyz", ".ply", ".stl", ".obj")  # accepted in place of o
 # calibrated model sees up to 1 - MIN_FEASIBLE of the choices whose optimum lies there collapse: on 141
 # validation queries (python benchmarks/min_feasible.py) 0.95 took the collapses of the served model,
 # its two other training seeds and tpu95a_active from 5 to 3 in 564 choices against 0.9, at +0.06% of
-# median regret; the 3 left are one query where the capacity heads are biased, which no level removes.
+# median regret; the 3 left are one query where the capacity heads over-predict, which 0.97 keeps too.
 MIN_FEASIBLE = 0.95
 
 
