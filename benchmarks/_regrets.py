@@ -15,6 +15,17 @@ from surrogate.queries import physics
 from surrogate.select import NoFeasibleDesign, predict_design
 
 
+def require_models(models: list[str]) -> None:
+    """End the benchmark, before any work, when a model folder has no model file: one missing
+    half-way would lose the others' figures."""
+    missing = [m for m in models if not (Path(m) / "surrogate.pt").exists()]
+    if missing:
+        raise SystemExit(
+            f"--models: no model file in {', '.join(missing)} (models/tpu95a: make train; models/tpu95a_active: "
+            "python -m surrogate.active +experiment=tpu95a_active); name the models there are with --models"
+        )
+
+
 def choice_regrets(model: str | Path, queries: list[dict], *, per_query: bool = False, **search) -> dict:
     """Median, 95th-percentile and mean regret of predict_design(**search) on `model` over the
     queries (a query it refuses counts as regret 1), the choices that collapse, those refused, and

@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 from _cases import write_figures
-from _regrets import choice_regrets
+from _regrets import choice_regrets, require_models
 
 DRAWS = [
     "reports/tpu95a/selection_val.json",
@@ -59,9 +59,7 @@ def main() -> None:
     bad = [v for v in args.levels if not 0 <= v < 1]
     if bad:
         raise SystemExit(f"--levels {bad}: min_feasible must lie in [0, 1)")
-    missing = [m for m in args.models if not (Path(m) / "surrogate.pt").exists()]
-    if missing:  # before any work: a model missing half-way would lose the others' figures
-        raise SystemExit(f"--models: no model file in {', '.join(missing)}; name the models there are with --models")
+    require_models(args.models)
     queries = pooled(paths)
     print(f"{len(queries)} queries from {len(paths)} draws")
     head = ("level", "median", "p95", "mean", "collapse", "refused")

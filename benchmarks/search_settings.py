@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 from _cases import write_figures
-from _regrets import choice_regrets
+from _regrets import choice_regrets, require_models
 
 
 def scores(model: str, queries: list[dict], grid: int, refine_steps: int) -> dict:
@@ -39,12 +39,7 @@ def main() -> None:
     path = Path(args.queries)
     if not path.exists():
         raise SystemExit(f"{path} is missing: run python -m surrogate.evaluate +experiment=tpu95a evaluate.split=val")
-    missing = [m for m in args.models if not (Path(m) / "surrogate.pt").exists()]
-    if missing:  # before any work: a model missing half-way would lose the others' figures
-        raise SystemExit(
-            f"--models: no model file in {', '.join(missing)} (models/tpu95a: make train; models/tpu95a_active: "
-            "python -m surrogate.active +experiment=tpu95a_active); name the models there are with --models"
-        )
+    require_models(args.models)
     queries = json.loads(path.read_text())["queries"]
     print(f"{len(queries)} queries from {path}")
     head = ("grid", "refine", "median", "p95", "mean", "collapse", "ms")
