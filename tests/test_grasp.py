@@ -13,6 +13,9 @@ from surrogate import (
     simulate_grasp,
     winding_number,
 )
+from surrogate.fe._fold import closing_curve
+from surrogate.fe._path import Trace
+from surrogate.simulate import closing_newton
 
 CASES = {
     "can": (Superquadric(37.5, 37.5, 1.0), FinRayDesign(1.0, 13.0), 3.0),
@@ -191,12 +194,30 @@ def test_wrong_types_raise(can):
         simulate_grasp(FinRayDesign(1.0, 13.0), (37.5, 37.5, 1.0), 3.0)
 
 
-def test_a_fold_whose_stiffness_is_noisy_near_collapse_is_a_limit_point_not_a_failure():
-    """Close to this finger's collapse the closing stiffness falls from 0.6 to 0.13 N/mm but jitters
-    as contact points enter; the trace must still call it a limit point and bound the capacity."""
-    r = simulate_grasp(FinRayDesign(0.871, 12.875), Superquadric(31.04, 45.33, 1.388), 4.98)
-    assert r.status == "overshot" and "limit point" in r.reason
-    assert r.capacity_exact and 4.5 < r.capacity < 4.98
+def test_a_shoulder_in_the_closing_curve_is_passed_or_its_limit_point_never_a_failure():
+    """Near 4.87 N this finger's closing curve (the closing held) flattens into a shoulder, flat to
+    0.1% over 0.4 mm, then rises again to 8.3 N; its stiffness jitters there as contact points enter.
+    Whether a trace to 4.98 N stops at the shoulder turns on round-off (an a of 0.8705 or 0.8715 mm,
+    or a force of 4.95 or 5.01 N, flips it either way), but it must not fail: it stops at a limit
+    point at the shoulder's force, or it reaches 4.98 N where the curve dipped by less than the
+    trace's resolution."""
+    design, obj, force = FinRayDesign(0.871, 12.875), Superquadric(31.04, 45.33, 1.388), 4.98
+    r = simulate_grasp(design, obj, force)
+    below = simulate_grasp(design, obj, 4.6, keep_state=True)
+    solver = closing_newton(design, obj, force)  # the real law, which the capacity and the states are on
+    tol, cap = 1e-8 * force, 2.0 * force / solver.contact.penalty  # as the trace's Newton
+    curve = closing_curve(solver, below.state.displacements.reshape(-1), below.base_displacement, tol, cap, 0.02)
+    delta, closing = curve[:, 0], curve[:, 1]
+    assert closing.max() > 8.0 and np.ptp(closing[(delta > 25.5) & (delta < 25.9)]) < 0.002 * force  # the shoulder
+    resolution = Trace.resolution
+    if r.status == "overshot":
+        assert "limit point" in r.reason and r.capacity_exact
+        shoulder = closing[delta <= r.base_displacement + 0.5].max()
+        assert r.capacity == pytest.approx(shoulder, rel=resolution)
+    else:
+        assert r.status == "ok" and r.contact_force == pytest.approx(force, rel=1e-6)
+        passed = closing[delta <= r.base_displacement]
+        assert np.max(np.maximum.accumulate(passed) - passed) < resolution * force
 
 
 def test_a_flank_that_snaps_through_near_its_limit_is_overshot_not_failed():

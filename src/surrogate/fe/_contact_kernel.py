@@ -62,13 +62,21 @@ def contact_kernel(
     n = point.shape[0]
     local = np.empty((n, 2))
     exact = np.empty(n, dtype=np.bool_)
-    moved = np.empty(n)
+    bound = np.empty(n)
     for i in range(n):
         local[i, 0], local[i, 1] = point[i, 0] - centre[0], point[i, 1] - centre[1]
         # The distance is 1-Lipschitz: a point that was far and moved little is still far, and
         # carries no force: its closest point is not sought again.
-        moved[i] = math.hypot(point[i, 0] - near_point[i, 0], point[i, 1] - near_point[i, 1]) + near_shift
-        exact[i] = near_clearance[i] - moved[i] <= radius[i] + CUTOFF_WIDTHS * smoothing
+        moved = math.hypot(point[i, 0] - near_point[i, 0], point[i, 1] - near_point[i, 1]) + near_shift
+        bound[i] = near_clearance[i] - moved
+        if bound[i] > -math.inf and prev_distance[i] >= 0.0:
+            # The object is convex (e2 <= 2): it lies behind the tangent line at the nearby
+            # state's closest point, so a point is at least its height above that line away.
+            # Flank points slide along the object more than they approach it, which this bound
+            # does not charge them for.
+            ex, ey = local[i, 0] - prev_closest[i, 0], local[i, 1] - prev_closest[i, 1]
+            bound[i] = max(bound[i], ex * prev_normal[i, 0] + ey * prev_normal[i, 1])
+        exact[i] = bound[i] <= radius[i] + CUTOFF_WIDTHS * smoothing
     inside_before = prev_distance < 0.0
     dist, closest, normal, curvature, phi, inside = closest_points(
         local, vertex, grid, start, exact, prev_closest, prev_normal, prev_curvature, inside_before, a1, a2, q
@@ -79,8 +87,8 @@ def contact_kernel(
     turn = np.empty(n)
     for i in range(n):
         signed[i] = -dist[i] if inside[i] else dist[i]
-        # A lower bound of the distance: exact where computed, else carried over less the move.
-        clearance[i] = dist[i] if exact[i] else near_clearance[i] - moved[i]
+        # A lower bound of the distance: exact where computed, else the bound that spared the search.
+        clearance[i] = dist[i] if exact[i] else bound[i]
         gap[i] = signed[i] - radius[i]
         # Level sets of the distance have curvature kappa / (1 + kappa d): the normal turns by
         # that much per mm the point slides, which softens the contact tangentially.
