@@ -64,10 +64,14 @@ def _phi(mu: float) -> tuple[float, float]:
         return value, 4.0 * mu**3 * slope
     if mu > _LARGE:
         return 0.75 / mu, -0.75 / (mu * mu)
+    # Three transcendentals, not eight: every element evaluates this at every Newton evaluation,
+    # and the four-fold angles by double-angle formulas (mu >= _SMALL: no cancellation in sinh).
     s2, c2 = math.sin(2.0 * mu), math.cos(2.0 * mu)
-    sh2, ch2 = math.sinh(2.0 * mu), math.cosh(2.0 * mu)
-    num = mu * s2 * sh2 + 0.75 * s2 * ch2 - 0.375 * math.sin(4.0 * mu) - 0.75 * c2 * sh2 + 0.375 * math.sinh(4.0 * mu)
-    dnum = 4.0 * s2 * sh2 + 2.0 * mu * (c2 * sh2 + s2 * ch2) - 1.5 * math.cos(4.0 * mu) + 1.5 * math.cosh(4.0 * mu)
+    e = math.exp(2.0 * mu)
+    sh2, ch2 = 0.5 * (e - 1.0 / e), 0.5 * (e + 1.0 / e)
+    s4, c4, sh4, ch4 = 2.0 * s2 * c2, c2 * c2 - s2 * s2, 2.0 * sh2 * ch2, ch2 * ch2 + sh2 * sh2
+    num = mu * s2 * sh2 + 0.75 * s2 * ch2 - 0.375 * s4 - 0.75 * c2 * sh2 + 0.375 * sh4
+    dnum = 4.0 * s2 * sh2 + 2.0 * mu * (c2 * sh2 + s2 * ch2) - 1.5 * c4 + 1.5 * ch4
     ss = s2 + sh2
     den = mu * ss * ss
     dden = ss * ss + 4.0 * mu * ss * (c2 + ch2)
