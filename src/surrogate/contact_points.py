@@ -18,13 +18,13 @@ def contact_spacing(obj: Superquadric, t: float, sag: float = 1e-3) -> float:
     The flank surface touches the object where its axis touches the object grown by t/2, whose
     sharpest radius is rho_min + t/2; a chord of length s on it sags by s^2 / (8 radius).
     """
-    return _sag_spacing(obj.min_curvature_radius, t, sag)
+    return float(_sag_spacing(obj.min_curvature_radius, t, sag))
 
 
-def _sag_spacing(radius: float, t: float, sag: float) -> float:
-    """Chord length (mm) on a surface of radius `radius` + t/2 that sags by sag * t, in [0.05 t, 0.5 t]."""
-    s = math.sqrt(8.0 * (radius + t / 2) * sag * t)
-    return min(max(s, 0.05 * t), 0.5 * t)
+def _sag_spacing(radius: float | np.ndarray, t: float, sag: float) -> np.ndarray:
+    """Chord length (mm) on a surface of radius `radius` + t/2 that sags by sag * t, in [0.05 t, 0.5 t]
+    (one per radius, mm)."""
+    return np.clip(np.sqrt(8.0 * (np.asarray(radius, dtype=float) + t / 2) * sag * t), 0.05 * t, 0.5 * t)
 
 
 def contact_spacings(
@@ -49,8 +49,12 @@ def contact_spacings(
     lo, hi = ends.min(axis=1) - reach, ends.max(axis=1) + reach
     order = np.argsort(y)
     ys, rs = y[order], rho[order]
+    first, end = np.searchsorted(ys, lo), np.searchsorted(ys, hi, side="right")
+    reached = end > first
     spacings = np.full(len(lo), 0.5 * t)
-    for e, (a, b) in enumerate(zip(np.searchsorted(ys, lo), np.searchsorted(ys, hi, side="right"))):
-        if b > a:
-            spacings[e] = _sag_spacing(float(np.min(rs[a:b])), t, sag)
+    if reached.any():
+        # Each reached element's sharpest radius, the minimum over its run of samples, in one
+        # pass: reduceat over the (first, end) pairs, an infinite sample closing the last run.
+        bounds = np.column_stack([first[reached], end[reached]]).reshape(-1)
+        spacings[reached] = _sag_spacing(np.minimum.reduceat(np.append(rs, np.inf), bounds)[::2], t, sag)
     return spacings

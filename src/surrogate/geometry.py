@@ -38,25 +38,30 @@ def _back_heights(design: FinRayDesign, g: FingerGeometry, front_y: np.ndarray) 
 
 
 class _Mesh:
-    """The nodes and beam elements of a frame as they are laid down, with each element's section and end zones."""
+    """The nodes and beam elements of a frame as they are laid down, with each element's section and end zones.
+
+    Nodes are kept as (x, y) float pairs, not arrays: a frame has a few hundred, laid down a few
+    at a time, and every simulation builds its own.
+    """
 
     def __init__(self, geometry: FingerGeometry) -> None:
         self.g = geometry
-        self.points: list[np.ndarray] = []
+        self.points: list[tuple[float, float]] = []
         self.elements: list[tuple[int, int]] = []
         self.thickness: list[float] = []
         self.offsets: list[list[float]] = []
 
     def node(self, p: tuple[float, float]) -> int:
-        self.points.append(np.asarray(p, dtype=float))
+        self.points.append((float(p[0]), float(p[1])))
         return len(self.points) - 1
 
     def line(self, i0: int, i1: int, t: float, zones: tuple[float, float] = (0.0, 0.0)) -> list[int]:
         """Beam chain i0 -> i1 with equal elements, rigid zones at its two ends; its node ids."""
-        p0, p1 = self.points[i0], self.points[i1]
-        n_el = max(1, math.ceil(np.linalg.norm(p1 - p0) / self.g.element_size - 1e-9))
+        (x0, y0), (x1, y1) = self.points[i0], self.points[i1]
+        dx, dy = x1 - x0, y1 - y0
+        n_el = max(1, math.ceil(math.sqrt(dx * dx + dy * dy) / self.g.element_size - 1e-9))
         first = len(self.points)
-        self.points.extend(p0 + (np.arange(1, n_el) / n_el)[:, None] * (p1 - p0))  # the inner nodes, at once
+        self.points.extend((x0 + k / n_el * dx, y0 + k / n_el * dy) for k in range(1, n_el))  # the inner nodes
         chain = [i0, *range(first, len(self.points)), i1]
         self.elements.extend(zip(chain[:-1], chain[1:]))
         self.thickness.extend([t] * n_el)
@@ -67,16 +72,15 @@ class _Mesh:
 
     def zone(self, along: tuple[int, int], across: tuple[int, int], width: float) -> float:
         """Rigid end zone (mm) of the member along `along` where it meets `across` (node pairs), 0 without joints."""
-        points = self.points
-        return (
-            joint_offset(points[along[1]] - points[along[0]], points[across[1]] - points[across[0]], width, self.g)
-            if self.g.joints
-            else 0.0
-        )
+        if not self.g.joints:
+            return 0.0
+        (ax0, ay0), (ax1, ay1) = self.points[along[0]], self.points[along[1]]
+        (bx0, by0), (bx1, by1) = self.points[across[0]], self.points[across[1]]
+        return joint_offset((ax1 - ax0, ay1 - ay0), (bx1 - bx0, by1 - by0), width, self.g)
 
     def frame(self, front: np.ndarray, base: np.ndarray) -> Frame:
         return Frame(
-            nodes=np.vstack(self.points),
+            nodes=np.array(self.points),
             elements=np.array(self.elements, dtype=np.int64),
             thickness=np.array(self.thickness),
             depth=self.g.b,
@@ -140,7 +144,12 @@ def build_frame(design: FinRayDesign, geometry: FingerGeometry | None = None) ->
     return mesh.frame(front=np.array(front_chain), base=np.array([front_joints[0], back_joints[0]]))
 
 
-def joint_offset(along: np.ndarray, across: np.ndarray, width: float, geometry: FingerGeometry) -> float:
+def joint_offset(
+    along: np.ndarray | tuple[float, float],
+    across: np.ndarray | tuple[float, float],
+    width: float,
+    geometry: FingerGeometry,
+) -> float:
     """Rigid end zone (mm) of a member where it meets another member of thickness `width`.
 
     The members overlap over the other's half-width, measured along this member's axis:
