@@ -64,6 +64,21 @@ def polar_points(phi: np.ndarray, a1: float, a2: float, q: float) -> tuple[np.nd
 
 
 @njit(cache=True)
+def contour_points(phi: np.ndarray, a1: float, a2: float, q: float) -> np.ndarray:
+    """(n, 2) contour points c at the angles phi (n,): `polar_points`' first array, to the bit,
+    without the derivatives (the arc-length polyline and the seed vertices need only points)."""
+    n = phi.shape[0]
+    c = np.empty((n, 2))
+    for i in range(n):
+        cos, sin = math.cos(phi[i]), math.sin(phi[i])
+        ax = max(abs(cos) / a1, _TINY)
+        ay = max(abs(sin) / a2, _TINY)
+        r = (ax ** (q - 2.0) * ax * ax + ay ** (q - 2.0) * ay * ay) ** (-1.0 / q)  # as polar_point
+        c[i, 0], c[i, 1] = r * cos, r * sin
+    return c
+
+
+@njit(cache=True)
 def _slope(phi: float, px: float, py: float, a1: float, a2: float, q: float) -> tuple[float, float]:
     """d/dphi and d2/dphi2 of |c(phi) - p|^2 / 2."""
     cx, cy, dx, dy, ddx, ddy = polar_point(phi, a1, a2, q)

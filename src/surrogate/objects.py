@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ._checks import finite_number
-from ._superellipse import closest_points, nearest_vertices, polar_points
+from ._superellipse import closest_points, contour_points, nearest_vertices, polar_points
 
 __all__ = ["Superquadric", "ContourDistance", "load_library", "load_aliases", "find_object"]
 
@@ -189,8 +189,11 @@ class Superquadric:
         c, dc, _ = polar_points(np.ascontiguousarray(phi, dtype=float).reshape(-1), self.a1, self.a2, 2.0 / self.e2)
         return c, dc
 
+    def _points(self, phi: np.ndarray) -> np.ndarray:
+        return contour_points(np.ascontiguousarray(phi, dtype=float).reshape(-1), self.a1, self.a2, 2.0 / self.e2)
+
     def _resample(self, n: int) -> np.ndarray:
-        return self._point_and_tangent(self._phi_by_arclength(n))[0]
+        return self._points(self._phi_by_arclength(n))
 
     def _phi_by_arclength(self, n: int) -> np.ndarray:
         fine, s = self._arclength
@@ -200,7 +203,7 @@ class Superquadric:
     def _arclength(self) -> tuple[np.ndarray, np.ndarray]:
         """Polar angles of a fine polyline and the arc length at each, mm."""
         fine = np.linspace(0.0, 2 * math.pi, 4 * _N_GRID + 1)  # chords a quarter of the vertex spacing
-        c, _ = self._point_and_tangent(fine)
+        c = self._points(fine)
         seg = np.hypot(*np.diff(c, axis=0).T)
         return fine, np.concatenate([[0.0], np.cumsum(seg)])
 
@@ -211,7 +214,7 @@ class Superquadric:
 
     @cached_property
     def _vertices(self) -> np.ndarray:
-        return self._point_and_tangent(self.vertex_angles)[0]
+        return self._points(self.vertex_angles)
 
 
 def _as_points(points: np.ndarray, allowed: tuple[int, ...]) -> np.ndarray:
