@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 from conftest import SMALL_MIN_FEASIBLE
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
@@ -177,6 +177,7 @@ def test_predict_design_and_the_mesh_fit_accept_scans(tmp_path, trained):
 @pytest.mark.slow
 @settings(max_examples=6, deadline=None)
 @given(a=st.tuples(sizes, sizes, sizes), e1=exps, e2=exps, seed=st.integers(0, 1000))
+@example(a=(54.3, 22.6, 10.0), e1=1.875, e2=0.109, seed=0)  # flat and pointed: the inside-outside residual lost it
 def test_superquadric_recovered_within_5_percent_with_noise_and_outliers(a, e1, e2, seed):
     s_a = sorted(a)
     assume(s_a[1] >= 1.25 * s_a[0] and s_a[2] >= 1.25 * s_a[1])  # distinct axes: see the 2D test

@@ -1,9 +1,10 @@
 """Superquadrics from the real world: fitting to contour points and point clouds, and meshes.
 
-The method of Jaklic, Leonardis & Solina (2000): bounded least squares on the inside-outside
-function, weighted by sqrt(a1 a2 a3) so that the residual behaves like a distance and does not
-favour small shapes, from several starts (principal axes, a few exponents), with a robust loss
-(soft L1) so that outliers pull little.
+The method of Jaklic, Leonardis & Solina (2000): bounded least squares, from several starts
+(principal axes, a few exponents), with a robust loss (soft L1) so that outliers pull little. A
+contour's residual is the inside-outside function weighted by sqrt(a1 a2), which behaves like a
+distance and does not favour small shapes; a cloud's is the radial distance to the surface (along
+the ray from the centre), on which the weighted function let a wrong, far larger shape win.
 """
 
 from __future__ import annotations
@@ -30,8 +31,8 @@ class SuperquadricFit:
         shape: the superquadric in its own frame (a1 along its x, a2 along its y).
         centre: (2,) or (3,) position of its centre, mm.
         rotation: (2, 2) or (3, 3) matrix whose columns are its axes in the data frame.
-        residual: RMS of the weighted inside-outside residual over the inliers, mm (about a
-            distance to the surface).
+        residual: RMS over the inliers of the residual, mm: the weighted inside-outside function
+            of a contour (about a distance to it), the radial distance to the surface of a cloud.
         inliers: (n,) bool, points the robust fit did not treat as outliers.
     """
 
@@ -66,7 +67,11 @@ def _residual_3d(params: np.ndarray, p: np.ndarray) -> np.ndarray:
     local = (p - params[5:8]) @ _rot3(params[8:11])
     xy = np.abs(local[:, 0] / a1) ** (2 / e2) + np.abs(local[:, 1] / a2) ** (2 / e2)
     F = xy ** (e2 / e1) + np.abs(local[:, 2] / a3) ** (2 / e1)
-    return (a1 * a2 * a3) ** (1 / 3) * (np.power(F, e1 / 2) - 1.0)
+    # The radial distance: F is homogeneous of degree 2 / e1, so the ray from the centre through a
+    # point meets the surface at F^(-e1/2) of the point's distance. The weighted inside-outside
+    # function, as the 2D fit uses, scored a flat, pointed shape (a = (54, 23, 10) mm, e1 1.9,
+    # e2 0.11, in a noisy cloud with outliers) worse than a slab 81 mm by 808 mm.
+    return np.linalg.norm(local, axis=1) * (1.0 - np.power(np.maximum(F, 1e-300), -e1 / 2))
 
 
 def _check_points(points: np.ndarray, source: str = "points") -> np.ndarray:
@@ -84,7 +89,9 @@ MIN_SPREAD_RATIO = 0.02  # the narrower in-plane extent of a point set, over its
 SUBSAMPLE = 2000  # points the starts are fitted on (all of a smaller set): fewer let a wrong basin win
 
 
-def fit_superquadric(points: np.ndarray, *, plane: str = "grasp", loss: str = "soft_l1") -> SuperquadricFit:
+def fit_superquadric(
+    points: np.ndarray, *, plane: str = "grasp", loss: str = "soft_l1", height: np.ndarray | None = None
+) -> SuperquadricFit:
     """Fit a superellipse to (n, 2) contour points or a superquadric to an (n, 3) point cloud.
 
     Args:
@@ -92,6 +99,10 @@ def fit_superquadric(points: np.ndarray, *, plane: str = "grasp", loss: str = "s
         plane: "grasp": the fitted frame's z = 0 is the grasp plane, so `shape` can be passed to
             predict_design as it is (a1, a2, e2 in that plane).
         loss: scipy least_squares loss; "soft_l1" (robust, default) or "linear".
+        height: (3,) direction of the object's height in the cloud's frame (normal to the grasp
+            plane), where known: the fit's z starts along the principal axis nearest it. Without
+            it every principal axis is tried as z, and the best fit's z need not be the height
+            (a box fits as well on any of its axes).
     Returns:
         SuperquadricFit with the shape, its pose and the residual.
     """
@@ -122,7 +133,14 @@ def fit_superquadric(points: np.ndarray, *, plane: str = "grasp", loss: str = "s
     # Several starts on a subsample, the best one refined on every point.
     rng = np.random.default_rng(0)
     sub = p[rng.choice(len(p), size=min(len(p), SUBSAMPLE), replace=False)]
-    starts = list(_starts(p, centre, axes))
+    if height is not None and d == 3:
+        height = np.asarray(height, dtype=float).reshape(-1)
+        if height.shape != (3,) or not np.all(np.isfinite(height)) or not np.any(height):
+            raise ValueError(f"height = {height!r}: expected a non-zero (3,) direction")
+        zs = [int(np.argmax(np.abs(axes.T @ height)))]
+    else:
+        zs = list(range(d))
+    starts = list(_starts(p, centre, axes, zs))
     fits = []
     for x0 in starts:
         x0 = np.clip(x0, np.array(lo) + 1e-9, np.array(hi) - 1e-9)
@@ -148,8 +166,8 @@ def fit_superquadric(points: np.ndarray, *, plane: str = "grasp", loss: str = "s
     return SuperquadricFit(shape, x[5:8].copy(), _rot3(x[8:11]), rms, inliers)
 
 
-def _starts(p: np.ndarray, centre: np.ndarray, axes: np.ndarray):  # a generator of start vectors
-    """Start vectors: principal axes in every order that matters, a few exponents."""
+def _starts(p: np.ndarray, centre: np.ndarray, axes: np.ndarray, zs: list[int]):  # a generator of start vectors
+    """Start vectors: principal axes in every order that matters (in 3D, each of `zs` as the z), a few exponents."""
     from scipy.spatial.transform import Rotation
 
     if p.shape[1] == 2:
@@ -163,7 +181,7 @@ def _starts(p: np.ndarray, centre: np.ndarray, axes: np.ndarray):  # a generator
             for e in (0.3, 1.0, 1.6):
                 yield np.array([half[0], half[1], e, centre[0], centre[1], t0])
         return
-    for z in range(3):  # each principal axis as the superquadric's z ...
+    for z in zs:  # each principal axis as the superquadric's z ...
         order = [i for i in range(3) if i != z] + [z]
         R0 = axes[:, order]
         if np.linalg.det(R0) < 0:
@@ -227,5 +245,5 @@ def from_mesh(path: str | Path, *, grasp_axis: int = 2) -> SuperquadricFit:
     if pts.shape[1] != 3:
         raise ValueError(f"{path}: a mesh gives 3D points, got shape {pts.shape}")
     order = [i for i in range(3) if i != grasp_axis] + [grasp_axis]
-    fit = fit_superquadric(pts[:, order])
+    fit = fit_superquadric(pts[:, order], height=np.array([0.0, 0.0, 1.0]))
     return fit
