@@ -186,8 +186,7 @@ class Superquadric:
         return r, np.einsum("ij,ij->i", c, dc) / r
 
     def _point_and_tangent(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        c, dc, _ = polar_points(np.ascontiguousarray(phi, dtype=float).reshape(-1), self.a1, self.a2, 2.0 / self.e2)
-        return c, dc
+        return polar_points(np.ascontiguousarray(phi, dtype=float).reshape(-1), self.a1, self.a2, 2.0 / self.e2)[:2]
 
     def _points(self, phi: np.ndarray) -> np.ndarray:
         return contour_points(np.ascontiguousarray(phi, dtype=float).reshape(-1), self.a1, self.a2, 2.0 / self.e2)
@@ -203,8 +202,7 @@ class Superquadric:
     def _arclength(self) -> tuple[np.ndarray, np.ndarray]:
         """Polar angles of a fine polyline and the arc length at each, mm."""
         fine = np.linspace(0.0, 2 * math.pi, 4 * _N_GRID + 1)  # chords a quarter of the vertex spacing
-        c = self._points(fine)
-        seg = np.hypot(*np.diff(c, axis=0).T)
+        seg = np.hypot(*np.diff(self._points(fine), axis=0).T)
         return fine, np.concatenate([[0.0], np.cumsum(seg)])
 
     @cached_property
