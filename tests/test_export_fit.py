@@ -104,6 +104,16 @@ def test_bad_point_files(tmp_path):
         load_points(junk)
 
 
+def test_a_height_must_be_a_3d_direction_of_a_cloud():
+    contour = Superquadric(30.0, 20.0, 1.0).contour(100)
+    with pytest.raises(ValueError, match="for an \\(n, 3\\) cloud"):
+        fit_superquadric(contour, height=[0.0, 0.0, 1.0])
+    cloud = np.column_stack([np.repeat(contour, 3, axis=0), np.tile([-10.0, 0.0, 10.0], 100)])
+    for bad in ([0.0, 0.0], [0.0, 0.0, 0.0], [0.0, np.nan, 1.0]):
+        with pytest.raises(ValueError, match="height = "):
+            fit_superquadric(cloud, height=bad)
+
+
 def test_from_mesh_fits_a_box(tmp_path):
     import trimesh
 

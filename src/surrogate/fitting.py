@@ -133,13 +133,12 @@ def fit_superquadric(
     # Several starts on a subsample, the best one refined on every point.
     rng = np.random.default_rng(0)
     sub = p[rng.choice(len(p), size=min(len(p), SUBSAMPLE), replace=False)]
-    if height is not None and d == 3:
-        height = np.asarray(height, dtype=float).reshape(-1)
-        if height.shape != (3,) or not np.all(np.isfinite(height)) or not np.any(height):
-            raise ValueError(f"height = {height!r}: expected a non-zero (3,) direction")
-        zs = [int(np.argmax(np.abs(axes.T @ height)))]
-    else:
-        zs = list(range(d))
+    zs = list(range(d))
+    if height is not None:
+        h = np.asarray(height, dtype=float).reshape(-1)
+        if d != 3 or h.shape != (3,) or not np.all(np.isfinite(h)) or not np.any(h):
+            raise ValueError(f"height = {height!r}: expected a non-zero (3,) direction, for an (n, 3) cloud")
+        zs = [int(np.argmax(np.abs(axes.T @ h)))]
     starts = list(_starts(p, centre, axes, zs))
     fits = []
     for x0 in starts:
