@@ -160,6 +160,7 @@ CLI_CASES = [
     (["design", "--a1", "30", "--a2", "25", "--force", "2", "--min-feasible", "1.5"], "min_feasible"),
     (["design", "--a1", "30", "--a2", "25", "--force", "2", "--risk", "-1"], "risk"),
     (["fit", "/no/such/scan.ply"], "scan.ply"),
+    (["fit", "scan.ply", "--grasp-axis", "3"], "invalid choice"),
     (["nosuchcommand"], "invalid choice"),
 ]
 

@@ -168,6 +168,27 @@ def test_cli_export_and_fit(tmp_path, capsys):
     assert fitted["a1"] == pytest.approx(30.0, rel=0.01) and fitted["e2"] == pytest.approx(1.0, rel=0.01)
 
 
+def test_cli_fit_takes_a_cloud_s_height_from_grasp_axis(tmp_path, capsys):
+    """A box's cloud fits as well on any axis: --grasp-axis says which is its height. A contour file
+    is already in the grasp plane, and refuses one."""
+    import json
+
+    import trimesh
+
+    # Its height, 60 mm, along z; without --grasp-axis the fit takes the longest side, 100 mm, for it.
+    box = trimesh.creation.box(extents=(40.0, 100.0, 60.0))
+    cloud = tmp_path / "box.npy"
+    np.save(cloud, np.asarray(box.sample(3000, seed=0)))
+    assert main(["fit", str(cloud), "--grasp-axis", "2"]) == 0
+    fitted = json.loads(capsys.readouterr().out)
+    assert sorted([fitted["a1"], fitted["a2"]]) == pytest.approx([20.0, 50.0], rel=0.05)
+    contour = tmp_path / "can.npy"
+    np.save(contour, Superquadric(30.0, 30.0, 1.0).contour(200))
+    with pytest.raises(SystemExit) as done:
+        main(["fit", str(contour), "--grasp-axis", "2"])
+    assert done.value.code == 2 and "contour points, already in the grasp plane" in capsys.readouterr().err
+
+
 @pytest.mark.slow
 def test_predict_design_and_the_mesh_fit_accept_scans(tmp_path, trained):
     import trimesh

@@ -6,6 +6,8 @@ import argparse
 import json
 import sys
 
+import numpy as np
+
 from ._cli_base import _subparser
 from .geometry import FinRayDesign
 
@@ -21,7 +23,16 @@ def _export(args: argparse.Namespace) -> int:
 def _fit(args: argparse.Namespace) -> int:
     from .fitting import fit_superquadric, from_mesh, load_points
 
-    fit = from_mesh(args.path, grasp_axis=args.grasp_axis) if args.mesh else fit_superquadric(load_points(args.path))
+    axis = args.grasp_axis
+    if args.mesh:
+        fit = from_mesh(args.path, grasp_axis=2 if axis is None else axis)
+    else:
+        points = load_points(args.path)
+        if axis is not None and points.shape[1] != 3:
+            raise ValueError(
+                f"--grasp-axis {axis}: {args.path} holds (n, 2) contour points, already in the grasp plane"
+            )
+        fit = fit_superquadric(points, height=None if axis is None else np.eye(3)[axis])
     s = fit.shape
     out = {
         "a1": s.a1,
@@ -54,5 +65,11 @@ def add_fit_parser(sub) -> None:
     fit = _subparser(sub, "fit", "fit a superquadric to a point file (.npy, .xyz, .ply) or a mesh (.stl, .obj, .ply)")
     fit.add_argument("path", help="the point file or mesh, mm")
     fit.add_argument("--mesh", action="store_true", help="sample the mesh surface and fit in 3D")
-    fit.add_argument("--grasp-axis", type=int, default=2, help="mesh axis normal to the grasp plane (default 2 = z)")
+    fit.add_argument(
+        "--grasp-axis",
+        type=int,
+        choices=(0, 1, 2),
+        help="axis (0, 1, 2 = x, y, z) normal to the grasp plane, the object's height: a mesh's defaults to 2; "
+        "a 3D point cloud's, where given, starts the fit's height along it (a box fits as well on any axis)",
+    )
     fit.set_defaults(run=_fit)
