@@ -168,20 +168,27 @@ def test_cli_export_and_fit(tmp_path, capsys):
     assert fitted["a1"] == pytest.approx(30.0, rel=0.01) and fitted["e2"] == pytest.approx(1.0, rel=0.01)
 
 
-def test_cli_fit_takes_a_cloud_s_height_from_grasp_axis(tmp_path, capsys):
-    """A box's cloud fits as well on any axis: --grasp-axis says which is its height. A contour file
-    is already in the grasp plane, and refuses one."""
+def test_a_cloud_s_height_is_its_z_or_the_grasp_axis(tmp_path, capsys):
+    """A box's cloud fits as well on any axis: its height is z, as a mesh's, unless --grasp-axis
+    says otherwise, for `surrogate fit` and for the objects predict_design reads. A contour file is
+    already in the grasp plane, and refuses an axis."""
     import json
 
     import trimesh
 
-    # Its height, 60 mm, along z; without --grasp-axis the fit takes the longest side, 100 mm, for it.
-    box = trimesh.creation.box(extents=(40.0, 100.0, 60.0))
-    cloud = tmp_path / "box.npy"
-    np.save(cloud, np.asarray(box.sample(3000, seed=0)))
-    assert main(["fit", str(cloud), "--grasp-axis", "2"]) == 0
-    fitted = json.loads(capsys.readouterr().out)
-    assert sorted([fitted["a1"], fitted["a2"]]) == pytest.approx([20.0, 50.0], rel=0.05)
+    from surrogate.queries import resolve_objects
+
+    # Its height, 60 mm, along z; fitted on every axis, this cloud takes its 100 mm side for it.
+    points = np.asarray(trimesh.creation.box(extents=(40.0, 100.0, 60.0)).sample(3000, seed=0))
+    cloud, turned = tmp_path / "box.npy", tmp_path / "box_on_its_side.npy"
+    np.save(cloud, points)
+    np.save(turned, points[:, [2, 1, 0]])  # the height along x
+    for argv in (["fit", str(cloud)], ["fit", str(turned), "--grasp-axis", "0"]):
+        assert main(argv) == 0
+        fitted = json.loads(capsys.readouterr().out)
+        assert sorted([fitted["a1"], fitted["a2"]]) == pytest.approx([20.0, 50.0], rel=0.05)
+    ((_, shape),) = resolve_objects([str(cloud)])
+    assert sorted([shape.a1, shape.a2]) == pytest.approx([20.0, 50.0], rel=0.05)
     contour = tmp_path / "can.npy"
     np.save(contour, Superquadric(30.0, 30.0, 1.0).contour(200))
     with pytest.raises(SystemExit) as done:

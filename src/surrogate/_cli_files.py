@@ -32,7 +32,7 @@ def _fit(args: argparse.Namespace) -> int:
             raise ValueError(
                 f"--grasp-axis {axis}: {args.path} holds (n, 2) contour points, already in the grasp plane"
             )
-        fit = fit_superquadric(points, height=None if axis is None else np.eye(3)[axis])
+        fit = fit_superquadric(points, height=None if points.shape[1] != 3 else np.eye(3)[2 if axis is None else axis])
     s = fit.shape
     out = {
         "a1": s.a1,
@@ -69,7 +69,7 @@ def add_fit_parser(sub) -> None:
         "--grasp-axis",
         type=int,
         choices=(0, 1, 2),
-        help="axis (0, 1, 2 = x, y, z) normal to the grasp plane, the object's height: a mesh's defaults to 2; "
-        "a 3D point cloud's, where given, starts the fit's height along it (a box fits as well on any axis)",
+        help="axis (0, 1, 2 = x, y, z) of a mesh or a 3D point cloud normal to the grasp plane, the object's "
+        "height (default 2): the fit starts its height along it (a box fits as well on any axis)",
     )
     fit.set_defaults(run=_fit)

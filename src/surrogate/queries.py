@@ -48,8 +48,11 @@ def resolve_objects(object_params: Any) -> list[tuple[str, Superquadric]]:
         elif isinstance(item, (str, Path)) and Path(item).suffix.lower() in POINT_FILES:
             from .fitting import fit_superquadric, from_mesh, load_points
 
-            is_mesh = Path(item).suffix.lower() in (".stl", ".obj")
-            fit = from_mesh(item) if is_mesh else fit_superquadric(load_points(item))
+            if Path(item).suffix.lower() in (".stl", ".obj"):
+                fit = from_mesh(item)
+            else:  # a cloud's z is its height, as a mesh's (a box would fit as well on any axis)
+                points = load_points(item)
+                fit = fit_superquadric(points, height=np.array([0.0, 0.0, 1.0]) if points.shape[1] == 3 else None)
             out.append((Path(item).stem, Superquadric(fit.shape.a1, fit.shape.a2, fit.shape.e2)))
         elif isinstance(item, str):
             out.append(find_object(item))

@@ -74,7 +74,7 @@ def predict_design(
     Args:
         object_params: a library name or alias (surrogate/library/ycb.csv: "chips_can", "Pringles"),
             a dict (a1, a2, e2; e1, a3 optional), a Superquadric, a point-cloud file (.npy,
-            .xyz, .ply) or a mesh (.stl, .obj; z = its height) to fit, or a list of them; a
+            .xyz, .ply) or a mesh (.stl, .obj) to fit (a 3D one's z = its height), or a list of them; a
             list picks the one finger that maximises the worst-case (aggregate="min") or mean
             quality over the set.
         force: grasp force, N: one for all, a list of one per object, or a tuple (low, high), a
