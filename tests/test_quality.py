@@ -49,18 +49,25 @@ def test_reversal_and_rigid_motions(curve, p, angle, shift):
     assert winding_number(c * [-1, 1], q * [-1, 1]) == pytest.approx(-w, abs=1e-9)
 
 
+# Turns between consecutive vertices as seen from the point: away from collinear (|turn| >= 0.05 rad)
+# and under pi/2, where Eq. 2, which returns each segment's angle modulo pi, agrees with atan2.
+turns = st.one_of(st.floats(-1.5, -0.05), st.floats(0.05, 1.5))
+
+
 @settings(max_examples=200, deadline=None)
-@given(curve=polylines, p=points)
-def test_atan2_form_equals_eq2_away_from_collinear_segments(curve, p):
-    c, q = np.array(curve), np.array(p)
-    rel = c - q
-    D = rel[:-1, 0] * rel[1:, 1] - rel[:-1, 1] * rel[1:, 0]
-    lengths = np.linalg.norm(rel[:-1], axis=1) * np.linalg.norm(rel[1:], axis=1)
-    assume(np.all(np.abs(D) > 1e-6 * np.maximum(lengths, 1e-12)))
-    assume(np.all(np.abs(D) > 1e-9))
-    # Eq. 2 returns each segment's angle modulo pi; it agrees while every segment subtends < pi/2 ...
-    angles = np.abs(np.arctan2(D, np.einsum("ij,ij->i", rel[:-1], rel[1:])))
-    assume(np.all(angles < np.pi / 2 - 1e-6))
+@given(
+    p=points,
+    start=st.floats(0, 6.3),
+    steps=st.lists(st.tuples(turns, st.floats(0.5, 70)), min_size=1, max_size=11),
+    r0=st.floats(0.5, 70),
+)
+def test_atan2_form_equals_eq2_away_from_collinear_segments(p, start, steps, r0):
+    """Every polyline built round the point by such turns (rather than drawn at random and filtered,
+    which left too few to test)."""
+    q = np.array(p)
+    theta = start + np.concatenate([[0.0], np.cumsum([t for t, _ in steps])])
+    radius = np.array([r0] + [r for _, r in steps])
+    c = q + radius[:, None] * np.column_stack([np.cos(theta), np.sin(theta)])
     assert winding_number(c, q) == pytest.approx(winding_number_eq2(c, q), abs=1e-9)
 
 
