@@ -6,8 +6,6 @@ import argparse
 import json
 import sys
 
-import numpy as np
-
 from ._cli_base import _subparser
 from .geometry import FinRayDesign
 
@@ -21,18 +19,12 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _fit(args: argparse.Namespace) -> int:
-    from .fitting import fit_superquadric, from_mesh, load_points
+    from .fitting import from_mesh, from_points
 
-    axis = args.grasp_axis
     if args.mesh:
-        fit = from_mesh(args.path, grasp_axis=2 if axis is None else axis)
+        fit = from_mesh(args.path, grasp_axis=2 if args.grasp_axis is None else args.grasp_axis)
     else:
-        points = load_points(args.path)
-        if axis is not None and points.shape[1] != 3:
-            raise ValueError(
-                f"--grasp-axis {axis}: {args.path} holds (n, 2) contour points, already in the grasp plane"
-            )
-        fit = fit_superquadric(points, height=None if points.shape[1] != 3 else np.eye(3)[2 if axis is None else axis])
+        fit = from_points(args.path, grasp_axis=args.grasp_axis)
     s = fit.shape
     out = {
         "a1": s.a1,

@@ -18,7 +18,7 @@ from scipy.optimize import least_squares
 
 from .objects import Superquadric
 
-__all__ = ["SuperquadricFit", "fit_superquadric", "load_points", "from_mesh"]
+__all__ = ["SuperquadricFit", "fit_superquadric", "load_points", "from_mesh", "from_points"]
 
 E_BOUNDS = (0.1, 1.9)
 
@@ -238,11 +238,31 @@ def from_mesh(path: str | Path, *, grasp_axis: int = 2) -> SuperquadricFit:
         grasp_axis: the mesh axis (0, 1, 2 = x, y, z) normal to the grasp plane: the object's
             height, along which the fingers do not close.
     """
-    if grasp_axis not in (0, 1, 2):
-        raise ValueError(f"grasp_axis = {grasp_axis!r}: must be 0, 1 or 2 (x, y, z)")
+    _check_axis(grasp_axis)
     pts = load_points(path)
     if pts.shape[1] != 3:
         raise ValueError(f"{path}: a mesh gives 3D points, got shape {pts.shape}")
     order = [i for i in range(3) if i != grasp_axis] + [grasp_axis]
     fit = fit_superquadric(pts[:, order], height=np.array([0.0, 0.0, 1.0]))
     return fit
+
+
+def from_points(path: str | Path, *, grasp_axis: int | None = None) -> SuperquadricFit:
+    """Fit a point file: (n, 2) contour points in the grasp plane, or an (n, 3) cloud whose height
+    (normal to the grasp plane) is `grasp_axis` (0, 1, 2 = x, y, z; None: z, as a mesh's). A box
+    fits as well on any of its axes, so the height is given, not found."""
+    points = load_points(path)
+    if points.shape[1] == 2:
+        if grasp_axis is not None:
+            raise ValueError(
+                f"grasp_axis = {grasp_axis}: {path} holds (n, 2) contour points, already in the grasp plane"
+            )
+        return fit_superquadric(points)
+    axis = 2 if grasp_axis is None else _check_axis(grasp_axis)
+    return fit_superquadric(points, height=np.eye(3)[axis])
+
+
+def _check_axis(grasp_axis: int) -> int:
+    if grasp_axis not in (0, 1, 2):
+        raise ValueError(f"grasp_axis = {grasp_axis!r}: must be 0, 1 or 2 (x, y, z)")
+    return grasp_axis

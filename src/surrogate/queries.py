@@ -46,13 +46,9 @@ def resolve_objects(object_params: Any) -> list[tuple[str, Superquadric]]:
         if isinstance(item, Superquadric):
             out.append((f"object_{i}", item))
         elif isinstance(item, (str, Path)) and Path(item).suffix.lower() in POINT_FILES:
-            from .fitting import fit_superquadric, from_mesh, load_points
+            from .fitting import from_mesh, from_points
 
-            if Path(item).suffix.lower() in (".stl", ".obj"):
-                fit = from_mesh(item)
-            else:  # a cloud's z is its height, as a mesh's (a box would fit as well on any axis)
-                points = load_points(item)
-                fit = fit_superquadric(points, height=np.array([0.0, 0.0, 1.0]) if points.shape[1] == 3 else None)
+            fit = from_mesh(item) if Path(item).suffix.lower() in (".stl", ".obj") else from_points(item)
             out.append((Path(item).stem, Superquadric(fit.shape.a1, fit.shape.a2, fit.shape.e2)))
         elif isinstance(item, str):
             out.append(find_object(item))
