@@ -16,6 +16,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "surrogate"
 LAYERS: list[list[str]] = [
     [
         "_version",
+        "_kernel_cache",
         "_checks",
         "_files",
         "paths",

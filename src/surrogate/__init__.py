@@ -3,6 +3,9 @@
 The public API; everything else is reached through its module.
 """
 
+from pathlib import Path as _Path
+
+from ._kernel_cache import drop_stale_kernels as _drop_stale_kernels
 from ._version import __version__ as __version__
 from .fe import FrameResult, solve_frame
 from .geometry import FingerGeometry, FinRayDesign, Frame, build_frame
@@ -10,6 +13,9 @@ from .materials import TPU95A, Material
 from .objects import Superquadric
 from .quality import grasp_quality, winding_number
 from .simulate import GraspResult, simulate_forces, simulate_grasp
+
+# numba loads a cached kernel at its first call, not at import: in time, and it misses edits in other files.
+_drop_stale_kernels(_Path(__file__).parent)
 
 
 def __getattr__(name: str):
