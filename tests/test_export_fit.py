@@ -170,12 +170,14 @@ def test_cli_export_and_fit(tmp_path, capsys):
 
 def test_a_cloud_s_height_is_its_z_or_the_grasp_axis(tmp_path, capsys):
     """A box's cloud fits as well on any axis: its height is z, as a mesh's, unless --grasp-axis
-    says otherwise, for `surrogate fit` and for the objects predict_design reads. A contour file is
-    already in the grasp plane, and refuses an axis."""
+    says otherwise, for `surrogate fit` and `surrogate design`, and for the objects predict_design
+    reads. A contour file is already in the grasp plane, and refuses an axis."""
     import json
 
     import trimesh
 
+    from surrogate._cli_design import _parse_query
+    from surrogate.cli import build_parser
     from surrogate.queries import resolve_objects
 
     # Its height, 60 mm, along z; fitted on every axis, this cloud takes its 100 mm side for it.
@@ -189,6 +191,11 @@ def test_a_cloud_s_height_is_its_z_or_the_grasp_axis(tmp_path, capsys):
         assert sorted([fitted["a1"], fitted["a2"]]) == pytest.approx([20.0, 50.0], rel=0.05)
     ((_, shape),) = resolve_objects([str(cloud)])
     assert sorted([shape.a1, shape.a2]) == pytest.approx([20.0, 50.0], rel=0.05)
+    # `surrogate design` reads the turned cloud's grasp plane by --grasp-axis; by default, z's.
+    for axis, halves in ((["--grasp-axis", "0"], [20.0, 50.0]), ([], [30.0, 50.0])):
+        query = _parse_query(build_parser().parse_args(["design", "--object", str(turned), "--force", "2", *axis]))
+        assert query.obj["name"] == "box_on_its_side"
+        assert sorted([query.obj["a1"], query.obj["a2"]]) == pytest.approx(halves, rel=0.05)
     contour = tmp_path / "can.npy"
     np.save(contour, Superquadric(30.0, 30.0, 1.0).contour(200))
     with pytest.raises(SystemExit) as done:
@@ -216,7 +223,10 @@ def test_predict_design_and_the_mesh_fit_accept_scans(tmp_path, trained):
 @settings(max_examples=6, deadline=None)
 @given(a=st.tuples(sizes, sizes, sizes), e1=exps, e2=exps, seed=st.integers(0, 1000))
 @example(a=(54.3, 22.6, 10.0), e1=1.875, e2=0.109, seed=0)  # flat and pointed: the inside-outside residual lost it
+@example(a=(10.0, 15.0, 52.0), e1=1.75, e2=0.125, seed=0)  # pinched: without its height, fitted on a wrong axis
 def test_superquadric_recovered_within_5_percent_with_noise_and_outliers(a, e1, e2, seed):
+    """With its height given, as `from_points` and `from_mesh` give it. Without, a pinched shape
+    (e1 near 2: most of its surface near the tips) can fit as well on another axis under noise."""
     s_a = sorted(a)
     assume(s_a[1] >= 1.25 * s_a[0] and s_a[2] >= 1.25 * s_a[1])  # distinct axes: see the 2D test
     rng = np.random.default_rng(seed)
@@ -225,7 +235,7 @@ def test_superquadric_recovered_within_5_percent_with_noise_and_outliers(a, e1, 
     out = rng.choice(len(p), size=len(p) // 20, replace=False)
     p[out] = rng.uniform(-1.5, 1.5, size=(len(out), 3)) * np.array(a)
     R = Rotation.random(random_state=seed).as_matrix()
-    fit = fit_superquadric(p @ R.T)
+    fit = fit_superquadric(p @ R.T, height=R[:, 2])
     s = fit.shape
     assert sorted([s.a1, s.a2, s.a3]) == pytest.approx(s_a, rel=0.05)
     local = (clean @ R.T - fit.centre) @ fit.rotation

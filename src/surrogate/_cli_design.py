@@ -7,10 +7,11 @@ import json
 import sys
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 from ._cli_base import _subparser
 from .geometry import FinRayDesign
-from .queries import MIN_FEASIBLE
+from .queries import MIN_FEASIBLE, POINT_FILES, fitted_object
 from .simulate import simulate_grasp
 
 EDGE_OF_COLLAPSE = 0.99  # P(feasible) below which `design` suggests --verify
@@ -20,7 +21,7 @@ EDGE_OF_COLLAPSE = 0.99  # P(feasible) below which `design` suggests --verify
 class DesignQuery:
     """What `design` was asked, as predict_design takes it."""
 
-    obj: str | dict  # a library name or alias, a point or mesh file, or {"name", "a1", "a2", "e2"} (mm)
+    obj: str | dict  # a library name or alias, or {"name", "a1", "a2", "e2"} (mm; a point or mesh file's fit)
     force: float | tuple[float, float]  # N, or a band (lo, hi) N
     constraints: dict  # max_stress (MPa) and margin, those given
     space: dict | None  # {"a": (lo, hi), "h": (lo, hi)} mm, or None for the model's box
@@ -61,8 +62,16 @@ def _parse_query(args: argparse.Namespace) -> DesignQuery:
     """The object, force(s), constraints and design box of the command line; ValueError where it is short."""
     from .select import load_selector_model
 
-    if args.object is not None:
-        obj = args.object  # a library name or alias, or a point or mesh file predict_design fits
+    is_file = args.object is not None and Path(args.object).suffix.lower() in POINT_FILES
+    if args.grasp_axis is not None and not is_file:
+        raise ValueError(
+            f"--grasp-axis {args.grasp_axis}: for a point or mesh file as --object ({', '.join(POINT_FILES)})"
+        )
+    if is_file:  # fitted once here, for the search and for --plot alike
+        name, shape = fitted_object(args.object, args.grasp_axis)
+        obj = {"name": name, "a1": shape.a1, "a2": shape.a2, "e2": shape.e2}
+    elif args.object is not None:
+        obj = args.object  # a library name or alias
     elif None not in (args.a1, args.a2):
         obj = {"name": "object", "a1": args.a1, "a2": args.a2, "e2": args.e2}
     else:
@@ -231,7 +240,7 @@ def _pareto(args: argparse.Namespace, obj, force, space) -> int:
     if args.plot:
         from .plotting import plot_front
 
-        name = obj if isinstance(obj, str) else "object"
+        name = obj if isinstance(obj, str) else obj["name"]
         plot_front(front, args.plot, title=f"{name} at {force:g} N: trade-offs on the surrogate", chosen=chosen)
     if args.json:
         json.dump({"chosen": chosen, "front": front.to_dict("records")}, sys.stdout, indent=2, default=float)
@@ -253,6 +262,8 @@ def add_design_parser(sub) -> None:
         "--object",
         help="a library object or alias (surrogate/library/ycb.csv), e.g. chips_can or pringles, or a point/mesh file",
     )
+    axis_help = "a mesh's or 3D cloud's axis normal to the grasp plane, its height (0, 1, 2 = x, y, z; default 2)"
+    design.add_argument("--grasp-axis", type=int, choices=(0, 1, 2), help=axis_help)
     design.add_argument("--a1", type=float, help="or the object's half-size along the closing direction, mm")
     design.add_argument("--a2", type=float, help="... and along the finger, mm")
     design.add_argument("--e2", type=float, default=1.0, help="... and its superellipse exponent (default 1)")

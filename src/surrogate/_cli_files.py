@@ -19,12 +19,9 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _fit(args: argparse.Namespace) -> int:
-    from .fitting import from_mesh, from_points
+    from .fitting import fit_file
 
-    if args.mesh:
-        fit = from_mesh(args.path, grasp_axis=2 if args.grasp_axis is None else args.grasp_axis)
-    else:
-        fit = from_points(args.path, grasp_axis=args.grasp_axis)
+    fit = fit_file(args.path, grasp_axis=args.grasp_axis, mesh=True if args.mesh else None)
     s = fit.shape
     out = {
         "a1": s.a1,
@@ -56,7 +53,11 @@ def add_fit_parser(sub) -> None:
     """The `fit` subcommand and its options."""
     fit = _subparser(sub, "fit", "fit a superquadric to a point file (.npy, .xyz, .ply) or a mesh (.stl, .obj, .ply)")
     fit.add_argument("path", help="the point file or mesh, mm")
-    fit.add_argument("--mesh", action="store_true", help="sample the mesh surface and fit in 3D")
+    fit.add_argument(
+        "--mesh",
+        action="store_true",
+        help="sample a mesh's surface and fit in 3D (the default for .stl and .obj; a .ply is points without it)",
+    )
     fit.add_argument(
         "--grasp-axis",
         type=int,

@@ -18,7 +18,9 @@ from scipy.optimize import least_squares
 
 from .objects import Superquadric
 
-__all__ = ["SuperquadricFit", "fit_superquadric", "load_points", "from_mesh", "from_points"]
+__all__ = ["SuperquadricFit", "fit_superquadric", "load_points", "from_mesh", "from_points", "fit_file", "MESH_FILES"]
+
+MESH_FILES = (".stl", ".obj")  # fitted as meshes by default (a .ply may hold either)
 
 E_BOUNDS = (0.1, 1.9)
 
@@ -260,6 +262,16 @@ def from_points(path: str | Path, *, grasp_axis: int | None = None) -> Superquad
         return fit_superquadric(points)
     axis = 2 if grasp_axis is None else _check_axis(grasp_axis)
     return fit_superquadric(points, height=np.eye(3)[axis])
+
+
+def fit_file(path: str | Path, *, grasp_axis: int | None = None, mesh: bool | None = None) -> SuperquadricFit:
+    """Fit a point or mesh file: as a mesh (`from_mesh`) when `mesh`, or by default where its suffix
+    is a mesh's (MESH_FILES), else as points (`from_points`); grasp_axis as theirs (None: z)."""
+    if mesh is None:
+        mesh = Path(path).suffix.lower() in MESH_FILES
+    if mesh:
+        return from_mesh(path, grasp_axis=2 if grasp_axis is None else grasp_axis)
+    return from_points(path, grasp_axis=grasp_axis)
 
 
 def _check_axis(grasp_axis: int) -> int:

@@ -16,6 +16,7 @@ from .objects import Superquadric, find_object
 
 __all__ = [
     "resolve_objects",
+    "fitted_object",
     "grasp_forces",
     "design_box",
     "out_of_range",
@@ -46,10 +47,7 @@ def resolve_objects(object_params: Any) -> list[tuple[str, Superquadric]]:
         if isinstance(item, Superquadric):
             out.append((f"object_{i}", item))
         elif isinstance(item, (str, Path)) and Path(item).suffix.lower() in POINT_FILES:
-            from .fitting import from_mesh, from_points
-
-            fit = from_mesh(item) if Path(item).suffix.lower() in (".stl", ".obj") else from_points(item)
-            out.append((Path(item).stem, Superquadric(fit.shape.a1, fit.shape.a2, fit.shape.e2)))
+            out.append(fitted_object(item))
         elif isinstance(item, str):
             out.append(find_object(item))
         elif isinstance(item, dict):
@@ -67,6 +65,15 @@ def resolve_objects(object_params: Any) -> list[tuple[str, Superquadric]]:
                 f"object_params = {item!r}: expected a library name, a dict (a1, a2, e2) or a Superquadric"
             )
     return out
+
+
+def fitted_object(path: str | Path, grasp_axis: int | None = None) -> tuple[str, Superquadric]:
+    """The grasp-plane superquadric fitted to a point or mesh file (`fitting.fit_file`; grasp_axis
+    its height, None: z), named by the file's stem."""
+    from .fitting import fit_file
+
+    shape = fit_file(path, grasp_axis=grasp_axis).shape
+    return Path(path).stem, Superquadric(shape.a1, shape.a2, shape.e2)
 
 
 def grasp_forces(force: Any, n: int) -> list[float]:
