@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: env train test test-fast demo data repro bench bench-physics docs clean
+.PHONY: env train test test-fast demo data repro bench bench-physics regenerate docs clean
 
 # Python keeps the bytecode of each module it imports (where PYTHONDONTWRITEBYTECODE is set, as on
 # this project's machines, every process would compile torch, MLflow and Lightning again, 12 s a
@@ -70,6 +70,23 @@ bench-physics: $(STAMP)
 	$(BIN)/python benchmarks/metrics_by_box.py
 	$(BIN)/python benchmarks/fold_search.py
 	$(BIN)/python benchmarks/fe.py
+	$(MAKE) docs
+
+# After a change of the FE's results (simulate.FE_REVISION): every dataset, model and figure again,
+# in the order they depend on each other, about 2.5 h on 2 cores (the datasets 5 min, the FE optima
+# of the regret 30 min, the active job and its curve 70 min). First the datasets this FE refuses
+# are removed (tools/stale_datasets.py lists them; each job would stop at them).
+regenerate: $(STAMP)
+	$(BIN)/python tools/stale_datasets.py --remove
+	$(BIN)/python train.py +experiment=tpu95a
+	$(BIN)/python -m surrogate.evaluate +experiment=tpu95a
+	$(BIN)/python -m surrogate.evaluate +experiment=tpu95a evaluate.split=val
+	$(BIN)/python -m surrogate.active +experiment=tpu95a_active
+	$(MAKE) bench-physics
+	$(MAKE) bench
+	$(BIN)/python benchmarks/active_curve.py
+	$(BIN)/python benchmarks/search_settings.py
+	$(BIN)/python benchmarks/fresh_train.py
 	$(MAKE) docs
 
 docs: $(STAMP)

@@ -223,3 +223,29 @@ def test_a_model_is_kept_only_for_the_fit_its_run_had(tmp_path):
     assert not same_fit(cfg | {"train": cfg["train"] | {"steps": cfg["train"]["steps"] + 1}})
     assert not same_fit(cfg | {"data": cfg["data"] | {"max_cases": 3}})
     assert not same_fit(cfg | {"model": cfg["model"] | {"members": 99}})
+
+
+def test_a_round_model_is_kept_only_for_this_fe_s_physics_and_its_cases(tmp_path):
+    """After an FE revision the rounds are made again under the same plans: a model of the old
+    data trained on as many cases with the same settings must not be kept."""
+    import yaml
+
+    from surrogate.active import kept_metrics
+    from surrogate.generate_settings import physics_from_config
+
+    cfg = compose_config("+experiment=small", f"paths.reports={tmp_path / 'reports'}", f"paths.models={tmp_path / 'm'}")
+    assert kept_metrics(cfg, 8) is None  # no model there
+    (tmp_path / "reports").mkdir()
+    (tmp_path / "reports" / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))  # as log_run writes it
+    (tmp_path / "m").mkdir()
+    now = physics_from_config(cfg)[3]
+
+    def model(n_cases: int, physics: str) -> None:
+        data = {"n_cases": n_cases, "manifest_hash": f"0123abcd-{physics}"}
+        (tmp_path / "m" / "metadata.json").write_text(json.dumps({"data": data, "metrics": {"test/n": 5}}))
+
+    model(8, now)
+    assert kept_metrics(cfg, 8) == {"test/n": 5}
+    assert kept_metrics(cfg, 9) is None
+    model(8, "0" * 16)  # another FE revision's data
+    assert kept_metrics(cfg, 8) is None

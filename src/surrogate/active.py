@@ -36,7 +36,7 @@ from .training import run as train
 from .training_data import object_cells, split
 from .training_record import same_fit
 
-__all__ = ["ActiveSettings", "active", "main"]
+__all__ = ["ActiveSettings", "active", "kept_metrics", "main"]
 
 log = logging.getLogger(__name__)
 
@@ -144,13 +144,31 @@ def _train_round(cfg: dict, s: ActiveSettings, r: int, n_cases: int, parent: str
         round_cfg = cfg | {"train": _merge(cfg["train"], s.round_train), "data": data, "paths": paths}
         round_cfg["mlflow"] = ml | {"registered_model": None}
     model = path_of(round_cfg, "models")
-    kept = json.loads((model / "metadata.json").read_text()) if (model / "metadata.json").exists() else {}
-    if kept and kept["data"].get("n_cases") == n_cases:
-        if same_fit(round_cfg):
-            log.info("round %d: the model in %s trained on these %d cases already; kept", r, model, n_cases)
-            return kept["metrics"], model
-        log.info("round %d: the model in %s trained with other settings; training it again", r, model)
+    kept = kept_metrics(round_cfg, n_cases)
+    if kept is not None:
+        log.info("round %d: the model in %s trained on these %d cases already; kept", r, model, n_cases)
+        return kept, model
     return train(round_cfg), model
+
+
+def kept_metrics(cfg: dict, n_cases: int) -> dict | None:
+    """The metrics of the model in cfg's paths.models when it is the one cfg would train on the
+    first n_cases cases: that many cases, of this FE's physics (the physics half of its data's
+    manifest hash: after an FE revision the rounds are made again, under the same plans), and the
+    same fit (`same_fit`); else None, saying why where a model is there."""
+    meta_file = path_of(cfg, "models") / "metadata.json"
+    if not meta_file.exists():
+        return None
+    kept = json.loads(meta_file.read_text())
+    physics = str(kept["data"].get("manifest_hash", "")).rpartition("-")[2]
+    if kept["data"].get("n_cases") != n_cases or physics != physics_from_config(cfg)[3]:
+        why = f"{kept['data'].get('n_cases')} cases of physics {physics}"
+    elif not same_fit(cfg):
+        why = "other settings"
+    else:
+        return kept["metrics"]
+    log.info("the model in %s trained on %s; training it again", meta_file.parent, why)
+    return None
 
 
 def _propose(cfg: dict, s: ActiveSettings, folder: Path, model: Path, r: int, n: int) -> list[dict]:
