@@ -1,10 +1,10 @@
 """The FE's results on tools/fe_reference.py's presses are those recorded for this FE revision.
 
 Datasets, models and cached optima name the FE by `simulate.FE_REVISION`; results that move under
-the same revision would mix with the old ones silently. The tolerances are those of a change of
-path alone, where the physics stays: a row below a trace's top force and the same force pressed on
-its own differ by up to 5e-5 in w_G and 1e-3 mm on the flank, and a limit point moves within the
-trace's resolution (2e-3 of the force). A modulus 0.1% higher moves these flanks by 3e-3 to 9e-3 mm.
+the same revision would mix with the old ones silently. The tolerances, 1e-4 in w_G, 2e-3 mm on the
+flank and 2e-3 of a capacity (the trace's resolution: a limit point moves within it where round-off
+turns a step), lie far above round-off and below what a change of the physics does: a modulus 0.1%
+higher moves these flanks by 3e-3 to 9e-3 mm.
 """
 
 from __future__ import annotations
