@@ -36,6 +36,7 @@ LAYERS: list[list[str]] = [
     # the physics ends here: numpy, scipy and numba only
     ["contact_points", "grasp_types", "grasp_score", "placement", "simulate"],
     [
+        "_bar",
         "fitting",
         "export",
         "targets",

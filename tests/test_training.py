@@ -329,7 +329,7 @@ def test_progress_off_a_terminal_is_log_lines_with_the_epoch_and_losses(small_da
         _tiny_fit(small_dataset, 4, [FitProgress(lines=True, every=2)])
     lines = [r.getMessage() for r in caplog.records if r.name == "surrogate.progress"]
     assert [line.split()[1] for line in lines] == ["2/4", "4/4"]
-    assert all("train/loss" in line and "val/loss" in line and "left)" in line for line in lines)
+    assert all("train/loss" in line and "val/loss" in line and "s left" in line for line in lines)
 
 
 def test_the_logged_epoch_losses_are_the_row_weighted_means_of_the_batches(small_dataset):

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import logging
 import os
-import sys
 import threading
 import time
 from collections.abc import Callable, Hashable, Iterator, Sequence
@@ -13,7 +12,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from multiprocessing import get_context
 from typing import Any
 
-from tqdm.auto import tqdm
+from ._bar import BarOrLines
 
 __all__ = ["process_map", "process_unordered", "end_with_parent"]
 
@@ -56,7 +55,7 @@ def process_map(
     fn must be a module-level function (it is pickled by reference). With `progress`, a bar
     (`desc`, `unit`) that goes when done on a terminal, else (a log file, CI) a log line at every
     tenth of the jobs."""
-    bar = _Progress(len(jobs), desc, unit, progress)
+    bar = BarOrLines(len(jobs), desc, unit, enabled=progress, logger=log, leave=False)
     results: list[Any] = []
     try:
         if n_jobs == 1 or len(jobs) <= 1:
@@ -71,30 +70,6 @@ def process_map(
     finally:
         bar.close()
     return results
-
-
-class _Progress:
-    """A tqdm bar on a terminal; elsewhere log lines, since a bar's carriage returns fill a log with
-    one unreadable line."""
-
-    def __init__(self, total: int, desc: str, unit: str, enabled: bool) -> None:
-        self.lines = enabled and not sys.stderr.isatty()
-        self.bar = tqdm(total=total, unit=unit, desc=desc, disable=not enabled or self.lines, leave=False)
-        self.total, self.desc, self.unit = total, desc, unit
-        self.done, self.every, self.start = 0, max(1, total // 10), time.perf_counter()
-
-    def update(self) -> None:
-        self.bar.update()
-        self.done += 1
-        if self.lines and (self.done % self.every == 0 or self.done == self.total):
-            elapsed = time.perf_counter() - self.start
-            left = elapsed / self.done * (self.total - self.done)
-            log.info(
-                "%s: %d/%d %ss (%.0f s, about %.0f s left)", self.desc, self.done, self.total, self.unit, elapsed, left
-            )
-
-    def close(self) -> None:
-        self.bar.close()
 
 
 def process_unordered(

@@ -14,15 +14,13 @@ chunks on disk, so a killed job resumes where it stopped and a finished one does
 from __future__ import annotations
 
 import logging
-import sys
 import time
 from collections import Counter
 from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from tqdm.auto import tqdm
-
+from ._bar import BarOrLines
 from ._version import __version__
 from .chunk_runners import close_client, dask_client, run_chunks
 from .chunk_store import Ledger, chunk_path, split_chunks, status_counts, take_stock
@@ -34,6 +32,7 @@ from .sampling import plan_samples, probe_ceiling, spread_forces, top_force
 from .simulate import GraspOptions
 
 log = logging.getLogger(__name__)
+STATUSES = ("ok", "overshot", "failed")  # a row's status, in the order progress lists them
 
 __all__ = [
     "Settings",
@@ -135,45 +134,22 @@ def _compute(
     progress: bool,
 ) -> Counter[str]:
     """Run the tasks' chunks, writing each as it lands; this run's rows by status. Progress: a bar
-    on a terminal, else (CI, a log file, DVC) a log line at every tenth of the chunks."""
+    on a terminal, else (CI, a log file, DVC) a log line at every tenth of the rows (`BarOrLines`)."""
     counts: Counter[str] = Counter()
     total = sum(len(c) for _, c in tasks)
-    terminal = sys.stderr.isatty()
-    bar = tqdm(
-        total=total, unit="row", desc=f"FE rows -> {ledger.out}", disable=not (progress and terminal), smoothing=0.1
-    )
-    every, start = max(1, len(tasks) // 10), time.perf_counter()
+    bar = BarOrLines(total, str(ledger.out), "row", enabled=progress, logger=log, smoothing=0.1)
     try:
-        for i, (k, rows) in enumerate(run_chunks(s, client, tasks, args), 1):
+        for k, rows in run_chunks(s, client, tasks, args):
             ledger.add_chunk(k, rows)
             counts.update(r["status"] for r in rows)
             # The listing goes to disk with each chunk: a kill loses at most the chunks in flight.
             so_far = {key: done_before.get(key, 0) + counts.get(key, 0) for key in done_before}
             ledger.write(so_far, complete=False)
-            bar.update(len(rows))
-            bar.set_postfix({key: counts.get(key, 0) for key in ("ok", "overshot", "failed")}, refresh=False)
-            if progress and not terminal and (i % every == 0 or i == len(tasks)):
-                _log_progress(ledger.out, counts, total, time.perf_counter() - start)
+            bar.update(len(rows), postfix={key: counts.get(key, 0) for key in STATUSES}, detail=_fmt(counts))
     finally:
         bar.close()
         close_client(client)
     return counts
-
-
-def _log_progress(out: Path, counts: Counter[str], total: int, elapsed: float) -> None:
-    done = sum(counts.values())
-    rate = done / max(elapsed, 1e-9)
-    left = (total - done) / rate if rate > 0 else float("nan")
-    log.info(
-        "%s: %d/%d rows (%.0f%%), %.1f rows/s, about %.0f s left; %s",
-        out,
-        done,
-        total,
-        100 * done / total,
-        rate,
-        left,
-        _fmt(counts),
-    )
 
 
 def _finish(ledger: Ledger, counts: Counter[str], tasks: list[tuple[int, list[dict]]], start: float) -> Summary:
@@ -198,7 +174,7 @@ def _finish(ledger: Ledger, counts: Counter[str], tasks: list[tuple[int, list[di
 
 
 def _fmt(counts: dict[str, int]) -> str:
-    return ", ".join(f"{counts.get(k, 0)} {k}" for k in ("ok", "overshot", "failed"))
+    return ", ".join(f"{counts.get(k, 0)} {k}" for k in STATUSES)
 
 
 def main() -> None:

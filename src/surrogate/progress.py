@@ -10,12 +10,10 @@ from __future__ import annotations
 
 import logging
 import math
-import sys
-import time
-from typing import Any
 
 import lightning as L
-from tqdm.auto import tqdm
+
+from ._bar import BarOrLines
 
 __all__ = ["FitProgress", "without_lightning_tips"]
 
@@ -35,7 +33,7 @@ def without_lightning_tips() -> None:
 
 
 class FitProgress(L.Callback):
-    """A Lightning callback: progress over the whole fit.
+    """A Lightning callback: progress over the whole fit, in epochs, with the losses (`BarOrLines`).
 
     Args:
         enabled: False shows nothing.
@@ -45,36 +43,21 @@ class FitProgress(L.Callback):
     """
 
     def __init__(self, enabled: bool = True, *, lines: bool | None = None, every: int | None = None) -> None:
-        self.enabled = enabled
-        self.lines = (not sys.stderr.isatty()) if lines is None else lines
-        self.every = every
-        self._bar: Any = None
-        self._start = 0.0
+        self.enabled, self.lines, self.every = enabled, lines, every
+        self._bar: BarOrLines | None = None
 
     def on_fit_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
-        self._start = time.perf_counter()
-        if not self.enabled:
-            return
         total = int(trainer.max_epochs or 1)
-        if self.every is None:
-            self.every = max(1, math.ceil(total / 20))
-        if not self.lines:
-            self._bar = tqdm(total=total, unit="epoch", desc="training", dynamic_ncols=True)
+        every = self.every or max(1, math.ceil(total / 20))
+        shown = dict(enabled=self.enabled, lines=self.lines, every=every, logger=log, dynamic_ncols=True)
+        self._bar = BarOrLines(total, "training", "epoch", **shown)
 
     def on_train_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
-        if not self.enabled or trainer.sanity_checking:
+        if self._bar is None or trainer.sanity_checking:
             return
-        epoch, total = trainer.current_epoch + 1, int(trainer.max_epochs or 1)
         metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if k in ("train/loss", "val/loss")}
-        if self._bar is not None:
-            self._bar.set_postfix({k.split("/")[0]: f"{v:.4g}" for k, v in metrics.items()}, refresh=False)
-            self._bar.update(1)
-            return
-        if epoch % (self.every or 1) == 0 or epoch == total:
-            elapsed = time.perf_counter() - self._start
-            left = elapsed / epoch * (total - epoch)
-            losses = "  ".join(f"{k} {v:.4g}" for k, v in metrics.items())
-            log.info("epoch %d/%d  %s  (%.0f s, about %.0f s left)", epoch, total, losses, elapsed, left)
+        postfix = {k.split("/")[0]: f"{v:.4g}" for k, v in metrics.items()}
+        self._bar.update(1, postfix=postfix, detail="  ".join(f"{k} {v:.4g}" for k, v in metrics.items()))
 
     def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if self._bar is not None:
