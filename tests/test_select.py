@@ -253,17 +253,24 @@ def test_cli_design_says_when_the_choice_is_near_the_edge_of_collapse(model_dir,
         assert odds and abs(int(odds.group(1)) - 100 * (1 - p)) <= 1
 
 
-def test_evaluate_refuses_a_model_whose_data_another_fe_revision_made(model_dir):
-    from surrogate._evaluate_truth import refuse_stale_model
+def test_a_model_whose_data_another_fe_revision_made_is_refused(model_dir, monkeypatch):
+    """By the design queries (every load_selector_model) and so by evaluate and the CLI."""
+    import surrogate.selector_model as selector_model
+    from surrogate.cli import main
 
-    _, meta = load_selector_model(model_dir)
-    refuse_stale_model(meta)  # trained on this solver's data: accepted
+    _, meta = load_selector_model(model_dir)  # trained on this solver's data: accepted
     plan, _, trained = meta["data"]["manifest_hash"].rpartition("-")
     stale = dict(meta, data=dict(meta["data"], manifest_hash=f"{plan}-0123456789abcdef"))
-    with pytest.raises(
-        ValueError, match=f"physics hash 0123456789abcdef, .* give {trained}: its data came from another"
-    ):
-        refuse_stale_model(stale)
+    with pytest.raises(ValueError, match=f"physics hash 0123456789abcdef, .* give {trained}: its data came"):
+        selector_model.refuse_stale_model(stale)
+    # The model as it is, under an FE whose physics hash has moved on (a later revision):
+    monkeypatch.setattr(selector_model, "physics_hash", lambda *physics: "fedcba9876543210")
+    refused = f"physics hash {trained}, .* give fedcba9876543210: its data came from another solver"
+    with pytest.raises(ValueError, match=refused):
+        predict_design({"a1": 30.0, "a2": 25.0, "e2": 0.8}, 2.0, model=model_dir)
+    with pytest.raises(SystemExit) as done:
+        main([*SMALL_DESIGN, "--model", model_dir])
+    assert done.value.code == 2
 
 
 def test_evaluate_scores_each_selector_against_the_fe_and_names_the_model_that_chose(trained, tmp_path):

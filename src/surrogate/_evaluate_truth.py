@@ -13,28 +13,9 @@ from ._files import atomic_path
 from .baselines import select_fe
 from .data import load_dataset
 from .generate import generate
-from .generate_settings import physics_hash
 from .jobs import path_of
 from .objects import Superquadric, load_library
-from .queries import physics
 from .simulate import FE_REVISION
-
-
-def refuse_stale_model(meta: dict) -> None:
-    """Refuse a model whose training data another revision of the FE made (ValueError).
-
-    meta: the model's metadata (`load_model`). Its dataset's physics hash (the second half of
-    data.manifest_hash) must be that of its own material, geometry and grasp options under this
-    solver: against this FE's optima, a stale model's regrets would measure the solver change.
-    """
-    trained = str(meta["data"]["manifest_hash"]).rpartition("-")[2]
-    now = physics_hash(*physics(meta))
-    if trained != now:
-        raise ValueError(
-            f"the model trained on {meta['data']['path']} has physics hash {trained}, but its material, geometry "
-            f"and grasp options under this FE (revision {FE_REVISION}) give {now}: its data came from another "
-            "solver; regenerate the dataset and retrain (make train) before evaluating it"
-        )
 
 
 def _lookup_store(cfg: dict) -> pd.DataFrame:

@@ -26,7 +26,7 @@ import pandas as pd
 
 from ._evaluate_plot import _pct as _pct
 from ._evaluate_plot import _plot_maps
-from ._evaluate_truth import _brute_force, _lookup_store, refuse_stale_model
+from ._evaluate_truth import _brute_force, _lookup_store
 from .baselines import select_knn, select_lookup
 from .data import load_dataset
 from .geometry import FingerGeometry, FinRayDesign
@@ -92,8 +92,7 @@ class _Setup:
 def evaluate(cfg: dict) -> dict:
     """Run the comparison; returns the summary written to reports/NAME/selection.json."""
     model_dir = str(path_of(cfg, "models"))
-    net, meta = load_selector_model(model_dir)
-    refuse_stale_model(meta)
+    net, meta = load_selector_model(model_dir)  # refuses a model of another FE's data
     material, geometry, grasp = physics(meta)
     df = load_dataset(path_of(cfg, "dataset"))
     parts = split(df, cfg["data"], {"object": cfg["generate"]["object"], "design": cfg["generate"]["design"]})

@@ -9,11 +9,14 @@ import warnings
 from functools import lru_cache
 from pathlib import Path
 
+from .generate_settings import physics_hash
 from .model import Surrogate
 from .model_files import ModelFileError, load_model
 from .paths import project_path
+from .queries import physics
+from .simulate import FE_REVISION
 
-__all__ = ["DEFAULT_MODEL", "CHAMPION_URI", "load_selector_model", "default_model"]
+__all__ = ["DEFAULT_MODEL", "CHAMPION_URI", "load_selector_model", "default_model", "refuse_stale_model"]
 
 DEFAULT_MODEL = Path("models") / "tpu95a"
 CHAMPION_URI = "models:/finray-surrogate@champion"  # the alias `make train` sets on what it registers
@@ -33,11 +36,32 @@ def load_selector_model(model: str | Path | None = None) -> tuple[Surrogate, dic
     registry version, and the dataset's hash). A folder is re-read when its files change."""
     name = default_model() if model is None else str(model)
     if name.startswith(("models:/", "runs:/")):
-        return _from_mlflow(name)
-    path = project_path(name)
-    file = path / "surrogate.pt" if path.is_dir() else path
-    stamp = tuple(f.stat().st_mtime_ns if f.exists() else 0 for f in (file, file.parent / "metadata.json"))
-    return _from_folder(str(path), stamp)
+        net, meta = _from_mlflow(name)
+    else:
+        path = project_path(name)
+        file = path / "surrogate.pt" if path.is_dir() else path
+        stamp = tuple(f.stat().st_mtime_ns if f.exists() else 0 for f in (file, file.parent / "metadata.json"))
+        net, meta = _from_folder(str(path), stamp)
+    refuse_stale_model(meta)
+    return net, meta
+
+
+def refuse_stale_model(meta: dict) -> None:
+    """Refuse a model whose training data another revision of the FE made (ValueError).
+
+    meta: the model's metadata (`load_model`). Its dataset's physics hash (the second half of
+    data.manifest_hash) must be that of its own material, geometry and grasp options under this
+    solver: its answers would be another FE's, and against this FE's optima its regrets would
+    measure the solver change. Every model a design query loads is checked (`load_selector_model`).
+    """
+    trained = str(meta["data"]["manifest_hash"]).rpartition("-")[2]
+    now = physics_hash(*physics(meta))
+    if trained != now:
+        raise ValueError(
+            f"the model trained on {meta['data']['path']} has physics hash {trained}, but its material, geometry "
+            f"and grasp options under this FE (revision {FE_REVISION}) give {now}: its data came from another "
+            "solver; regenerate the dataset and retrain (make train) before using it"
+        )
 
 
 @lru_cache(maxsize=8)
