@@ -86,3 +86,30 @@ def test_the_feasibility_threshold_has_one_default_everywhere():
         assert inspect.signature(fn).parameters["min_feasible"].default == MIN_FEASIBLE
     assert build_parser().parse_args(["design", "--object", "chips_can", "--force", "3"]).min_feasible == MIN_FEASIBLE
     assert compose_config("+experiment=tpu95a")["evaluate"]["min_feasible"] == MIN_FEASIBLE  # evaluate scores it
+
+
+class _TimedHeads:
+    """A stand-in for a Surrogate's search heads that takes `seconds[dtype]` a call."""
+
+    def __init__(self, seconds: dict) -> None:
+        self.x_mean, self.x_std, self.seconds, self.calls = torch.zeros(6), torch.ones(6), seconds, []
+
+    def search_heads(self, x, dtype):
+        self.calls.append(dtype)
+        import time
+
+        time.sleep(self.seconds[dtype])
+
+
+def test_the_screening_runs_in_bfloat16_only_where_it_is_timed_faster_and_hardware_may_have_it(monkeypatch):
+    import surrogate.objective as objective
+
+    fast_bf16 = {torch.float32: 0.004, torch.bfloat16: 0.001}
+    monkeypatch.setattr(objective, "_bfloat16_in_hardware", lambda: True)
+    assert objective._screening_dtype.__wrapped__(_TimedHeads(fast_bf16), 8, 1) is torch.bfloat16
+    slow_bf16 = {torch.float32: 0.001, torch.bfloat16: 0.004}
+    assert objective._screening_dtype.__wrapped__(_TimedHeads(slow_bf16), 8, 1) is torch.float32
+    # Without bfloat16 units (an x86 CPU without AVX512-BF16 or AMX) nothing is timed: float32.
+    monkeypatch.setattr(objective, "_bfloat16_in_hardware", lambda: False)
+    heads = _TimedHeads(fast_bf16)
+    assert objective._screening_dtype.__wrapped__(heads, 8, 1) is torch.float32 and heads.calls == []

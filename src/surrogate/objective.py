@@ -4,6 +4,7 @@ P(feasible) and the constraints as a penalty; and the torch settings it runs und
 from __future__ import annotations
 
 import math
+import platform
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -108,11 +109,24 @@ def _penalised(score: torch.Tensor, feasible: torch.Tensor, min_feasible: float)
     return score - 10.0 * torch.relu(min_feasible - feasible)
 
 
+def _bfloat16_in_hardware() -> bool:
+    """Whether this CPU may run bfloat16 faster than float32: not an x86 one without AVX512-BF16
+    and AMX (by torch's own checks), where bfloat16 is emulated. True where it cannot say."""
+    checks = [getattr(torch.cpu, name, None) for name in ("_is_avx512_bf16_supported", "_is_amx_tile_supported")]
+    if platform.machine().lower() not in ("x86_64", "amd64") or None in checks:
+        return True  # the timing decides
+    return any(check() for check in checks)
+
+
 @lru_cache(maxsize=8)
 def _screening_dtype(net: Surrogate, batch: int, threads: int) -> torch.dtype:
     """bfloat16 for screening a batch of designs where this CPU runs it at least 1.5 times
     faster than float32 (one with bfloat16 matrix units, such as AMX), else float32. Timed once
-    per model, batch size and thread count (threads: the caller's torch setting, a cache key)."""
+    per model, batch size and thread count (threads: the caller's torch setting, a cache key),
+    where the hardware may have bfloat16 units: on an x86 CPU without them the 14 timed calls took
+    4 s of a process's first query, for float32 every time."""
+    if not _bfloat16_in_hardware():
+        return torch.float32
     x = net.x_mean + net.x_std * torch.randn(batch, len(INPUTS), generator=torch.Generator().manual_seed(0))
     best = {}
     with torch.no_grad():
