@@ -26,9 +26,9 @@ from _cases import median_range, stamped
 
 from surrogate.calibration import fit_capacity_heads
 from surrogate.data import load_dataset
+from surrogate.fit_numerics import denormals_flushed
 from surrogate.jobs import compose_config, path_of
 from surrogate.model import Surrogate
-from surrogate.module import denormals_flushed
 from surrogate.scores import metrics, predict_surrogate
 from surrogate.training import split, to_tensors
 from surrogate.training_config import capacity_fit_settings

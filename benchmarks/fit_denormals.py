@@ -3,7 +3,7 @@
     python benchmarks/fit_denormals.py [--experiment tpu95a] [--steps 40] [--repeats 3] [--epochs 25] [--json OUT]
 
 Training drives some activations and gradients below float32's smallest normal (1.2e-38), and
-the CPU computes with those through slow microcode; `surrogate.module.denormals_flushed`, which the
+the CPU computes with those through slow microcode; `surrogate.fit_numerics.denormals_flushed`, which the
 training job and the calibration folds run under, flushes them to zero. Two measurements, each
 with denormals kept and flushed, each in a fresh process (the flag is set before torch starts its
 threads), alternated:

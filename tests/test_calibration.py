@@ -9,8 +9,8 @@ from conftest import compose_config
 
 from surrogate.calibration import cross_validated_scale, fit_capacity_heads, out_of_fold
 from surrogate.data import load_dataset
+from surrogate.fit_numerics import one_cycle
 from surrogate.model import Surrogate, spread_scale
-from surrogate.module import one_cycle
 from surrogate.training import object_cells, to_tensors
 
 pytestmark = pytest.mark.slow  # trains capacity heads

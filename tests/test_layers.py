@@ -55,7 +55,7 @@ LAYERS: list[list[str]] = [
     ["data", "queries", "jobs", "_pool"],
     ["generate_settings", "sampling", "chunk_worker", "chunk_store", "chunk_runners"],  # the parts of generate
     ["generate"],
-    ["networks", "spread", "model", "model_files", "training_data", "scores", "baseline_fits"],
+    ["networks", "spread", "model", "model_files", "training_data", "scores", "baseline_fits", "fit_numerics"],
     ["module"],
     ["calibration"],
     ["progress", "tracking"],
@@ -166,11 +166,14 @@ def test_a_cycle_is_caught():
     assert any(v.startswith("cycle: ") for v in violations(graph, [["a", "b", "c"]]))
 
 
-def test_the_design_tool_does_not_load_the_training_stack():
+@pytest.mark.parametrize("module", ["surrogate.select", "surrogate.calibration"])
+def test_the_design_tool_and_a_calibration_worker_do_not_load_lightning(module):
+    """A design query needs no training stack; a calibration fold's spawned worker imports its
+    module to run `fit_and_predict`, and Lightning would add 4.5 s to its start."""
     import subprocess
     import sys
 
-    probe = "import surrogate.select, sys; print(sorted(m for m in sys.modules if m.split('.')[0] == 'lightning'))"
+    probe = f"import {module}, sys; print(sorted(m for m in sys.modules if m.split('.')[0] == 'lightning'))"
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
 

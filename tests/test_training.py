@@ -22,9 +22,10 @@ from torch.utils.data import DataLoader, TensorDataset
 
 from surrogate.calibration import fit_capacity_heads
 from surrogate.data import load_dataset
+from surrogate.fit_numerics import denormals_flushed
 from surrogate.model import INPUTS, Surrogate
 from surrogate.model_files import ModelFileError, load_model, save_model
-from surrogate.module import SurrogateModule, denormals_flushed
+from surrogate.module import SurrogateModule
 from surrogate.progress import FitProgress
 from surrogate.simulate import FE_REVISION
 from surrogate.targets import TrainingData

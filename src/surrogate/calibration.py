@@ -16,8 +16,8 @@ import torch
 from torch import nn
 
 from ._pool import process_map
+from .fit_numerics import denormals_flushed, one_cycle
 from .model import CAPACITY_COLUMNS, Surrogate, linear_layers, run_stacked, spread_scale, stack_layers
-from .module import denormals_flushed, one_cycle
 from .targets import TrainingData
 
 __all__ = ["fit_capacity_heads", "fit_and_predict", "out_of_fold", "cross_validated_scale"]
@@ -83,7 +83,7 @@ def fit_and_predict(args: tuple) -> tuple[torch.Tensor, torch.Tensor]:
     model_cfg, train, x_held, seed, kw = args
     torch.set_num_threads(1)  # one fold per worker: the workers share the cores
     torch.manual_seed(seed)
-    with denormals_flushed():  # as in training (1.9 times faster on the FE revision 4 weights: see module.py)
+    with denormals_flushed():  # as in training (1.9 times faster on the FE revision 4 weights: see fit_numerics.py)
         net = fit_capacity_heads(Surrogate(**model_cfg), train, seed=seed, **kw)
     with torch.no_grad():
         return net.log_capacity(x_held)

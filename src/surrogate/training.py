@@ -23,10 +23,11 @@ from torch.utils.data import BatchSampler, DataLoader, RandomSampler, Sequential
 from .baseline_fits import fit_baselines, predict_baseline
 from .calibration import cross_validated_scale, fit_capacity_heads
 from .data import is_rounds_dataset, load_dataset
+from .fit_numerics import denormals_flushed
 from .generate import generate
 from .jobs import path_of
 from .model import Surrogate
-from .module import SurrogateModule, denormals_flushed
+from .module import SurrogateModule
 from .progress import FitProgress, without_lightning_tips
 from .scores import metrics, predict_surrogate
 from .targets import TrainingData

@@ -229,7 +229,7 @@ def _fit_denormals(d: dict) -> str:
     return "\n".join(
         [
             f"Training on the `{d['experiment']}` data with float denormals kept, and flushed to zero as the "
-            "job trains (`surrogate.module.denormals_flushed`), each in a fresh process:",
+            "job trains (`surrogate.fit_numerics.denormals_flushed`), each in a fresh process:",
             "",
             table(["", "denormals kept", "flushed"], rows),
         ]
