@@ -31,6 +31,7 @@ from .data import load_dataset, read_manifest
 from .generate import generate
 from .generate_settings import Settings, config_hash, physics_from_config
 from .jobs import hydra_entry, path_of
+from .model_files import trained_physics
 from .tracking import experiment_id, process_tags
 from .training import run as train
 from .training_data import object_cells, split
@@ -160,7 +161,7 @@ def kept_metrics(cfg: dict, n_cases: int) -> dict | None:
     if not meta_file.exists():
         return None
     kept = json.loads(meta_file.read_text())
-    physics = str(kept["data"].get("manifest_hash", "")).rpartition("-")[2]
+    physics = trained_physics(kept)
     if kept["data"].get("n_cases") != n_cases or physics != physics_from_config(cfg)[3]:
         why = f"{kept['data'].get('n_cases')} cases of physics {physics}"
     elif not same_fit(cfg):

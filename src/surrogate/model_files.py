@@ -15,7 +15,15 @@ import torch
 from ._files import atomic_path, atomic_write_text, read_json
 from .model import INPUTS, SCALARS, Surrogate
 
-__all__ = ["CHECKPOINT_FORMAT", "TRUSTED_META", "ModelFileError", "save_model", "load_model", "predict_frame"]
+__all__ = [
+    "CHECKPOINT_FORMAT",
+    "TRUSTED_META",
+    "ModelFileError",
+    "save_model",
+    "load_model",
+    "trained_physics",
+    "predict_frame",
+]
 
 CHECKPOINT_FORMAT = "finray-surrogate/3"  # bump when the tensors, inputs or embedded metadata change meaning
 
@@ -98,6 +106,12 @@ def _metadata(file: Path, trusted: dict) -> dict:
             "to another model: delete it or retrain"
         )
     return written | trusted
+
+
+def trained_physics(meta: dict) -> str:
+    """The physics hash of the data a model trained on: the second half of its metadata's
+    data.manifest_hash (plan hash, then physics hash: `training_record.manifest_hash`); "" where it has none."""
+    return str(meta["data"].get("manifest_hash", "")).rpartition("-")[2]
 
 
 def predict_frame(net: Surrogate, frame: pd.DataFrame) -> pd.DataFrame:

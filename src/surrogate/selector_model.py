@@ -11,7 +11,7 @@ from pathlib import Path
 
 from .generate_settings import physics_hash
 from .model import Surrogate
-from .model_files import ModelFileError, load_model
+from .model_files import ModelFileError, load_model, trained_physics
 from .paths import project_path
 from .queries import physics
 from .simulate import FE_REVISION
@@ -54,7 +54,7 @@ def refuse_stale_model(meta: dict) -> None:
     solver: its answers would be another FE's, and against this FE's optima its regrets would
     measure the solver change. Every model a design query loads is checked (`load_selector_model`).
     """
-    trained = str(meta["data"]["manifest_hash"]).rpartition("-")[2]
+    trained = trained_physics(meta)
     now = physics_hash(*physics(meta))
     if trained != now:
         raise ValueError(
