@@ -1,6 +1,7 @@
 """Superquadric validation and the exact signed distance to its grasp-plane contour."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -101,6 +102,25 @@ def test_warm_start_gives_the_same_answer(rng):
     warm = sq.signed_distance(p + 0.01, start=cold)
     again = sq.signed_distance(p + 0.01)
     assert np.allclose(warm.distance, again.distance, atol=1e-9)
+
+
+@pytest.mark.parametrize("e2", [0.4, 1.0, 1.7])
+def test_the_jet_spares_a_warm_start_evaluation_and_changes_no_bit(rng, e2):
+    """The jet an answer carries is the contour's at its angles, to the bit, and a warm start that
+    reads it (instead of evaluating the contour there again) gives the very same answer."""
+    from surrogate._superellipse import polar_points
+
+    sq = Superquadric(30.0, 20.0, e2)
+    p = rng.uniform(-45, 45, size=(200, 2))
+    cold = sq.signed_distance(p)
+    c, dc, ddc = polar_points(cold.phi, sq.a1, sq.a2, 2.0 / e2)
+    assert np.array_equal(cold.jet, np.column_stack([c, dc, ddc]))
+    moved = p + rng.normal(scale=0.01, size=p.shape)
+    warm = sq.signed_distance(moved, start=cold)
+    unknown = replace(cold, jet=np.full_like(cold.jet, np.nan))  # the first evaluation made again
+    again = sq.signed_distance(moved, start=unknown)
+    for field in ("distance", "closest", "normal", "curvature", "phi", "jet"):
+        assert np.array_equal(getattr(warm, field), getattr(again, field)), field
 
 
 @pytest.mark.parametrize("bad", [np.zeros((3, 3)), np.zeros(5), np.array([[np.nan, 0.0]])])

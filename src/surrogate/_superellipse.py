@@ -82,6 +82,14 @@ def contour_points(phi: np.ndarray, a1: float, a2: float, q: float) -> np.ndarra
 def _slope(phi: float, px: float, py: float, a1: float, a2: float, q: float) -> tuple[float, float]:
     """d/dphi and d2/dphi2 of |c(phi) - p|^2 / 2."""
     cx, cy, dx, dy, ddx, ddy = polar_point(phi, a1, a2, q)
+    return _jet_slope(cx, cy, dx, dy, ddx, ddy, px, py)
+
+
+@njit(cache=True)
+def _jet_slope(
+    cx: float, cy: float, dx: float, dy: float, ddx: float, ddy: float, px: float, py: float
+) -> tuple[float, float]:
+    """`_slope` from the contour's jet (c, dc/dphi, d2c/dphi2) at the angle, as `polar_point` gives it."""
     ex, ey = cx - px, cy - py
     return ex * dx + ey * dy, dx * dx + dy * dy + ex * ddx + ey * ddy
 
@@ -117,14 +125,29 @@ def _bracketed_newton(
 
 
 @njit(cache=True)
-def _warm_newton(px: float, py: float, phi: float, window: float, a1: float, a2: float, q: float) -> tuple[float, bool]:
-    """Plain Newton from a nearby earlier answer; (phi, True) when it settles within `window` rad of it."""
+def _warm_newton(
+    px: float, py: float, phi: float, window: float, a1: float, a2: float, q: float, jet: np.ndarray
+) -> tuple[float, bool]:
+    """Plain Newton from a nearby earlier answer; (phi, True) when it settles within `window` rad of it.
+
+    jet: (6,) the contour's jet at phi as `polar_point` gives it (NaN where not known), which
+    spares the first evaluation; on return it holds the jet at the returned angle where Newton
+    ended on an evaluated one (the final pass then reuses it), else NaN.
+    """
     ftol = 1e-14 * max(a1, a2) ** 2
     start = phi
+    known = math.isfinite(jet[0])
     for _ in range(6):
-        f, curve = _slope(phi, px, py, a1, a2, q)
+        if known:
+            cx, cy, dx, dy, ddx, ddy = jet[0], jet[1], jet[2], jet[3], jet[4], jet[5]
+        else:
+            cx, cy, dx, dy, ddx, ddy = polar_point(phi, a1, a2, q)
+        f, curve = _jet_slope(cx, cy, dx, dy, ddx, ddy, px, py)
         if abs(f) <= ftol:
+            jet[0], jet[1], jet[2], jet[3], jet[4], jet[5] = cx, cy, dx, dy, ddx, ddy
             return phi, abs(phi - start) <= window and curve > 0.0
+        known = False
+        jet[0] = math.nan
         if not curve > 0.0:
             return phi, False
         step = f / curve
@@ -168,10 +191,11 @@ def closest_points(
     prev_normal: np.ndarray,
     prev_curvature: np.ndarray,
     prev_inside: np.ndarray,
+    prev_jet: np.ndarray,
     a1: float,
     a2: float,
     q: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Closest contour points of p (n, 2).
 
     Args:
@@ -185,22 +209,28 @@ def closest_points(
             where False and start is not known, the nearest vertex's contour point is taken.
         prev_closest, prev_normal, prev_curvature, prev_inside: the earlier answers at `start`
             (read where exact is False).
+        prev_jet: (n, 6) the contour's jet at `start` as `polar_point` gives it (NaN rows where
+            not known): a warm start's first Newton evaluation. It must be this contour's.
     Returns:
         (distance (n,) unsigned, closest (n, 2), normal (n, 2) outward, curvature (n,), phi (n,),
-        inside (n,) bool: strictly inside the contour, |x/a1|^q + |y/a2|^q < 1).
+        inside (n,) bool: strictly inside the contour, |x/a1|^q + |y/a2|^q < 1,
+        jet (n, 6) at phi, for the next call's prev_jet).
     """
     n, m = p.shape[0], grid.shape[0]
     two_pi = 2.0 * math.pi
     spacing = two_pi / m
     phi = np.empty(n)
+    jet = np.full((n, 6), math.nan)  # where known after the search: the jet at phi[i]
     for i in range(n):
         px, py = p[i, 0], p[i, 1]
         if math.isfinite(start[i]):
             phi[i] = start[i]
+            jet[i] = prev_jet[i]
             if not exact[i]:
                 continue
-            found, ok = _warm_newton(px, py, start[i], _WARM_WINDOW * spacing, a1, a2, q)
+            found, ok = _warm_newton(px, py, start[i], _WARM_WINDOW * spacing, a1, a2, q, jet[i])
             if not ok:
+                jet[i, 0] = math.nan
                 found, ok = _bracketed_newton(px, py, start[i] - spacing, start[i] + spacing, start[i], a1, a2, q, 60)
             if ok:
                 phi[i] = found
@@ -230,7 +260,11 @@ def closest_points(
             curvature[i] = prev_curvature[i]
             inside[i] = prev_inside[i]  # a far point that moved less than its distance kept its side
             continue
-        cx, cy, dx, dy, ddx, ddy = polar_point(phi[i], a1, a2, q)
+        if math.isfinite(jet[i, 0]):  # the warm Newton's last evaluation was at phi[i]
+            cx, cy, dx, dy, ddx, ddy = jet[i, 0], jet[i, 1], jet[i, 2], jet[i, 3], jet[i, 4], jet[i, 5]
+        else:
+            cx, cy, dx, dy, ddx, ddy = polar_point(phi[i], a1, a2, q)
+            jet[i, 0], jet[i, 1], jet[i, 2], jet[i, 3], jet[i, 4], jet[i, 5] = cx, cy, dx, dy, ddx, ddy
         speed = math.hypot(dx, dy)
         kappa = (dx * ddy - dy * ddx) / speed**3
         nx, ny = dy / speed, -dx / speed  # counter-clockwise contour: right-hand normal points out
@@ -254,7 +288,7 @@ def closest_points(
             side = 1.0 if ex * nx + ey * ny >= 0.0 else -1.0
             nx, ny = side * ex / d, side * ey / d
         normal[i, 0], normal[i, 1] = nx, ny
-    return dist, closest, normal, curvature, phi, inside
+    return dist, closest, normal, curvature, phi, inside, jet
 
 
 @njit(cache=True)

@@ -51,6 +51,7 @@ class ContourDistance:
         normal: (n, 2) unit outward contour normals at the closest points.
         curvature: (n,) contour curvature at the closest points, 1/mm (positive: convex).
         phi: (n,) polar angles of the closest points, rad (to warm-start a later call).
+        jet: (n, 6) c, dc/dphi, d2c/dphi2 at those angles (a later call's first Newton evaluation).
     """
 
     distance: np.ndarray
@@ -58,6 +59,7 @@ class ContourDistance:
     normal: np.ndarray
     curvature: np.ndarray
     phi: np.ndarray
+    jet: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -148,8 +150,8 @@ class Superquadric:
 
         Args:
             points: (n, 2) points in the object frame, mm.
-            start: the answer of an earlier call for nearby points (same n): its closest angles
-                replace the search where they still bracket the answer.
+            start: the answer of an earlier call on this object for nearby points (same n): its
+                closest angles replace the search where they still bracket the answer.
             exact: (n,) bool, default all; where False the earlier closest point is kept (the
                 nearest polyline vertex's without a start), so the distance is an upper bound.
         Returns:
@@ -159,21 +161,19 @@ class Superquadric:
         p = _as_points(points, allowed=(2,))
         n = len(p)
         if start is None:
-            warm = np.full(n, np.nan)
-            vertex = self.nearest_vertex(p)
-            prev = (np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n, dtype=bool))
+            warm, vertex = np.full(n, np.nan), self.nearest_vertex(p)
+            prev = (np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n, dtype=bool), np.full((n, 6), np.nan))
         else:
             if len(start.phi) != n:
                 raise ValueError(f"start holds {len(start.phi)} points: expected {n}, one per point")
-            warm = start.phi
-            vertex = np.full(n, -1, dtype=np.int64)
-            prev = (start.closest, start.normal, start.curvature, start.distance < 0)
+            warm, vertex = start.phi, np.full(n, -1, dtype=np.int64)
+            prev = (start.closest, start.normal, start.curvature, start.distance < 0, start.jet)
         keep = np.ones(n, dtype=bool) if exact is None else np.asarray(exact, dtype=bool)
-        dist, closest, normal, curvature, phi, inside = closest_points(
+        dist, closest, normal, curvature, phi, inside, jet = closest_points(
             p, vertex, self.vertex_angles, warm, keep, *prev, self.a1, self.a2, 2.0 / self.e2
         )
         sign = np.where(inside, -1.0, 1.0)
-        return ContourDistance(distance=sign * dist, closest=closest, normal=normal, curvature=curvature, phi=phi)
+        return ContourDistance(sign * dist, closest, normal, curvature, phi, jet)
 
     def nearest_vertex(self, points: np.ndarray) -> np.ndarray:
         """(n,) index into `vertex_angles` of the polyline vertex nearest each of (n, 2) points, mm."""

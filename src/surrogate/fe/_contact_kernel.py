@@ -35,6 +35,7 @@ def contact_kernel(
     prev_closest: np.ndarray,
     prev_normal: np.ndarray,
     prev_curvature: np.ndarray,
+    prev_jet: np.ndarray,
     a1: float,
     a2: float,
     q: float,
@@ -51,12 +52,13 @@ def contact_kernel(
         near_point, near_clearance: (p, 2) points and (p,) distance lower bounds of a nearby
             state (near_clearance -inf where there is none: every point is then exact);
             near_shift: how far the object moved since, mm.
-        start, prev_*: the nearby state's closest angles (NaN where unknown) and answers.
+        start, prev_*: the nearby state's closest angles (NaN where unknown) and answers
+            (prev_jet: the contour's jet there, see `closest_points`).
         a1, a2, q: the superellipse; penalty, smoothing: k (N/mm) and g0 (mm) of the law.
     Returns:
         (point (p, 2), J (p, 2, 6), signed distance (p,), closest (p, 2), normal (p, 2),
-        curvature (p,), phi (p,), clearance (p,), gap (p,), force (p, 2), element force (k, 6),
-        element stiffness (k, 6, 6), element coupling (k, 6), total N, total slope N/mm).
+        curvature (p,), phi (p,), jet (p, 6), clearance (p,), gap (p,), force (p, 2), element
+        force (k, 6), element stiffness (k, 6, 6), element coupling (k, 6), total N, total slope N/mm).
     """
     point, J, aux = axis_points(X, u, elements, owner, xi)
     n = point.shape[0]
@@ -78,8 +80,8 @@ def contact_kernel(
             bound[i] = max(bound[i], ex * prev_normal[i, 0] + ey * prev_normal[i, 1])
         exact[i] = bound[i] <= radius[i] + CUTOFF_WIDTHS * smoothing
     inside_before = prev_distance < 0.0
-    dist, closest, normal, curvature, phi, inside = closest_points(
-        local, vertex, grid, start, exact, prev_closest, prev_normal, prev_curvature, inside_before, a1, a2, q
+    dist, closest, normal, curvature, phi, inside, jet = closest_points(
+        local, vertex, grid, start, exact, prev_closest, prev_normal, prev_curvature, inside_before, prev_jet, a1, a2, q
     )
     signed = np.empty(n)
     clearance = np.empty(n)
@@ -97,4 +99,4 @@ def contact_kernel(
     force, ef, ek, ec, total, total_slope = penalty_loads(
         owner, elements.shape[0], J, aux, gap, normal, turn, penalty, smoothing
     )
-    return point, J, signed, closest, normal, curvature, phi, clearance, gap, force, ef, ek, ec, total, total_slope
+    return point, J, signed, closest, normal, curvature, phi, jet, clearance, gap, force, ef, ek, ec, total, total_slope

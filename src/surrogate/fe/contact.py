@@ -219,12 +219,12 @@ class RigidContact:
         centre = self.object_centre(delta)
         if start is None:
             vertex, phi = self.shape.nearest_vertex(self.points(X, u) - centre), np.full(n, np.nan)
-            prev = (np.zeros(n), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n))
+            prev = (np.zeros(n), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.full((n, 6), np.nan))
         else:
             vertex, phi = np.full(n, -1, dtype=np.int64), start.phi
-            prev = (start.distance, start.closest, start.normal, start.curvature)
+            prev = (start.distance, start.closest, start.normal, start.curvature, start.jet)
         shape = self.shape
-        point, J, signed, closest, normal, curvature, phi, clearance, gap, force, ef, ek, ec, total, slope = (
+        point, J, signed, closest, normal, curvature, phi, jet, clearance, gap, force, ef, ek, ec, total, slope = (
             contact_kernel(
                 X,
                 u,
@@ -247,7 +247,7 @@ class RigidContact:
                 self.smoothing,
             )
         )
-        dist = ContourDistance(distance=signed, closest=closest, normal=normal, curvature=curvature, phi=phi)
+        dist = ContourDistance(signed, closest, normal, curvature, phi, jet)
         return ContactState(
             point=point,
             gap=gap,
