@@ -113,6 +113,9 @@ def _fe(d: dict) -> str:
             f"`simulate_grasp`, one force, no probe, {d['n']} Sobol cases over the dataset's box (seed {d['seed']}):",
             "",
             table(["frame", "median", "min-max", "mean", "Newton evaluations", "failed"], rows),
+            "",
+            f"To compare machines by: `solve_frame` on a 50-element cantilever took {d['cantilever_median_ms']:.2f} ms "
+            "in the same run (these cores are shared, and their speed moves from day to day).",
         ]
     )
 
