@@ -50,11 +50,13 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/profile_fe.py
 	$(BIN)/python benchmarks/pareto.py
 	$(BIN)/python benchmarks/generate.py
+	$(BIN)/python benchmarks/speedup.py
 	$(BIN)/python benchmarks/design_selection.py
 	$(BIN)/python benchmarks/feasibility.py
 	$(BIN)/python benchmarks/capacity_data.py
 	$(BIN)/python benchmarks/fit_steps.py
 	$(BIN)/python benchmarks/selection_seeds.py
+	$(BIN)/python benchmarks/recipe_regret.py
 	$(BIN)/python benchmarks/fit_denormals.py
 	$(MAKE) docs
 

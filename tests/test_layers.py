@@ -70,6 +70,7 @@ LAYERS: list[list[str]] = [
         "report._tables",
         "report._continuum",
         "report._choosing",
+        "report._speed",
         "report.physics",
         "report.results",
     ],

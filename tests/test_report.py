@@ -227,6 +227,29 @@ def test_the_regret_over_seeds_is_tabled_per_seed_with_the_median(tmp_path):
     assert "| median over the seeds | 1.51% | 0.0016 | 99.05% | 0.056 | 0.47% / 1.13%, 1 in all |" in page
 
 
+def test_the_recipe_against_the_base_is_tabled_per_code_and_threshold(tmp_path):
+    metrics = {"flank_rmse_rel": 0.0151, "quality_mae": 0.0016, "feasible_acc": 0.9913, "capacity_rmse_rel": 0.056}
+
+    def fit(seed, r):
+        return {"seed": seed, **metrics, "test": {"median_regret": r, "p95_regret": 0.014, "collapses": 0}}
+
+    pooled = {"median_regret": 0.0052, "p95_regret": 0.0155, "mean_regret": 0.0062, "collapses": 1, "choices": 144}
+    codes = {"head": {"0.95": [fit(0, 0.0053), fit(1, 0.0050)]}, "base": {"0.95": [fit(0, 0.0054), fit(1, 0.0062)]}}
+    diff = {"median": {"value": 0.0004, "interval_90": [-0.0006, 0.0012]}, "p95": {"value": -0.0005}}
+    diff["p95"]["interval_90"] = [-0.0026, 0.0068]
+    data = {"experiment": "tpu95a", "base": "7e10fe0 Pages redrawn", "queries": {"test": 24}, "codes": codes}
+    data |= {"pooled": {"head": {"0.95": pooled}, "base": {"0.95": pooled}}, "difference": {"0.95": diff}}
+    (tmp_path / "recipe_regret.json").write_text(json.dumps(data | {"fe_revision": FE_REVISION}))
+    page = results_page(Sources(tmp_path, tmp_path / "x", tmp_path / "y"))
+    assert "against the base commit `7e10fe0`: each trained" in page
+    assert (
+        "| this code | 0.95 | 1.51% | 0.0016 | 99.13% | 0.056 | 0.52% / 1.40%, 0 in all | 0.52% / 1.55% / 0.62%, 1 |"
+        in page
+    )
+    assert "| `7e10fe0` | 0.95 | 1.51% | 0.0016 | 99.13% | 0.056 | 0.58% / 1.40%, 0 in all |" in page
+    assert "pooled regret less the base's: median +0.04 pt (90% interval -0.06 to +0.12), 95th percentile -0.05" in page
+
+
 def test_the_denormals_figures_are_tabled_kept_against_flushed(tmp_path):
     data = {"experiment": "tpu95a", "fit_step_ms": {"kept": 40.16, "flushed": 31.83}, "fold_epochs": 25}
     data |= {"fold_s": {"kept": 44.21, "flushed": 23.77}, "fe_revision": FE_REVISION}
@@ -234,6 +257,24 @@ def test_the_denormals_figures_are_tabled_kept_against_flushed(tmp_path):
     page = results_page(Sources(tmp_path, tmp_path / "x", tmp_path / "y"))
     assert "| fit step, from the trained weights (median of runs) | 40.2 ms | 31.8 ms |" in page
     assert "| one calibration fold, 25 epochs, one thread | 44.2 s | 23.8 s |" in page
+
+
+def test_the_speedup_against_the_base_commit_is_tabled_and_headlined_as_ratios(tmp_path):
+    fe = {
+        "base": {"median_ms": 40.0, "mean_ms": 100.0, "failed": 0.0},
+        "head": {"median_ms": 14.0, "mean_ms": 25.0, "failed": 0.0},
+    }
+    gen = {"base": {"rows_per_s": 20.0, "cases_per_s": 20.0, "rows_per_case": 1.0}}
+    gen["head"] = {"rows_per_s": 200.0, "cases_per_s": 25.0, "rows_per_case": 8.0}
+    data = {"base": "2276616 one case a row", "cases": 128, "passes": 3, "gen_cases": 192, "rounds": 2}
+    data |= {"fe": fe, "generate": gen, "cantilever_ms": {"base": 2.5, "head": 1.2}, "fe_revision": FE_REVISION}
+    (tmp_path / "speedup.json").write_text(json.dumps(data))
+    src = Sources(tmp_path, tmp_path / "x", tmp_path / "y")
+    page = results_page(src)
+    assert "| base `2276616` | 40.0 ms | 100.0 ms | 0.00% | 20.0 | 20.0 | 1 | 2.50 ms |" in page
+    assert "| this code | 14.0 ms | 25.0 ms | 0.00% | 200.0 | 25.0 | 8 | 1.20 ms |" in page
+    assert "the FE case's median x0.35 and mean x0.25, the dataset's rows/s x10.0" in page
+    assert "FE case median, dataset rows/s | x0.35, x10.0 <!--" in headline_table(src)
 
 
 def test_the_design_choices_table_says_where_predict_design_gave_no_answer(tmp_path):

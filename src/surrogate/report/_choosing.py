@@ -13,6 +13,7 @@ __all__ = [
     "latency",
     "min_feasible",
     "pareto",
+    "recipe_regret",
     "search_settings",
     "selection",
     "selection_seeds",
@@ -57,23 +58,32 @@ def selection(data: dict) -> str:
     )
 
 
-def selection_seeds(d: dict) -> str:
-    metrics, splits = FIT_METRICS, [k for k in ("test", "val") if k in d["queries"]]
+def _seed_rows(fits: list[dict], splits: list[str], label: str = "") -> list[list[str]]:
+    """A table's rows for fits over seeds: each seed's test metrics and regrets, then (for more than
+    one) the median of each figure over the seeds, the collapses' total."""
 
     def cells(r: dict) -> list[str]:
         regrets = [f"{pct(r[k]['median_regret'])} / {pct(r[k]['p95_regret'])}, {r[k]['collapses']}" for k in splits]
-        return [fmt(r[k]) for k, (_, fmt) in metrics.items()] + regrets
+        return [fmt(r[k]) for k, (_, fmt) in FIT_METRICS.items()] + regrets
 
-    rows = [[f"seed {r['seed']}", *cells(r)] for r in d["rows"]]
-    if len(d["rows"]) > 1:  # the median of each figure over the seeds (collapses: their total)
-        middle = {k: float(np.median([r[k] for r in d["rows"]])) for k in metrics}
+    rows = [[f"{label}seed {r['seed']}", *cells(r)] for r in fits]
+    if len(fits) > 1:
+        middle = {k: float(np.median([r[k] for r in fits])) for k in FIT_METRICS}
         for k in splits:
-            middle[k] = {m: float(np.median([r[k][m] for r in d["rows"]])) for m in ("median_regret", "p95_regret")}
-            middle[k]["collapses"] = f"{sum(r[k]['collapses'] for r in d['rows'])} in all"
-        rows.append(["median over the seeds", *cells(middle)])
+            middle[k] = {m: float(np.median([r[k][m] for r in fits])) for m in ("median_regret", "p95_regret")}
+            middle[k]["collapses"] = f"{sum(r[k]['collapses'] for r in fits)} in all"
+        rows.append([f"{label}median over the seeds", *cells(middle)])
+    return rows
+
+
+def _seed_header(queries: dict, splits: list[str], first: str = "fit") -> list[str]:
     names = {"test": "test queries", "val": "validation queries"}
-    header = ["fit", *(label for label, _ in metrics.values())]
-    header += [f"{names[k]} ({d['queries'][k]}): regret median / 95th pct, collapses" for k in splits]
+    header = [first, *(label for label, _ in FIT_METRICS.values())]
+    return header + [f"{names[k]} ({queries[k]}): regret median / 95th pct, collapses" for k in splits]
+
+
+def selection_seeds(d: dict) -> str:
+    splits = [k for k in ("test", "val") if k in d["queries"]]
     return "\n".join(
         [
             f"The `{d['experiment']}` surrogate trained as `make train` trains it but for `train.seed` (the initial "
@@ -82,7 +92,48 @@ def selection_seeds(d: dict) -> str:
             "queries, each simulated by the FE. A change of the model read off one fit's regret is to be "
             "read against this spread:",
             "",
+            table(_seed_header(d["queries"], splits), _seed_rows(d["rows"], splits)),
+        ]
+    )
+
+
+def recipe_regret(d: dict) -> str:
+    splits = [k for k in ("test", "val") if k in d["queries"]]
+    base = f"`{d['base'].split()[0]}`"
+    rows, lines = [], []
+    for level, diff in d["difference"].items():
+        for name, label in (("head", "this code"), ("base", base)):
+            seeds = d["codes"][name][level]
+            p = d["pooled"][name][level]
+            middle = _seed_rows(seeds, splits)[-1][1:]  # the median over the seeds (one seed: its own row)
+            pooled = f"{pct(p['median_regret'])} / {pct(p['p95_regret'])} / {pct(p['mean_regret'])}, {p['collapses']}"
+            rows.append([label, level, *middle, pooled])
+        spread = ", ".join(
+            f"{what} {100 * diff[k]['value']:+.2f} pt (90% interval {100 * diff[k]['interval_90'][0]:+.2f} to "
+            f"{100 * diff[k]['interval_90'][1]:+.2f})"
+            for k, what in (("median", "median"), ("p95", "95th percentile"))
+        )
+        lines.append(f"- at min_feasible {level}, this code's pooled regret less the base's: {spread}")
+    choices = d["pooled"]["head"][next(iter(d["difference"]))]["choices"]
+    header = _seed_header(d["queries"], splits, "code")
+    header = [
+        header[0],
+        "min_feasible",
+        *header[1:],
+        f"pooled ({choices} choices): median / 95th pct / mean, collapses",
+    ]
+    return "\n".join(
+        [
+            f"This code's `{d['experiment']}` recipe against the base commit {base}: each trained on the same "
+            "dataset for each seed on this machine and scored by its own code at the same thresholds, on the same "
+            "held-out queries, each choice simulated by the FE; the fits' figures are medians over the seeds, "
+            "the pooled ones over every seed's choices on both splits:",
+            "",
             table(header, rows),
+            "",
+            *lines,
+            "",
+            "The intervals resample the queries (each drawn query keeps both codes' seeds).",
         ]
     )
 

@@ -137,6 +137,17 @@ def _factory_rows(src: Sources, add: Callable) -> None:
         COMMANDS["generate"],
         lambda d: [(f"dataset rows per second, {d['jobs']} workers", f"{d['rows_per_s_n']:.0f}")],
     )
+    add(
+        src.bench("speedup"),
+        COMMANDS["speedup"],
+        lambda d: [
+            (
+                f"against `{d['base'].split()[0]}` (one FE case a row), same run: FE case median, dataset rows/s",
+                f"x{d['fe']['head']['median_ms'] / d['fe']['base']['median_ms']:.2f}, "
+                f"x{d['generate']['head']['rows_per_s'] / d['generate']['base']['rows_per_s']:.1f}",
+            )
+        ],
+    )
 
 
 def headline_table(src: Sources, earlier: str = "") -> str:

@@ -16,9 +16,16 @@ from ._choosing import EVALUATE
 from ._choosing import latency as _latency
 from ._choosing import min_feasible as _min_feasible
 from ._choosing import pareto as _pareto
+from ._choosing import recipe_regret as _recipe_regret
 from ._choosing import search_settings as _search_settings
 from ._choosing import selection as _selection
 from ._choosing import selection_seeds as _selection_seeds
+from ._speed import dataset as _dataset
+from ._speed import fe as _fe
+from ._speed import fresh_train as _fresh_train
+from ._speed import generate as _generate
+from ._speed import profile as _profile
+from ._speed import speedup as _speedup
 from ._tables import FIT_METRICS, METRICS, drawn_sections, ms, pct, section, table
 from .physics import SOURCES
 
@@ -38,6 +45,8 @@ COMMANDS = {
     "fit_steps": "python benchmarks/fit_steps.py",
     "selection_seeds": "python benchmarks/selection_seeds.py",
     "fit_denormals": "python benchmarks/fit_denormals.py",
+    "speedup": "python benchmarks/speedup.py",
+    "recipe_regret": "python benchmarks/recipe_regret.py",
 }
 
 
@@ -74,73 +83,6 @@ def _training(m: dict) -> str:
             "capacity heads trained apart after it, for train.capacity_steps); capacity spreads scaled by "
             f"{m['capacity_scale']:.3f} "
             f"(cross-validated; {m['capacity_scale_val']:.3f} on the validation objects alone).",
-        ]
-    )
-
-
-def _generate(d: dict) -> str:
-    rows = [
-        ["1", f"{d['rows_per_s_1']:.1f}", f"{d['traces_per_s_1']:.1f}", ""],
-        [str(d["jobs"]), f"{d['rows_per_s_n']:.1f}", f"{d['traces_per_s_n']:.1f}", pct(d["parallel_efficiency"])],
-    ]
-    return "\n".join(
-        [
-            f"The `{d['experiment']}` plan, {d['cases']} cases x {d['forces_per_case']} forces, every trace probed up "
-            f"to {d['probe_ceiling_n']:g} N, on a local process pool:",
-            "",
-            table(["workers", "rows/s", "traces/s", "parallel efficiency"], rows),
-            "",
-            f"Capacity measured for {pct(d['exact_capacity_share_inside'])} of the cases whose capacity lies under "
-            f"the ceiling ({pct(d['exact_capacity_share_all'])} of all); failed rows {pct(d['failed_rows'])}.",
-        ]
-    )
-
-
-def _fe(d: dict) -> str:
-    rows = [
-        [
-            name,
-            ms(m["median_ms"]),
-            f"{m['min_ms']:.1f}-{m['max_ms']:.0f}",
-            ms(m["mean_ms"]),
-            f"{m['evaluations_median']:.0f}",
-            pct(m["failed"]),
-        ]
-        for name, m in d["models"].items()
-    ]
-    return "\n".join(
-        [
-            f"`simulate_grasp`, one force, no probe, {d['n']} Sobol cases over the dataset's box (seed {d['seed']}):",
-            "",
-            table(["frame", "median", "min-max", "mean", "Newton evaluations", "failed"], rows),
-            "",
-            f"To compare machines by: `solve_frame` on a 50-element cantilever took {d['cantilever_median_ms']:.2f} ms "
-            "in the same run (these cores are shared, and their speed moves from day to day).",
-        ]
-    )
-
-
-def _profile(d: dict) -> str:
-    rows = [[f"`{r['function']}`", pct(r["share"]), f"{r['us_per_call']:.0f} us", r["calls"]] for r in d["top"][:8]]
-    evals = sorted(d["evaluations"])
-    return "\n".join(
-        [
-            f"{d['cases']} cases x {d['forces_per_case']} forces with the probe, under cProfile; Newton evaluations "
-            f"a trace: median {evals[len(evals) // 2]}:",
-            "",
-            table(["function", "share of the time", "per call", "calls"], rows),
-        ]
-    )
-
-
-def _fresh_train(d: dict) -> str:
-    rows = [[step, f"{s:.0f} s"] for step, s in d["steps_s"].items()]
-    return "\n".join(
-        [
-            f"A clean clone on {d['machine_cores']} cores, `make train` end to end (the environment installed, the "
-            f"dataset built, the surrogate trained): {d['total_s'] / 60:.1f} min.",
-            "",
-            table(["part", "wall time"], rows),
         ]
     )
 
@@ -239,11 +181,6 @@ def _fit_denormals(d: dict) -> str:
     )
 
 
-def _dataset(m: dict) -> str:
-    counts = ", ".join(f"{k} {v}" for k, v in m["counts"].items())
-    return f"{m['n_cases']} cases, {m['n_rows']} rows in {m['n_chunks']} chunks; rows by status: {counts}."
-
-
 SECTIONS: list[tuple[str, Callable[[Sources], tuple[str, Path]], Callable[[dict], str]]] = [
     ("`make train` on a fresh clone", lambda s: (COMMANDS["fresh_train"], s.bench("fresh_train")), _fresh_train),
     ("The surrogate's accuracy", lambda s: (TRAIN, s.experiment / "metrics.json"), _training),
@@ -258,6 +195,11 @@ SECTIONS: list[tuple[str, Callable[[Sources], tuple[str, Path]], Callable[[dict]
         "Regret over training seeds",
         lambda s: (COMMANDS["selection_seeds"], s.bench("selection_seeds")),
         _selection_seeds,
+    ),
+    (
+        "Regret of this recipe against an earlier one",
+        lambda s: (COMMANDS["recipe_regret"], s.bench("recipe_regret")),
+        _recipe_regret,
     ),
     ("The search's settings", lambda s: (COMMANDS["search_settings"], s.bench("search_settings")), _search_settings),
     ("The feasibility threshold", lambda s: (COMMANDS["min_feasible"], s.bench("min_feasible")), _min_feasible),
@@ -275,6 +217,11 @@ SECTIONS: list[tuple[str, Callable[[Sources], tuple[str, Path]], Callable[[dict]
         _dataset,
     ),
     ("One FE case", lambda s: (COMMANDS["fe"], s.bench("fe")), _fe),
+    (
+        "Against the factory before one press for every force",
+        lambda s: (COMMANDS["speedup"], s.bench("speedup")),
+        _speedup,
+    ),
     ("Where a trace spends its time", lambda s: (COMMANDS["profile_fe"], s.bench("profile_fe")), _profile),
 ]
 
