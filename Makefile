@@ -88,7 +88,7 @@ regenerate: $(STAMP)
 	$(MAKE) bench
 	$(BIN)/python benchmarks/active_curve.py
 	$(BIN)/python benchmarks/search_settings.py
-	$(BIN)/python benchmarks/fresh_train.py
+	$(BIN)/python benchmarks/fresh_train.py --against 2276616
 	$(MAKE) docs
 
 docs: $(STAMP)

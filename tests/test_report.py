@@ -277,6 +277,21 @@ def test_the_speedup_against_the_base_commit_is_tabled_and_headlined_as_ratios(t
     assert "FE case median, dataset rows/s | x0.35, x10.0 <!--" in headline_table(src)
 
 
+def test_a_fresh_train_against_a_base_commit_is_tabled_beside_it(tmp_path):
+    head = {"commit": "a" * 40, "machine_cores": 2, "total_s": 270.0, "steps_s": {"environment (make env)": 10.0}}
+    head["steps_s"] |= {"train: generate": 70.0, "train: calibrate": 190.0}
+    base = {"commit": "2276616" + "0" * 33, "machine_cores": 2, "total_s": 1080.0}
+    base["steps_s"] = {"environment (make env)": 20.0, "train: generate": 560.0, "train: fit": 500.0}
+    data = head | {"against": base, "fe_revision": FE_REVISION}
+    (tmp_path / "fresh_train.json").write_text(json.dumps(data))
+    page = results_page(Sources(tmp_path, tmp_path / "x", tmp_path / "y"))
+    assert "the base commit `2276616`'s own `make train` took 18.0 min: this code takes x0.25 of it." in page
+    assert "| part | `aaaaaaa` | `2276616` |" in page
+    assert "| train: calibrate | 190 s |  |" in page
+    assert "| train: fit |  | 500 s |" in page
+    assert "| in all | 4.5 min | 18.0 min |" in page
+
+
 def test_the_design_choices_table_says_where_predict_design_gave_no_answer(tmp_path):
     choice = {"object": "chips_can", "F": 2.0, "a": 0.75, "h": 12.1, "quality": 0.91, "feasible_prob": 0.995}
     choice |= {"in_distribution": True, "bounds": []}

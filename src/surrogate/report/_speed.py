@@ -64,13 +64,24 @@ def profile(d: dict) -> str:
 
 
 def fresh_train(d: dict) -> str:
-    rows = [[step, f"{s:.0f} s"] for step, s in d["steps_s"].items()]
+    runs = [d] + ([d["against"]] if "against" in d else [])
+    header = ["part"] + [f"`{r['commit'][:7]}`" for r in runs] if len(runs) > 1 else ["part", "wall time"]
+    parts = list(dict.fromkeys(step for r in runs for step in r["steps_s"]))
+    rows = [[step] + [f"{r['steps_s'][step]:.0f} s" if step in r["steps_s"] else "" for r in runs] for step in parts]
+    rows.append(["in all"] + [f"{r['total_s'] / 60:.1f} min" for r in runs])
+    against = (
+        f" Just before it, in the same way (one after the other, not in turn: the cores' speed moves within the "
+        f"hour), the base commit `{d['against']['commit'][:7]}`'s own `make train` took "
+        f"{d['against']['total_s'] / 60:.1f} min: this code takes x{d['total_s'] / d['against']['total_s']:.2f} of it."
+        if len(runs) > 1
+        else ""
+    )
     return "\n".join(
         [
             f"A clean clone on {d['machine_cores']} cores, `make train` end to end (the environment installed, the "
-            f"dataset built, the surrogate trained): {d['total_s'] / 60:.1f} min.",
+            f"dataset built, the surrogate trained): {d['total_s'] / 60:.1f} min.{against}",
             "",
-            table(["part", "wall time"], rows),
+            table(header, rows),
         ]
     )
 

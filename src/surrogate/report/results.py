@@ -34,7 +34,7 @@ __all__ = ["Sources", "results_page", "COMMANDS", "TRAIN", "EVALUATE"]
 TRAIN = "python train.py +experiment=tpu95a"
 COMMANDS = {
     **{k: SOURCES[k] for k in ("fe", "continuum")},  # the physics page's commands, named once
-    "fresh_train": "python benchmarks/fresh_train.py",
+    "fresh_train": "python benchmarks/fresh_train.py --against 2276616",
     "generate": "python benchmarks/generate.py",
     "profile_fe": "python benchmarks/profile_fe.py",
     "design_selection": "python benchmarks/design_selection.py",
