@@ -224,6 +224,7 @@ def test_predict_design_and_the_mesh_fit_accept_scans(tmp_path, trained):
 @given(a=st.tuples(sizes, sizes, sizes), e1=exps, e2=exps, seed=st.integers(0, 1000))
 @example(a=(54.3, 22.6, 10.0), e1=1.875, e2=0.109, seed=0)  # flat and pointed: the inside-outside residual lost it
 @example(a=(10.0, 15.0, 52.0), e1=1.75, e2=0.125, seed=0)  # pinched: without its height, fitted on a wrong axis
+@example(a=(10.0, 13.0, 35.0), e1=0.125, e2=1.0, seed=0)  # box-like: from the outliers' range, fitted twice its height
 def test_superquadric_recovered_within_5_percent_with_noise_and_outliers(a, e1, e2, seed):
     """With its height given, as `from_points` and `from_mesh` give it. Without, a pinched shape
     (e1 near 2: most of its surface near the tips) can fit as well on another axis under noise."""

@@ -89,6 +89,11 @@ def _check_points(points: np.ndarray, source: str = "points") -> np.ndarray:
 
 MIN_SPREAD_RATIO = 0.02  # the narrower in-plane extent of a point set, over its longest, below which it is a line
 SUBSAMPLE = 2000  # points the starts are fitted on (all of a smaller set): fewer let a wrong basin win
+# The starts' half-sizes span this percentile to its complement along each axis, not the whole
+# range, which spans the outliers too: from the whole range (1.5 times its height), a box-like cloud
+# (a = (10, 13, 35) mm, e1 0.125, 5% outliers) slid into a fit twice its height that dropped one
+# end's points as outliers.
+START_PERCENTILE = 2.0
 
 
 def fit_superquadric(
@@ -178,7 +183,7 @@ def _starts(p: np.ndarray, centre: np.ndarray, axes: np.ndarray, zs: list[int]):
         for turn in (0.0, math.pi / 2, math.pi / 4):
             t0 = t_axes + turn
             R = np.array([[math.cos(t0), -math.sin(t0)], [math.sin(t0), math.cos(t0)]])
-            half = np.maximum(0.5 * np.ptp((p - centre) @ R, axis=0), 1e-3)
+            half = _half_extents((p - centre) @ R)
             for e in (0.3, 1.0, 1.6):
                 yield np.array([half[0], half[1], e, centre[0], centre[1], t0])
         return
@@ -189,10 +194,16 @@ def _starts(p: np.ndarray, centre: np.ndarray, axes: np.ndarray, zs: list[int]):
             R0 = R0 * [1, 1, -1]
         for turn in (0.0, math.pi / 4):  # ... and turned 45 degrees about it (isotropic cross-sections)
             R = R0 @ Rotation.from_rotvec([0.0, 0.0, turn]).as_matrix()
-            half = np.maximum(0.5 * np.ptp((p - centre) @ R, axis=0), 1e-3)
+            half = _half_extents((p - centre) @ R)
             rv = Rotation.from_matrix(R).as_rotvec()
             for e1, e2 in ((0.5, 0.5), (1.0, 1.0), (1.5, 1.5), (0.5, 1.5), (1.5, 0.5)):
                 yield np.concatenate([half, [e1, e2], centre, rv])
+
+
+def _half_extents(local: np.ndarray) -> np.ndarray:
+    """(d,) half-sizes, mm, of (n, d) points along their frame's axes, from START_PERCENTILE in."""
+    lo, hi = np.percentile(local, [START_PERCENTILE, 100.0 - START_PERCENTILE], axis=0)
+    return np.maximum(0.5 * (hi - lo), 1e-3)
 
 
 def _robust(r: np.ndarray, f_scale: float) -> np.ndarray:
