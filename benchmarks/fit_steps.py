@@ -8,12 +8,14 @@ its dataset (built first when missing), and scored on the test split; each run's
 MLflow runs go to a temporary folder, so neither models/NAME nor mlflow.db changes. The capacity
 heads train for their own budget whatever the steps (train.capacity_steps), and the fit time is the
 flank and quality heads' fit and theirs after it. The capacity spread scale is not calibrated
-(train.capacity_cv.folds=0): no metric printed here depends on it (P(feasible) > 0.5 is the
-capacity's mean above F, whatever its spread). Each step count is trained once per seed
-(`train.seed`: the initial weights and the batches' order; the split is the data's), and its metrics
-summarised as the median and range over the seeds: how far apart two fits of the same data land,
-against which a change of the recipe or the data is to be read. Runs one after the other, each on
-all cores: the fit times compare within one run of this script.
+(train.capacity_cv.folds=0): of the metrics printed here only the feasible accuracy moves with it,
+and a little: the members' P(feasible) are averaged before the cut at 0.5, and the scale moves each
+member's P. So a step count's feasible accuracy here can differ in its last digits from `make
+train`'s at the same steps and seed. Each step count is trained once per seed (`train.seed`: the
+initial weights and the batches' order; the split is the data's), and its metrics summarised as the
+median and range over the seeds: how far apart two fits of the same data land, against which a
+change of the recipe or the data is to be read. Runs one after the other, each on all cores: the fit
+times compare within one run of this script.
 """
 
 from __future__ import annotations

@@ -94,6 +94,14 @@ print(float(np.median(times[1:])))
 """
 
 
+def _output(tree: Path, code: str, *args: str) -> str:
+    """The last line `code` prints, run by `tree`'s code; SystemExit with its error output when it fails."""
+    done = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, env=tree_env(tree))
+    if done.returncode:
+        raise SystemExit(f"a run of the code in {tree} failed:\n{done.stderr[-3000:]}")
+    return done.stdout.strip().splitlines()[-1]
+
+
 def fe_cases(trees: dict[str, Path], n: int, passes: int) -> dict:
     """Each tree's per-case simulate_grasp times, the two warm workers taking the cases in turn."""
     cases = [{k: float(v) for k, v in c.items()} for c in sobol_cases(n, 0)]
@@ -140,12 +148,7 @@ def factory(trees: dict[str, Path], n: int, rounds: int, tmp: Path) -> dict:
     """Each tree's dataset rate on 2 workers: rows/s and cases/s, medians over the rounds."""
 
     def run(name: str, tag: str) -> dict:
-        out = tmp / f"{name}-{tag}"
-        done = subprocess.run(
-            [sys.executable, "-c", GEN_WORKER, str(trees[name]), str(out), str(n)],
-            capture_output=True, text=True, env=tree_env(trees[name]), check=True,
-        )  # fmt: skip
-        return json.loads(done.stdout.strip().splitlines()[-1])
+        return json.loads(_output(trees[name], GEN_WORKER, str(trees[name]), str(tmp / f"{name}-{tag}"), str(n)))
 
     for name in trees:
         run(name, "warm-up")
@@ -168,10 +171,7 @@ def cantilever(trees: dict[str, Path], rounds: int = 3) -> dict:
     times: dict[str, list[float]] = {name: [] for name in trees}
     for _ in range(rounds):
         for name, tree in trees.items():
-            done = subprocess.run(
-                [sys.executable, "-c", CANTILEVER], capture_output=True, text=True, env=tree_env(tree)
-            )
-            times[name].append(1e3 * float(done.stdout.strip()))
+            times[name].append(1e3 * float(_output(tree, CANTILEVER)))
     return {name: float(np.median(t)) for name, t in times.items()}
 
 

@@ -26,8 +26,9 @@ train:
   # Optimiser steps of the fit, when trainer.max_epochs is null (epochs follow the data). On tpu95a
   # (benchmarks/fit_steps.py, 3072 cases, FE revision 6, medians of 3 seeds) the held-out flank error
   # falls 0.0243, 0.0181, 0.0151 at 1000, 2000, 4000 steps and w_G's 0.0028, 0.0020, 0.0016, in
-  # 74, 128, 244 s with the capacity heads. On the 4096-case dataset, 4000 against 3000 steps gave
-  # selection regret median 0.39% (0.43%), 95th pct 1.10% (1.24%), no collapse in 24 queries (one).
+  # 52, 93, 181 s with the capacity heads (one run). On the 4096-case dataset, 4000 against 3000
+  # steps gave selection regret median 0.39% (0.43%), 95th pct 1.10% (1.24%), no collapse in 24
+  # queries (one).
   steps: 4000
   # Optimiser steps of the capacity heads' own fit, after it (epochs follow the data as for steps):
   # 15-20 s on tpu95a. Tied to steps, a fit of 1000 steps gave a capacity error of 0.076 against 0.056
