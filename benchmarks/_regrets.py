@@ -26,6 +26,19 @@ def require_models(models: list[str]) -> None:
         )
 
 
+def regret_summary(regrets, statuses: list[str]) -> dict:
+    """Median, 95th-percentile and mean regret over choices (regrets of any shape, one FE status
+    each: "refused" where there was no choice), the choices that collapse and those refused."""
+    regrets = np.ravel(regrets)
+    return {
+        "median_regret": float(np.median(regrets)),
+        "p95_regret": float(np.percentile(regrets, 95)),
+        "mean_regret": float(np.mean(regrets)),
+        "collapses": sum(s not in ("ok", "refused") for s in statuses),
+        "no_answer": statuses.count("refused"),
+    }
+
+
 def choice_regrets(model: str | Path, queries: list[dict], *, per_query: bool = False, **search) -> dict:
     """Median, 95th-percentile and mean regret of predict_design(**search) on `model` over the
     queries (a query it refuses counts as regret 1), the choices that collapse, those refused, and
@@ -49,14 +62,8 @@ def choice_regrets(model: str | Path, queries: list[dict], *, per_query: bool = 
         r = simulate_grasp(FinRayDesign(c.a, c.h), obj, F, material=material, geometry=geometry, **grasp)
         regrets.append(regret(optimum, r.quality))
         statuses.append(r.status)
-    figures = {
-        "median_regret": float(np.median(regrets)),
-        "p95_regret": float(np.percentile(regrets, 95)),
-        "mean_regret": float(np.mean(regrets)),
-        "collapses": sum(s not in ("ok", "refused") for s in statuses),
-        "no_answer": statuses.count("refused"),
-        "median_search_ms": 1e3 * float(np.median(times)) if times else None,
-    }
+    figures = regret_summary(regrets, statuses)
+    figures["median_search_ms"] = 1e3 * float(np.median(times)) if times else None
     if per_query:
         figures |= {"regrets": [float(r) for r in regrets], "statuses": statuses}
     return figures

@@ -14,11 +14,14 @@ ROOT = Path(__file__).resolve().parents[1]
 GIT = ["git", "-C", str(ROOT)]
 
 
-def commit_of(ref: str) -> tuple[str, str]:
-    """(full hash, "short-hash subject") of `ref`; SystemExit naming it when this clone has no such commit."""
-    found = subprocess.run([*GIT, "log", "-1", "--format=%H%n%h %s", ref, "--"], capture_output=True, text=True)
+def commit_of(ref: str, repo: Path = ROOT, option: str = "--base") -> tuple[str, str]:
+    """(full hash, "short-hash subject") of `ref` in `repo`; SystemExit naming it (as the value of
+    `option`) when the repository has no such commit."""
+    found = subprocess.run(
+        ["git", "-C", str(repo), "log", "-1", "--format=%H%n%h %s", ref, "--"], capture_output=True, text=True
+    )
     if found.returncode:
-        raise SystemExit(f"--base {ref}: no such commit in {ROOT} (a clone with the project's history has it)")
+        raise SystemExit(f"{option} {ref}: no such commit in {repo} (a clone with the project's history has it)")
     full, subject = found.stdout.strip().split("\n", 1)
     return full, subject
 

@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 from _cases import stamped
+from _worktree import commit_of
 
 
 def timed(command: list[str], cwd: Path, log: Path) -> float:
@@ -51,8 +52,7 @@ def fresh_run(repo: Path, commit: str | None, keep: bool) -> dict:
     parts = {k.split("/", 1)[1].removesuffix("_s").replace("_", " "): v for k, v in timing.items()}
     steps = {"environment (make env)": env_s, **{f"train: {k}": v for k, v in parts.items()}}
     steps["train: start-up, tracking and the rest"] = train_s - sum(parts.values())
-    head = subprocess.run(["git", "log", "-1", "--format=%H%n%h %s"], cwd=clone, capture_output=True, text=True)
-    full, subject = head.stdout.strip().split("\n", 1)
+    full, subject = commit_of("HEAD", clone)
     figures = {"commit": full, "subject": subject, "machine_cores": os.cpu_count(), "total_s": env_s + train_s}
     figures["steps_s"] = steps
     print(f"{subject[:100]}:")
@@ -75,10 +75,7 @@ def main() -> None:
     args = parser.parse_args()
     repo = Path(args.repo).resolve()
     if args.against is not None:
-        ref = f"{args.against}^{{commit}}"
-        found = subprocess.run(["git", "-C", str(repo), "rev-parse", "--verify", "--quiet", ref], capture_output=True)
-        if found.returncode:
-            parser.error(f"--against {args.against}: no such commit in {repo}")
+        commit_of(args.against, repo, "--against")  # before any clone: a wrong commit ends it at once
     against = None if args.against is None else fresh_run(repo, args.against, args.keep)
     figures = fresh_run(repo, None, args.keep)
     if against is not None:

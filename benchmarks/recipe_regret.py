@@ -36,8 +36,9 @@ from pathlib import Path
 
 import numpy as np
 from _cases import write_figures
+from _regrets import regret_summary
 from _worktree import ROOT, checked_out, commit_of, tree_env
-from selection_seeds import METRICS, SPLITS, seed_model
+from selection_seeds import SPLITS, fit_row, held_out_queries, seed_model
 
 from surrogate.training_record import manifest_hash
 
@@ -81,17 +82,8 @@ print(json.dumps(out))
 
 
 def summary(regrets, statuses: list[str]) -> dict:
-    """Median, 95th-percentile and mean regret over every choice (regrets of any shape), the choices
-    that collapse and those refused."""
-    regrets = np.ravel(regrets)
-    return {
-        "median_regret": float(np.median(regrets)),
-        "p95_regret": float(np.percentile(regrets, 95)),
-        "mean_regret": float(np.mean(regrets)),
-        "collapses": sum(s not in ("ok", "refused") for s in statuses),
-        "no_answer": statuses.count("refused"),
-        "choices": int(regrets.size),
-    }
+    """regret_summary's figures and the number of choices."""
+    return regret_summary(regrets, statuses) | {"choices": int(np.size(regrets))}
 
 
 def scored(tree: Path, model: Path, seed: int, queries: Path, levels: list[float]) -> dict[str, dict]:
@@ -105,7 +97,7 @@ def scored(tree: Path, model: Path, seed: int, queries: Path, levels: list[float
         raise SystemExit(f"scoring {model} by the code in {tree} failed:\n{done.stderr[-3000:]}")
     by_level = json.loads(done.stdout.strip().splitlines()[-1])
     metrics = json.loads((model / "metadata.json").read_text())["metrics"]
-    row = {"seed": seed, "model": str(model), **{k: metrics[f"test/{k}"] for k in METRICS}}
+    row = fit_row(seed, model, metrics)
     return {
         level: row | {split: summary(c["regrets"], c["statuses"]) | {"per_query": c} for split, c in splits.items()}
         for level, splits in by_level.items()
@@ -178,16 +170,10 @@ def main() -> None:
         parser.error(f"--seeds: {args.seeds} must be distinct and at least 0")
     if not all(0 <= v < 1 for v in args.min_feasible):
         parser.error(f"--min-feasible: {args.min_feasible} must each lie in [0, 1)")
-    reports = Path("reports") / EXPERIMENT
-    for file, split in SPLITS.values():
-        if not (reports / file).exists():
-            parser.error(
-                f"{reports / file} is missing: run python -m surrogate.evaluate +experiment={EXPERIMENT}{split}"
-            )
+    queries = held_out_queries(EXPERIMENT, parser)
     if not (DATASET / "manifest.json").exists():
         parser.error(f"{DATASET} has no dataset: run python -m surrogate.generate +experiment={EXPERIMENT}")
     commit, subject = commit_of(args.base)
-    queries = {k: json.loads((reports / file).read_text())["queries"] for k, (file, _) in SPLITS.items()}
     codes = {
         name: code_rows(c, args.seeds, queries, args.min_feasible) for name, c in (("head", None), ("base", commit))
     }

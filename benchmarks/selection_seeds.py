@@ -43,6 +43,23 @@ def seed_model(experiment: str, seed: int) -> Path:
     return kept_or_trained(compose_config(f"+experiment={experiment}", *overrides))
 
 
+def held_out_queries(experiment: str, parser: argparse.ArgumentParser) -> dict[str, list[dict]]:
+    """Each split's held-out queries with their FE optima, as surrogate.evaluate wrote them; the
+    parser's error naming the evaluate command when a split's file is missing."""
+    reports = Path("reports") / experiment
+    for file, split in SPLITS.values():
+        if not (reports / file).exists():
+            parser.error(
+                f"{reports / file} is missing: run python -m surrogate.evaluate +experiment={experiment}{split} first"
+            )
+    return {k: json.loads((reports / file).read_text())["queries"] for k, (file, _) in SPLITS.items()}
+
+
+def fit_row(seed: int, model: str | Path, metrics: dict) -> dict:
+    """A seed's row: its model folder and the model's test metrics (METRICS, from its metadata)."""
+    return {"seed": seed, "model": str(model), **{k: metrics[f"test/{k}"] for k in METRICS}}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--experiment", default="tpu95a")
@@ -51,17 +68,11 @@ def main() -> None:
     args = parser.parse_args()
     if any(s < 0 for s in args.seeds) or len(set(args.seeds)) < len(args.seeds):
         parser.error(f"--seeds: {args.seeds} must be distinct and at least 0")
-    reports = Path("reports") / args.experiment
-    for file, split in SPLITS.values():
-        if not (reports / file).exists():
-            evaluate = f"python -m surrogate.evaluate +experiment={args.experiment}{split}"
-            parser.error(f"{reports / file} is missing: run {evaluate} first")
-    queries = {k: json.loads((reports / file).read_text())["queries"] for k, (file, _) in SPLITS.items()}
+    queries = held_out_queries(args.experiment, parser)
     rows = []
     for seed in args.seeds:
         model = seed_model(args.experiment, seed)
-        metrics = load_model(model)[1]["metrics"]
-        row = {"seed": seed, "model": str(model), **{k: metrics[f"test/{k}"] for k in METRICS}}
+        row = fit_row(seed, model, load_model(model)[1]["metrics"])
         row |= {split: choice_regrets(model, q) for split, q in queries.items()}
         rows.append(row)
         print(
